@@ -1,0 +1,72 @@
+cmake_minimum_required(VERSION 3.22)
+project(dyngraph VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Header-only C++20 library for discrete-time dynamic heterogeneous graphs")
+
+set(DYNGRAPH_TOP_LEVEL OFF)
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(DYNGRAPH_TOP_LEVEL ON)
+endif()
+
+option(DYNGRAPH_BUILD_TESTS "Build the test suite" ${DYNGRAPH_TOP_LEVEL})
+option(DYNGRAPH_BUILD_EXAMPLES "Build the examples" ${DYNGRAPH_TOP_LEVEL})
+option(DYNGRAPH_BUILD_BENCHMARKS "Build the Google Benchmark programs" ${DYNGRAPH_TOP_LEVEL})
+option(DYNGRAPH_BUILD_PROGD "Build the ProgD reference model and the progd command" ${DYNGRAPH_TOP_LEVEL})
+option(DYNGRAPH_WERROR "Treat warnings in project code as errors" OFF)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+include(dyngraphDependencies)
+
+# --- dyngraph::dyngraph: graph core, autodiff, layers, message passing (header-only deps only)
+add_library(dyngraph INTERFACE)
+add_library(dyngraph::dyngraph ALIAS dyngraph)
+target_compile_features(dyngraph INTERFACE cxx_std_20)
+target_include_directories(dyngraph INTERFACE
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(dyngraph INTERFACE
+  Eigen3::Eigen Boost::headers range-v3::range-v3 nanoflann::nanoflann nlohmann_json::nlohmann_json)
+
+# --- dyngraph::forecast: dataset formats need compiled parsers and codecs (pugixml, snappy, zlib, zstd)
+add_library(dyngraph_forecast INTERFACE)
+add_library(dyngraph::forecast ALIAS dyngraph_forecast)
+set_target_properties(dyngraph_forecast PROPERTIES EXPORT_NAME forecast)
+target_link_libraries(dyngraph_forecast INTERFACE
+  dyngraph pugixml::pugixml Snappy::snappy ZLIB::ZLIB zstd::libzstd_shared)
+
+# Warnings for project-owned code (tests, examples, benchmarks, progd); never pushed onto consumers.
+add_library(dyngraph_warnings INTERFACE)
+target_compile_options(dyngraph_warnings INTERFACE -Wall -Wextra -Wpedantic
+  $<$<BOOL:${DYNGRAPH_WERROR}>:-Werror>
+  # GCC 12 reports -Wrestrict inside libstdc++'s std::string operator+ at -O2/-O3 (GCC bug 105329).
+  $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict>)
+
+# --- install + CMake package
+install(TARGETS dyngraph dyngraph_forecast EXPORT dyngraphTargets)
+install(DIRECTORY include/dyngraph DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+set(DYNGRAPH_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/dyngraph)
+install(EXPORT dyngraphTargets NAMESPACE dyngraph:: DESTINATION ${DYNGRAPH_CMAKE_DIR})
+configure_package_config_file(cmake/dyngraphConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/dyngraphConfig.cmake INSTALL_DESTINATION ${DYNGRAPH_CMAKE_DIR})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/dyngraphConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
+install(FILES ${PROJECT_BINARY_DIR}/dyngraphConfig.cmake ${PROJECT_BINARY_DIR}/dyngraphConfigVersion.cmake
+  cmake/dyngraphDependencies.cmake DESTINATION ${DYNGRAPH_CMAKE_DIR})
+
+# Real data files live beside the repository (../shared/data); tests and examples read them from there.
+set(DYNGRAPH_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Directory with the real data files")
+
+if(DYNGRAPH_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(DYNGRAPH_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+if(DYNGRAPH_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+if(DYNGRAPH_BUILD_PROGD)
+  add_subdirectory(progd_reference)
+endif()

@@ -1,0 +1,20 @@
+# Every package the dyngraph targets link to, in one list shared by the build tree and the installed package.
+# The installed dyngraphConfig.cmake sets DYNGRAPH_FROM_PACKAGE so that a missing dependency makes
+# find_package(dyngraph) fail politely (find_dependency) instead of aborting the consumer's configure step.
+include(CMakeFindDependencyMacro)
+macro(dyngraph_require_package)
+  if(DYNGRAPH_FROM_PACKAGE)
+    find_dependency(${ARGV})
+  else()
+    find_package(${ARGV} REQUIRED)
+  endif()
+endmacro()
+dyngraph_require_package(Eigen3 3.4 CONFIG)
+dyngraph_require_package(Boost 1.74 CONFIG)
+dyngraph_require_package(range-v3 CONFIG)
+dyngraph_require_package(nanoflann CONFIG)
+dyngraph_require_package(nlohmann_json 3.10 CONFIG)
+dyngraph_require_package(pugixml CONFIG)
+dyngraph_require_package(Snappy CONFIG)
+dyngraph_require_package(ZLIB)
+dyngraph_require_package(zstd CONFIG)

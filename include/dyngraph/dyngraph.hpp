@@ -1,0 +1,5 @@
+#pragma once
+/// \file
+/// Everything in dyngraph's core target. Forecasting support (formats, metrics, plots) is in
+/// dyngraph/forecast.hpp and needs the dyngraph::forecast target.
+#include "dyngraph/util.hpp"

@@ -1,0 +1,34 @@
+# Test layout: every folder tests/<module>/ holds doctest files for one module of include/dyngraph/ (or of
+# progd_reference/). All .cpp files of a folder build into one executable test_<module> (few translation
+# units, so builds stay quick on two cores) and run as one ctest entry. A folder may add an optional
+# extra.cmake for tests that are not doctest suites (install round trips, Python oracles).
+find_package(doctest REQUIRED)
+
+add_library(dyngraph_test_main STATIC main.cpp)
+target_link_libraries(dyngraph_test_main PUBLIC doctest::doctest dyngraph::forecast dyngraph_warnings)
+target_include_directories(dyngraph_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(dyngraph_test_main PUBLIC
+  DYNGRAPH_DATA_DIR="${DYNGRAPH_DATA_DIR}"
+  DYNGRAPH_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+
+function(dyngraph_test_suite module)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  add_executable(test_${module} ${sources})
+  target_link_libraries(test_${module} PRIVATE dyngraph_test_main ${ARGN})
+  add_test(NAME ${module} COMMAND test_${module})
+endfunction()
+
+file(GLOB module_dirs LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/*)
+list(SORT module_dirs)
+foreach(module IN LISTS module_dirs)
+  if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${module})
+    dyngraph_test_suite(${module})
+    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/extra.cmake)
+      include(${CMAKE_CURRENT_SOURCE_DIR}/${module}/extra.cmake)
+    endif()
+  endif()
+endforeach()

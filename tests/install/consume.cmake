@@ -1,0 +1,22 @@
+# cmake -P script: install the build tree into WORK_DIR/prefix, configure + build examples/consumer against
+# it in WORK_DIR/consumer, run the consumer, and fail on any step that fails.
+file(REMOVE_RECURSE ${WORK_DIR})
+function(run_step what)
+  execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "${what} failed (${rc}):\n${out}\n${err}")
+  endif()
+  set(step_output "${out}" PARENT_SCOPE)
+endfunction()
+run_step("install" ${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${WORK_DIR}/prefix)
+if(NOT EXISTS ${WORK_DIR}/prefix/lib/cmake/dyngraph/dyngraphConfigVersion.cmake)
+  message(FATAL_ERROR "install did not produce dyngraphConfigVersion.cmake")
+endif()
+run_step("configure consumer" ${CMAKE_COMMAND} -S ${SOURCE_DIR}/examples/consumer -B ${WORK_DIR}/consumer
+  -G ${GENERATOR} -DCMAKE_PREFIX_PATH=${WORK_DIR}/prefix -DCMAKE_BUILD_TYPE=Release)
+run_step("build consumer" ${CMAKE_COMMAND} --build ${WORK_DIR}/consumer)
+run_step("run consumer" ${WORK_DIR}/consumer/consumer)
+if(NOT step_output MATCHES "consumer ok")
+  message(FATAL_ERROR "consumer ran but did not report success:\n${step_output}")
+endif()
+message(STATUS "${step_output}")
