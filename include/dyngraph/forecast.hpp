@@ -1,0 +1,5 @@
+#pragma once
+/// \file
+/// Forecasting support: scenarios, dataset formats, lane graphs, synthetic traffic, metrics and plots.
+/// Needs the dyngraph::forecast CMake target (pugixml, snappy, zlib, zstd).
+#include "dyngraph/dyngraph.hpp"
