@@ -3,3 +3,5 @@
 /// Forecasting support: scenarios, dataset formats, lane graphs, synthetic traffic, metrics and plots.
 /// Needs the dyngraph::forecast CMake target (pugixml, snappy, zlib, zstd).
 #include "dyngraph/dyngraph.hpp"
+#include "dyngraph/forecast/lane_map.hpp"
+#include "dyngraph/forecast/scenario.hpp"
