@@ -3,3 +3,4 @@
 /// Everything in dyngraph's core target. Forecasting support (formats, metrics, plots) is in
 /// dyngraph/forecast.hpp and needs the dyngraph::forecast target.
 #include "dyngraph/util.hpp"
+#include "dyngraph/io.hpp"
