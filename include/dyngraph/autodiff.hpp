@@ -1,0 +1,11 @@
+#pragma once
+/// \file
+/// Umbrella header of the autodiff module (namespace dyngraph::ad): the matrix tape, parameters,
+/// differentiable operations and check_gradients.
+#include "dyngraph/autodiff/check_gradients.hpp"
+#include "dyngraph/autodiff/elementwise.hpp"
+#include "dyngraph/autodiff/linalg.hpp"
+#include "dyngraph/autodiff/parameter.hpp"
+#include "dyngraph/autodiff/reduce.hpp"
+#include "dyngraph/autodiff/tape.hpp"
+#include "dyngraph/autodiff/unary.hpp"

@@ -1,0 +1,172 @@
+#pragma once
+/// \file
+/// Elementwise binary operations with broadcasting: add, sub, mul, div, plus scalar forms and operators.
+///
+/// Broadcasting: each operand is rows x cols where every dimension either equals the result's or is 1
+/// (a 1 x C row broadcasts down the rows, an R x 1 column across the columns, 1 x 1 everywhere). The result
+/// dimension is the non-1 one (0 if either operand has 0 there and the other 1). Gradients of a broadcast
+/// operand are summed over the broadcast dimension and accumulated (+=).
+
+#include <string>
+
+#include "dyngraph/autodiff/tape.hpp"
+
+namespace dyngraph::ad {
+namespace detail {
+
+/// Element strides of an operand viewed at the result's shape (stride 0 along a broadcast dimension).
+struct BroadcastView {
+  Index row_stride = 0;
+  Index col_stride = 0;
+};
+
+inline Index broadcast_dim(Index a, Index b, const char* op, const char* dim) {
+  if (a == b || b == 1) return a;
+  if (a == 1) return b;
+  throw Error(std::string(op) + ": cannot broadcast " + dim + " " + std::to_string(a) + " with " +
+              std::to_string(b));
+}
+
+inline BroadcastView broadcast_view(Index rows, Index cols, Index out_rows, Index out_cols) {
+  BroadcastView v;
+  v.row_stride = (rows == 1 && out_rows != 1) ? 0 : cols;
+  v.col_stride = (cols == 1 && out_cols != 1) ? 0 : 1;
+  return v;
+}
+
+/// Records y = f(a, b) elementwise with broadcasting; backward adds g * dfa(a, b, y) into a's gradient and
+/// g * dfb(a, b, y) into b's (each reduced over its broadcast dimensions).
+template <class Scalar, class F, class DA, class DB>
+Var<Scalar> binary_elementwise(Var<Scalar> a, Var<Scalar> b, const char* op, F f, DA dfa, DB dfb) {
+  Tape<Scalar>& t = *a.tape;
+  t.check_var(a, op);
+  t.check_var(b, op);
+  const Index ar = a.rows(), ac = a.cols(), br = b.rows(), bc = b.cols();
+  const Index rows = broadcast_dim(ar, br, op, "rows");
+  const Index cols = broadcast_dim(ac, bc, op, "cols");
+  const Index out = t.push_op(rows, cols, {a.id, b.id});
+  const BroadcastView va = broadcast_view(ar, ac, rows, cols);
+  const BroadcastView vb = broadcast_view(br, bc, rows, cols);
+  {
+    const Scalar* pa = t.value(a.id).data();
+    const Scalar* pb = t.value(b.id).data();
+    Scalar* py = t.value_mut(out).data();
+    if (ar == br && ac == bc) {
+      const Index n = rows * cols;
+      for (Index k = 0; k < n; ++k) py[k] = f(pa[k], pb[k]);
+    } else {
+      for (Index i = 0; i < rows; ++i)
+        for (Index j = 0; j < cols; ++j)
+          py[i * cols + j] = f(pa[i * va.row_stride + j * va.col_stride], pb[i * vb.row_stride + j * vb.col_stride]);
+    }
+  }
+  if (t.requires_grad(out)) {
+    t.set_backward(out, [ia = a.id, ib = b.id, out, rows, cols, va, vb, dfa, dfb](Tape<Scalar>& tp) {
+      const Scalar* g = tp.grad(out).data();
+      const Scalar* pa = tp.value(ia).data();
+      const Scalar* pb = tp.value(ib).data();
+      const Scalar* py = tp.value(out).data();
+      Scalar* ga = tp.requires_grad(ia) ? tp.grad_acc(ia).data() : nullptr;
+      Scalar* gb = tp.requires_grad(ib) ? tp.grad_acc(ib).data() : nullptr;
+      for (Index i = 0; i < rows; ++i)
+        for (Index j = 0; j < cols; ++j) {
+          const Index k = i * cols + j;
+          const Index ka = i * va.row_stride + j * va.col_stride;
+          const Index kb = i * vb.row_stride + j * vb.col_stride;
+          if (ga != nullptr) ga[ka] += g[k] * dfa(pa[ka], pb[kb], py[k]);
+          if (gb != nullptr) gb[kb] += g[k] * dfb(pa[ka], pb[kb], py[k]);
+        }
+    });
+  }
+  return t.var(out);
+}
+
+/// Records y = f(a) elementwise; backward adds g * df(a, y) into a's gradient.
+template <class Scalar, class F, class D>
+Var<Scalar> unary_elementwise(Var<Scalar> a, const char* op, F f, D df) {
+  Tape<Scalar>& t = *a.tape;
+  t.check_var(a, op);
+  const Index out = t.push_op(a.rows(), a.cols(), {a.id});
+  const Index n = t.value(out).size();
+  {
+    const Scalar* pa = t.value(a.id).data();
+    Scalar* py = t.value_mut(out).data();
+    for (Index k = 0; k < n; ++k) py[k] = f(pa[k]);
+  }
+  if (t.requires_grad(out)) {
+    t.set_backward(out, [ia = a.id, out, n, df](Tape<Scalar>& tp) {
+      const Scalar* g = tp.grad(out).data();
+      const Scalar* pa = tp.value(ia).data();
+      const Scalar* py = tp.value(out).data();
+      Scalar* ga = tp.grad_acc(ia).data();
+      for (Index k = 0; k < n; ++k) ga[k] += g[k] * df(pa[k], py[k]);
+    });
+  }
+  return t.var(out);
+}
+
+}  // namespace detail
+
+/// a + b with broadcasting (see file comment). Shape: broadcast of a and b.
+template <class Scalar>
+Var<Scalar> add(Var<Scalar> a, Var<Scalar> b) {
+  return detail::binary_elementwise(
+      a, b, "add", [](Scalar x, Scalar y) { return x + y; }, [](Scalar, Scalar, Scalar) { return Scalar(1); },
+      [](Scalar, Scalar, Scalar) { return Scalar(1); });
+}
+/// a - b with broadcasting.
+template <class Scalar>
+Var<Scalar> sub(Var<Scalar> a, Var<Scalar> b) {
+  return detail::binary_elementwise(
+      a, b, "sub", [](Scalar x, Scalar y) { return x - y; }, [](Scalar, Scalar, Scalar) { return Scalar(1); },
+      [](Scalar, Scalar, Scalar) { return Scalar(-1); });
+}
+/// a * b elementwise (Hadamard) with broadcasting. For the matrix product see matmul.
+template <class Scalar>
+Var<Scalar> mul(Var<Scalar> a, Var<Scalar> b) {
+  return detail::binary_elementwise(
+      a, b, "mul", [](Scalar x, Scalar y) { return x * y; }, [](Scalar, Scalar y, Scalar) { return y; },
+      [](Scalar x, Scalar, Scalar) { return x; });
+}
+/// a / b elementwise with broadcasting.
+template <class Scalar>
+Var<Scalar> div(Var<Scalar> a, Var<Scalar> b) {
+  return detail::binary_elementwise(
+      a, b, "div", [](Scalar x, Scalar y) { return x / y; }, [](Scalar, Scalar y, Scalar) { return Scalar(1) / y; },
+      [](Scalar, Scalar y, Scalar z) { return -z / y; });
+}
+/// s * a (same shape as a).
+template <class Scalar>
+Var<Scalar> scale(Var<Scalar> a, Scalar s) {
+  return detail::unary_elementwise(
+      a, "scale", [s](Scalar x) { return s * x; }, [s](Scalar, Scalar) { return s; });
+}
+/// a + s (same shape as a).
+template <class Scalar>
+Var<Scalar> add_scalar(Var<Scalar> a, Scalar s) {
+  return detail::unary_elementwise(
+      a, "add_scalar", [s](Scalar x) { return x + s; }, [](Scalar, Scalar) { return Scalar(1); });
+}
+
+template <class Scalar>
+Var<Scalar> operator+(Var<Scalar> a, Var<Scalar> b) {
+  return add(a, b);
+}
+template <class Scalar>
+Var<Scalar> operator-(Var<Scalar> a, Var<Scalar> b) {
+  return sub(a, b);
+}
+template <class Scalar>
+Var<Scalar> operator-(Var<Scalar> a) {
+  return scale(a, Scalar(-1));
+}
+template <class Scalar>
+Var<Scalar> operator*(Scalar s, Var<Scalar> a) {
+  return scale(a, s);
+}
+template <class Scalar>
+Var<Scalar> operator*(Var<Scalar> a, Scalar s) {
+  return scale(a, s);
+}
+
+}  // namespace dyngraph::ad

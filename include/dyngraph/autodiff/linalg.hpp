@@ -1,0 +1,93 @@
+#pragma once
+/// \file
+/// Matrix products: matmul (a b), matmul_nt (a b^T) and linear (x W^T + bias, torch.nn.Linear's layout).
+/// Forward and backward are whole-matrix GEMMs (`.noalias()`); backward accumulates (+=).
+
+#include <string>
+
+#include "dyngraph/autodiff/tape.hpp"
+
+namespace dyngraph::ad {
+namespace detail {
+
+inline void check_inner(const char* op, Index left_cols, Index right_rows, const char* left, const char* right) {
+  if (left_cols != right_rows)
+    throw Error(std::string(op) + ": inner dimensions differ (" + left + " has " + std::to_string(left_cols) +
+                ", " + right + " has " + std::to_string(right_rows) + ")");
+}
+
+}  // namespace detail
+
+/// a (n x k) times b (k x m) -> n x m.
+template <class Scalar>
+Var<Scalar> matmul(Var<Scalar> a, Var<Scalar> b) {
+  Tape<Scalar>& t = *a.tape;
+  t.check_var(a, "matmul");
+  t.check_var(b, "matmul");
+  detail::check_inner("matmul", a.cols(), b.rows(), "a cols", "b rows");
+  const Index out = t.push_op(a.rows(), b.cols(), {a.id, b.id});
+  t.value_mut(out).noalias() = t.value(a.id) * t.value(b.id);
+  if (t.requires_grad(out)) {
+    t.set_backward(out, [ia = a.id, ib = b.id, out](Tape<Scalar>& tp) {
+      const auto& g = tp.grad(out);
+      if (tp.requires_grad(ia)) tp.grad_acc(ia).noalias() += g * tp.value(ib).transpose();
+      if (tp.requires_grad(ib)) tp.grad_acc(ib).noalias() += tp.value(ia).transpose() * g;
+    });
+  }
+  return t.var(out);
+}
+
+/// a (n x k) times b^T where b is m x k -> n x m (attention scores Q K^T without a transpose node).
+template <class Scalar>
+Var<Scalar> matmul_nt(Var<Scalar> a, Var<Scalar> b) {
+  Tape<Scalar>& t = *a.tape;
+  t.check_var(a, "matmul_nt");
+  t.check_var(b, "matmul_nt");
+  detail::check_inner("matmul_nt", a.cols(), b.cols(), "a cols", "b cols");
+  const Index out = t.push_op(a.rows(), b.rows(), {a.id, b.id});
+  t.value_mut(out).noalias() = t.value(a.id) * t.value(b.id).transpose();
+  if (t.requires_grad(out)) {
+    t.set_backward(out, [ia = a.id, ib = b.id, out](Tape<Scalar>& tp) {
+      const auto& g = tp.grad(out);
+      if (tp.requires_grad(ia)) tp.grad_acc(ia).noalias() += g * tp.value(ib);
+      if (tp.requires_grad(ib)) tp.grad_acc(ib).noalias() += g.transpose() * tp.value(ia);
+    });
+  }
+  return t.var(out);
+}
+
+/// x (n x in) W^T + bias, with W out x in (torch layout) and bias 1 x out -> n x out.
+template <class Scalar>
+Var<Scalar> linear(Var<Scalar> x, Var<Scalar> weight, Var<Scalar> bias) {
+  Tape<Scalar>& t = *x.tape;
+  t.check_var(x, "linear");
+  t.check_var(weight, "linear");
+  t.check_var(bias, "linear");
+  detail::check_inner("linear", x.cols(), weight.cols(), "x cols", "weight cols (in features)");
+  if (bias.rows() != 1 || bias.cols() != weight.rows())
+    throw Error("linear: bias must be 1x" + std::to_string(weight.rows()) + ", got " +
+                std::to_string(bias.rows()) + "x" + std::to_string(bias.cols()));
+  const Index out = t.push_op(x.rows(), weight.rows(), {x.id, weight.id, bias.id});
+  {
+    auto& y = t.value_mut(out);
+    y.noalias() = t.value(x.id) * t.value(weight.id).transpose();
+    y.rowwise() += t.value(bias.id).row(0);
+  }
+  if (t.requires_grad(out)) {
+    t.set_backward(out, [ix = x.id, iw = weight.id, ib = bias.id, out](Tape<Scalar>& tp) {
+      const auto& g = tp.grad(out);
+      if (tp.requires_grad(ix)) tp.grad_acc(ix).noalias() += g * tp.value(iw);
+      if (tp.requires_grad(iw)) tp.grad_acc(iw).noalias() += g.transpose() * tp.value(ix);
+      if (tp.requires_grad(ib)) tp.grad_acc(ib).row(0) += g.colwise().sum();
+    });
+  }
+  return t.var(out);
+}
+
+/// x (n x in) W^T with W out x in -> n x out (linear without bias).
+template <class Scalar>
+Var<Scalar> linear(Var<Scalar> x, Var<Scalar> weight) {
+  return matmul_nt(x, weight);
+}
+
+}  // namespace dyngraph::ad

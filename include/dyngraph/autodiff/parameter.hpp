@@ -1,0 +1,175 @@
+#pragma once
+/// \file
+/// Named trainable parameters that live outside any tape: `Parameter` (value + gradient) and
+/// `ParameterStore` (owning, hierarchical dotted names such as `encoder.layers.0.self_attn.in_proj_weight`,
+/// iteration in registration order).
+///
+/// Lifetimes: a store owns its parameters; a `Parameter&` or `Parameter*` stays valid for the store's lifetime
+/// (adding more parameters never moves existing ones). Thread safety: concurrent reads of values are safe;
+/// anything that writes (add, zero_grad, optimizer steps, Tape::backward flushing gradients) needs exclusive
+/// access.
+
+#include <cstddef>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+#include "dyngraph/util/error.hpp"
+#include "dyngraph/util/types.hpp"
+
+namespace dyngraph::ad {
+
+/// One named matrix of trainable values with its gradient.
+/// `grad` is empty (0 x 0) until a backward pass reaches the parameter; it then has the shape of `value`
+/// and accumulates (+=) over backward passes until `zero_grad`.
+template <class Scalar>
+struct Parameter {
+  std::string name;         ///< full dotted name, unique within its store
+  Index index = 0;          ///< position in the store's registration order (stable key for optimizer state)
+  RowMatrix<Scalar> value;  ///< rows x cols, any shape (vectors are 1 x n)
+  RowMatrix<Scalar> grad;   ///< empty or same shape as value
+
+  bool has_grad() const noexcept { return grad.size() == value.size() && grad.rows() == value.rows(); }
+  /// Adds `g` (same shape as value) into grad, allocating a zero gradient first if needed.
+  template <class Derived>
+  void accumulate_grad(const Eigen::MatrixBase<Derived>& g) {
+    if (!has_grad()) grad.setZero(value.rows(), value.cols());
+    grad.noalias() += g;
+  }
+};
+
+/// Checks a dotted parameter name: non-empty segments of [A-Za-z0-9_] separated by single dots.
+/// Throws dyngraph::Error naming the offending name.
+inline void validate_parameter_name(std::string_view name) {
+  bool segment_empty = true;
+  for (char c : name) {
+    if (c == '.') {
+      if (segment_empty) break;
+      segment_empty = true;
+      continue;
+    }
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
+    if (!ok) throw Error("parameter name '" + std::string(name) + "': character '" + std::string(1, c) +
+                         "' is not allowed (expected [A-Za-z0-9_] segments separated by '.')");
+    segment_empty = false;
+  }
+  if (segment_empty)
+    throw Error("parameter name '" + std::string(name) + "': empty segment (expected a.b.c with non-empty parts)");
+}
+
+/// Joins a prefix and a child name with a dot; an empty prefix gives the child unchanged.
+inline std::string join_name(std::string_view prefix, std::string_view child) {
+  if (prefix.empty()) return std::string(child);
+  std::string s(prefix);
+  s += '.';
+  s += child;
+  return s;
+}
+
+/// Owns named parameters. Iteration (`begin`/`end`, `operator[]`) is in registration order, which is
+/// deterministic for a deterministic model construction.
+template <class Scalar>
+class ParameterStore {
+public:
+  using ParameterType = Parameter<Scalar>;
+
+  ParameterStore() = default;
+  ParameterStore(const ParameterStore&) = delete;
+  ParameterStore& operator=(const ParameterStore&) = delete;
+  ParameterStore(ParameterStore&&) noexcept = default;
+  ParameterStore& operator=(ParameterStore&&) noexcept = default;
+
+  /// Registers a new parameter holding `init` (moved in). Throws dyngraph::Error on a duplicate or invalid name.
+  ParameterType& add(std::string name, RowMatrix<Scalar> init) {
+    validate_parameter_name(name);
+    if (by_name_.count(name) != 0) throw Error("parameter '" + name + "' is already registered");
+    auto p = std::make_unique<ParameterType>();
+    p->name = std::move(name);
+    p->index = static_cast<Index>(params_.size());
+    p->value = std::move(init);
+    by_name_.emplace(p->name, p->index);
+    params_.push_back(std::move(p));
+    return *params_.back();
+  }
+  /// Registers a zero-filled rows x cols parameter.
+  ParameterType& add(std::string name, Index rows, Index cols) {
+    return add(std::move(name), RowMatrix<Scalar>::Zero(rows, cols));
+  }
+
+  /// The parameter called `name`, or nullptr.
+  ParameterType* find(std::string_view name) noexcept {
+    auto it = by_name_.find(std::string(name));
+    return it == by_name_.end() ? nullptr : params_[static_cast<std::size_t>(it->second)].get();
+  }
+  const ParameterType* find(std::string_view name) const noexcept {
+    return const_cast<ParameterStore*>(this)->find(name);
+  }
+  /// The parameter called `name`; throws dyngraph::Error if there is none.
+  ParameterType& at(std::string_view name) {
+    ParameterType* p = find(name);
+    if (p == nullptr) throw Error("no parameter named '" + std::string(name) + "'");
+    return *p;
+  }
+  const ParameterType& at(std::string_view name) const { return const_cast<ParameterStore*>(this)->at(name); }
+  bool contains(std::string_view name) const noexcept { return find(name) != nullptr; }
+
+  /// Number of parameters (matrices).
+  Index size() const noexcept { return static_cast<Index>(params_.size()); }
+  bool empty() const noexcept { return params_.empty(); }
+  /// Total number of scalars over all parameters.
+  Index scalar_count() const noexcept {
+    Index n = 0;
+    for (const auto& p : params_) n += p->value.size();
+    return n;
+  }
+  /// Parameter number i in registration order (0 <= i < size(); unchecked).
+  ParameterType& operator[](Index i) noexcept { return *params_[static_cast<std::size_t>(i)]; }
+  const ParameterType& operator[](Index i) const noexcept { return *params_[static_cast<std::size_t>(i)]; }
+
+  /// Sets every allocated gradient to zero (keeps the memory; unallocated gradients stay empty).
+  void zero_grad() noexcept {
+    for (auto& p : params_)
+      if (p->has_grad()) p->grad.setZero();
+  }
+
+  /// Iterates over Parameter& in registration order.
+  template <class It, class Ref>
+  class Iterator {
+  public:
+    using difference_type = std::ptrdiff_t;
+    using value_type = ParameterType;
+    Iterator() = default;
+    explicit Iterator(It it) : it_(it) {}
+    Ref operator*() const { return **it_; }
+    auto* operator->() const { return it_->get(); }
+    Iterator& operator++() {
+      ++it_;
+      return *this;
+    }
+    Iterator operator++(int) {
+      Iterator tmp = *this;
+      ++it_;
+      return tmp;
+    }
+    bool operator==(const Iterator& o) const { return it_ == o.it_; }
+
+  private:
+    It it_{};
+  };
+  using iterator = Iterator<typename std::vector<std::unique_ptr<ParameterType>>::iterator, ParameterType&>;
+  using const_iterator =
+      Iterator<typename std::vector<std::unique_ptr<ParameterType>>::const_iterator, const ParameterType&>;
+  iterator begin() noexcept { return iterator(params_.begin()); }
+  iterator end() noexcept { return iterator(params_.end()); }
+  const_iterator begin() const noexcept { return const_iterator(params_.begin()); }
+  const_iterator end() const noexcept { return const_iterator(params_.end()); }
+
+private:
+  std::vector<std::unique_ptr<ParameterType>> params_;
+  std::unordered_map<std::string, Index> by_name_;
+};
+
+}  // namespace dyngraph::ad

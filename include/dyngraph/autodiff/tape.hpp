@@ -1,0 +1,298 @@
+#pragma once
+/// \file
+/// Reverse-mode automatic differentiation over matrices: `Tape` (a Wengert list of matrix nodes),
+/// `Var` (a cheap handle to one node), `NoGradGuard` and `backward`.
+///
+/// Design. Every operation appends one node holding its value (RowMatrix<Scalar>, rows x cols) and, when a
+/// gradient is needed, a backward closure that captures node indices (never pointers: the node vector may
+/// grow). Creation order is a topological order, so `backward` is one reverse sweep with no sort and no
+/// visited set. Gradients are allocated lazily (zero-initialised on first use) and always accumulate (+=).
+/// Parameters own their storage outside the tape (see parameter.hpp); a parameter leaf reads the
+/// parameter's value in place and its gradient is added into `Parameter::grad` when `backward` finishes.
+///
+/// Lifetimes: a Var is valid until its tape is reset or destroyed. A parameter (and any matrix given to
+/// `constant_ref`) must outlive the tape's use of it. Thread safety: a Tape is single-threaded; distinct
+/// tapes may read the same ParameterStore concurrently if gradient flushing is serialised (use
+/// `BackwardOptions::flush_parameter_grads = false` and `parameter_grads()` for per-thread gradients).
+
+#include <cassert>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+#include "dyngraph/autodiff/parameter.hpp"
+#include "dyngraph/util/error.hpp"
+#include "dyngraph/util/types.hpp"
+
+namespace dyngraph::ad {
+
+template <class Scalar>
+class Tape;
+
+/// Handle to one node of a tape: a tape pointer and the node's index. Copy freely.
+template <class Scalar>
+struct Var {
+  Tape<Scalar>* tape = nullptr;
+  Index id = -1;
+
+  bool valid() const noexcept { return tape != nullptr && id >= 0; }
+  /// The node's value (rows x cols).
+  const RowMatrix<Scalar>& value() const { return tape->value(id); }
+  /// The node's gradient; an empty matrix when no gradient has reached the node.
+  const RowMatrix<Scalar>& grad() const { return tape->grad(id); }
+  Index rows() const { return value().rows(); }
+  Index cols() const { return value().cols(); }
+  bool requires_grad() const { return tape->requires_grad(id); }
+};
+
+/// Options of Tape::backward.
+struct BackwardOptions {
+  /// Add the gradients of parameter leaves into Parameter::grad at the end (and clear them on the tape).
+  /// Set false to keep them on the tape and read them with Tape::parameter_grads (data-parallel training).
+  bool flush_parameter_grads = true;
+};
+
+/// A tape of matrix-valued nodes. Scalar is float (training) or double (gradient checks).
+template <class Scalar>
+class Tape {
+public:
+  using Matrix = RowMatrix<Scalar>;
+  using Backward = std::function<void(Tape&)>;
+
+  Tape() = default;
+  Tape(const Tape&) = delete;
+  Tape& operator=(const Tape&) = delete;
+
+  // ---- leaves
+
+  /// A constant leaf holding `value` (moved in). Never receives a gradient.
+  Var<Scalar> constant(Matrix value) {
+    const Index id = push_leaf(false);
+    nodes_[static_cast<std::size_t>(id)].value = std::move(value);
+    return {this, id};
+  }
+  /// A constant leaf that reads `value` in place (no copy). `value` must outlive the tape's current use.
+  Var<Scalar> constant_ref(const Matrix& value) {
+    const Index id = push_leaf(false);
+    nodes_[static_cast<std::size_t>(id)].external = &value;
+    return {this, id};
+  }
+  /// A differentiable leaf holding `value` (its gradient stays on the tape; read it with Var::grad).
+  /// In no-grad mode it is a constant.
+  Var<Scalar> input(Matrix value) {
+    const Index id = push_leaf(grad_enabled_);
+    nodes_[static_cast<std::size_t>(id)].value = std::move(value);
+    return {this, id};
+  }
+  /// The leaf of parameter `p`: reads p.value in place; its gradient is added into p.grad by backward.
+  /// Calling it again for the same parameter before reset() returns the same node.
+  Var<Scalar> param(Parameter<Scalar>& p) {
+    auto it = param_nodes_.find(&p);
+    if (it != param_nodes_.end() && requires_grad(it->second) == grad_enabled_) return {this, it->second};
+    const Index id = push_leaf(grad_enabled_);
+    Node& n = nodes_[static_cast<std::size_t>(id)];
+    n.external = &p.value;
+    n.parameter = &p;
+    param_nodes_.insert_or_assign(&p, id);
+    param_order_.push_back(id);
+    return {this, id};
+  }
+
+  // ---- state
+
+  /// Number of nodes recorded since the last reset.
+  Index size() const noexcept { return used_; }
+  /// Drops every node (Vars become invalid) but keeps the node slots and their matrix buffers, so a training
+  /// loop that records the same shapes each step stops allocating after the first step.
+  void reset() noexcept {
+    for (Index i = 0; i < used_; ++i) {
+      Node& n = nodes_[static_cast<std::size_t>(i)];
+      n.backward = nullptr;
+      n.external = nullptr;
+      n.parameter = nullptr;
+      n.grad_live = false;
+      n.requires_grad = false;
+    }
+    used_ = 0;
+    param_nodes_.clear();
+    param_order_.clear();
+  }
+  /// Whether operations record backward closures (false inside a NoGradGuard).
+  bool grad_enabled() const noexcept { return grad_enabled_; }
+  void set_grad_enabled(bool on) noexcept { grad_enabled_ = on; }
+
+  // ---- node access (for operation authors)
+
+  const Matrix& value(Index id) const {
+    assert(id >= 0 && id < used_);
+    const Node& n = nodes_[static_cast<std::size_t>(id)];
+    return n.external != nullptr ? *n.external : n.value;
+  }
+  /// Writable value of a node created by an operation (not of a leaf that reads external storage).
+  Matrix& value_mut(Index id) {
+    assert(id >= 0 && id < used_ && nodes_[static_cast<std::size_t>(id)].external == nullptr);
+    return nodes_[static_cast<std::size_t>(id)].value;
+  }
+  bool requires_grad(Index id) const noexcept { return nodes_[static_cast<std::size_t>(id)].requires_grad; }
+  /// True once a gradient has been accumulated into the node.
+  bool has_grad(Index id) const noexcept { return nodes_[static_cast<std::size_t>(id)].grad_live; }
+  /// The node's gradient (same shape as its value), or an empty matrix if none has reached it.
+  const Matrix& grad(Index id) const {
+    const Node& n = nodes_[static_cast<std::size_t>(id)];
+    return n.grad_live ? n.grad : empty_;
+  }
+  /// The node's gradient for accumulation (+=): allocated and zeroed on first use.
+  Matrix& grad_acc(Index id) {
+    Node& n = nodes_[static_cast<std::size_t>(id)];
+    if (!n.grad_live) {
+      const Matrix& v = n.external != nullptr ? *n.external : n.value;
+      n.grad.setZero(v.rows(), v.cols());
+      n.grad_live = true;
+    }
+    return n.grad;
+  }
+  Var<Scalar> var(Index id) noexcept { return {this, id}; }
+
+  /// Appends a node computed from `parents` with an uninitialised rows x cols value. It requires a gradient
+  /// iff gradients are enabled and some parent requires one. Returns its index; attach the backward closure
+  /// with set_backward only when requires_grad(id). References to node values obtained before this call may
+  /// be invalidated (external values are not).
+  Index push_op(Index rows, Index cols, std::initializer_list<Index> parents) {
+    bool rg = false;
+    if (grad_enabled_)
+      for (Index p : parents) rg = rg || requires_grad(p);
+    const Index id = push_leaf(rg);
+    nodes_[static_cast<std::size_t>(id)].value.resize(rows, cols);
+    return id;
+  }
+  /// Same, for a variable number of parents.
+  Index push_op(Index rows, Index cols, const std::vector<Index>& parents) {
+    bool rg = false;
+    if (grad_enabled_)
+      for (Index p : parents) rg = rg || requires_grad(p);
+    const Index id = push_leaf(rg);
+    nodes_[static_cast<std::size_t>(id)].value.resize(rows, cols);
+    return id;
+  }
+  /// Sets the backward closure of node `id`. The closure reads grad(id) and adds into grad_acc(parent) for
+  /// parents that require a gradient. It must capture indices, never node references.
+  void set_backward(Index id, Backward fn) { nodes_[static_cast<std::size_t>(id)].backward = std::move(fn); }
+
+  // ---- backward
+
+  /// Reverse sweep from `out`, seeded with d(out) += `cotangent` (same shape as out's value).
+  /// Accumulates into every reachable gradient; with default options adds parameter gradients into
+  /// Parameter::grad and clears them on the tape, so calling backward again adds again (no double counting).
+  void backward(Var<Scalar> out, const Matrix& cotangent, BackwardOptions opt = {}) {
+    check_var(out, "backward");
+    const Matrix& v = value(out.id);
+    if (cotangent.rows() != v.rows() || cotangent.cols() != v.cols())
+      throw Error("backward: cotangent is " + std::to_string(cotangent.rows()) + "x" +
+                  std::to_string(cotangent.cols()) + " but the output is " + std::to_string(v.rows()) + "x" +
+                  std::to_string(v.cols()));
+    if (!requires_grad(out.id)) return;
+    grad_acc(out.id).noalias() += cotangent;
+    sweep(out.id);
+    if (opt.flush_parameter_grads) flush_parameter_grads();
+  }
+  /// Reverse sweep from a 1 x 1 `loss`, seeded with 1.
+  void backward(Var<Scalar> loss, BackwardOptions opt = {}) {
+    check_var(loss, "backward");
+    const Matrix& v = value(loss.id);
+    if (v.rows() != 1 || v.cols() != 1)
+      throw Error("backward: the loss must be 1x1, got " + std::to_string(v.rows()) + "x" +
+                  std::to_string(v.cols()) + " (pass a cotangent for non-scalar outputs)");
+    backward(loss, Matrix::Ones(1, 1), opt);
+  }
+
+  /// Parameter leaves that hold a gradient on the tape (only non-empty after backward with
+  /// flush_parameter_grads = false), in the order the parameters were first used.
+  std::vector<std::pair<Parameter<Scalar>*, const Matrix*>> parameter_grads() const {
+    std::vector<std::pair<Parameter<Scalar>*, const Matrix*>> out;
+    for (Index id : param_order_) {
+      const Node& n = nodes_[static_cast<std::size_t>(id)];
+      if (n.grad_live) out.emplace_back(n.parameter, &n.grad);
+    }
+    return out;
+  }
+  /// Adds the tape's parameter gradients into Parameter::grad and clears them on the tape.
+  void flush_parameter_grads() {
+    for (Index id : param_order_) {
+      Node& n = nodes_[static_cast<std::size_t>(id)];
+      if (!n.grad_live) continue;
+      n.parameter->accumulate_grad(n.grad);
+      n.grad_live = false;
+    }
+  }
+
+  /// Throws dyngraph::Error unless `v` is a live node of this tape. `what` names the caller.
+  void check_var(Var<Scalar> v, const char* what) const {
+    if (v.tape != this || v.id < 0 || v.id >= used_)
+      throw Error(std::string(what) + ": variable does not belong to this tape (or the tape was reset)");
+  }
+
+private:
+  struct Node {
+    Matrix value;
+    const Matrix* external = nullptr;      // leaf reading outside storage (parameter or constant_ref)
+    Parameter<Scalar>* parameter = nullptr;  // set for parameter leaves
+    Matrix grad;
+    Backward backward;
+    bool grad_live = false;
+    bool requires_grad = false;
+  };
+
+  Index push_leaf(bool requires_grad) {
+    if (used_ == static_cast<Index>(nodes_.size())) nodes_.emplace_back();
+    Node& n = nodes_[static_cast<std::size_t>(used_)];
+    n.requires_grad = requires_grad;
+    n.grad_live = false;
+    return used_++;
+  }
+
+  void sweep(Index from) {
+    for (Index id = from; id >= 0; --id) {
+      Node& n = nodes_[static_cast<std::size_t>(id)];
+      if (n.grad_live && n.backward) n.backward(*this);
+    }
+  }
+
+  std::vector<Node> nodes_;
+  Index used_ = 0;
+  bool grad_enabled_ = true;
+  std::unordered_map<const Parameter<Scalar>*, Index> param_nodes_;
+  std::vector<Index> param_order_;
+  Matrix empty_;
+};
+
+/// Disables gradient recording on a tape for its lifetime (inference): operations record values only, no
+/// closures, and no gradient memory is allocated. Restores the previous mode on destruction.
+template <class Scalar>
+class NoGradGuard {
+public:
+  explicit NoGradGuard(Tape<Scalar>& tape) : tape_(tape), previous_(tape.grad_enabled()) {
+    tape.set_grad_enabled(false);
+  }
+  NoGradGuard(const NoGradGuard&) = delete;
+  NoGradGuard& operator=(const NoGradGuard&) = delete;
+  ~NoGradGuard() { tape_.set_grad_enabled(previous_); }
+
+private:
+  Tape<Scalar>& tape_;
+  bool previous_;
+};
+
+/// Free-function forms of Tape::backward.
+template <class Scalar>
+void backward(Var<Scalar> loss, BackwardOptions opt = {}) {
+  loss.tape->backward(loss, opt);
+}
+template <class Scalar>
+void backward(Var<Scalar> out, const RowMatrix<Scalar>& cotangent, BackwardOptions opt = {}) {
+  out.tape->backward(out, cotangent, opt);
+}
+
+}  // namespace dyngraph::ad

@@ -1,0 +1,161 @@
+#include <doctest/doctest.h>
+
+#include "dyngraph/autodiff.hpp"
+
+using namespace dyngraph;
+using namespace dyngraph::ad;
+
+namespace {
+RowMatrix<double> mat(Index r, Index c, std::initializer_list<double> v) {
+  RowMatrix<double> m(r, c);
+  Index k = 0;
+  for (double x : v) m.data()[k++] = x;
+  return m;
+}
+}  // namespace
+
+TEST_CASE("matmul value and gradients match a hand-computed case") {
+  Tape<double> t;
+  auto a = t.input(mat(1, 2, {1, 2}));
+  auto b = t.input(mat(2, 1, {3, 4}));
+  auto y = matmul(a, b);  // 1*3 + 2*4 = 11
+  CHECK(y.value()(0, 0) == 11.0);
+  t.backward(y);
+  CHECK(a.grad() == mat(1, 2, {3, 4}));
+  CHECK(b.grad() == mat(2, 1, {1, 2}));
+}
+
+TEST_CASE("a node used twice accumulates both contributions (no double visit)") {
+  Tape<double> t;
+  auto x = t.input(mat(1, 1, {3}));
+  auto y = mul(x, x);      // x^2
+  auto z = add(y, x);      // x^2 + x, x has fan-out 3
+  t.backward(z);
+  CHECK(x.grad()(0, 0) == doctest::Approx(7.0));  // 2x + 1
+}
+
+TEST_CASE("backward adds into existing gradients, and parameter gradients land in the store") {
+  ParameterStore<double> store;
+  auto& w = store.add("layer.weight", mat(1, 2, {2, -1}));
+  CHECK_FALSE(w.has_grad());
+  for (int step = 0; step < 2; ++step) {
+    Tape<double> t;
+    auto x = t.constant(mat(1, 2, {1, 5}));
+    auto loss = sum(mul(t.param(w), x));
+    t.backward(loss);
+    // A second backward on the same tape adds the node gradient once more, but never flushes twice.
+    CHECK(w.grad == mat(1, 2, {1, 5}) * double(step + 1));
+  }
+  store.zero_grad();
+  CHECK(w.grad == RowMatrix<double>::Zero(1, 2));
+}
+
+TEST_CASE("parameter gradients can stay on the tape for data-parallel reduction") {
+  ParameterStore<double> store;
+  auto& w = store.add("w", mat(1, 1, {2}));
+  Tape<double> t;
+  auto loss = mul(t.param(w), t.param(w));  // same node twice
+  CHECK(t.size() == 2);
+  t.backward(loss, BackwardOptions{.flush_parameter_grads = false});
+  CHECK_FALSE(w.has_grad());
+  const auto grads = t.parameter_grads();
+  REQUIRE(grads.size() == 1);
+  CHECK(grads[0].first == &w);
+  CHECK((*grads[0].second)(0, 0) == 4.0);
+  t.flush_parameter_grads();
+  CHECK(w.grad(0, 0) == 4.0);
+  CHECK(t.parameter_grads().empty());
+}
+
+TEST_CASE("no-grad mode records values only and allocates no gradient") {
+  ParameterStore<double> store;
+  auto& w = store.add("w", mat(2, 2, {1, 2, 3, 4}));
+  Tape<double> t;
+  {
+    NoGradGuard<double> guard(t);
+    auto y = matmul(t.input(mat(1, 2, {1, 1})), t.param(w));
+    CHECK(y.value() == mat(1, 2, {4, 6}));
+    CHECK_FALSE(y.requires_grad());
+    t.backward(sum(y));  // nothing to do
+    CHECK(y.grad().size() == 0);
+  }
+  CHECK(t.grad_enabled());
+  CHECK_FALSE(w.has_grad());
+}
+
+TEST_CASE("reset keeps slots and lets the same program run again with the same results") {
+  Tape<double> t;
+  RowMatrix<double> first;
+  for (int i = 0; i < 3; ++i) {
+    t.reset();
+    auto x = t.input(mat(2, 2, {1, -2, 3, -4}));
+    auto y = sum(relu(x));
+    t.backward(y);
+    if (i == 0) first = x.grad();
+    CHECK(x.grad() == first);
+    CHECK(x.grad() == mat(2, 2, {1, 0, 1, 0}));
+  }
+  CHECK(t.size() == 3);
+}
+
+TEST_CASE("tape errors are reported, not undefined") {
+  Tape<double> t, other;
+  auto a = t.input(mat(2, 3, {1, 2, 3, 4, 5, 6}));
+  auto b = other.input(mat(3, 1, {1, 2, 3}));
+  CHECK_THROWS_AS(matmul(a, b), Error);
+  CHECK_THROWS_AS(matmul(a, t.input(mat(2, 1, {1, 2}))), Error);
+  CHECK_THROWS_AS(t.backward(a), Error);  // not 1x1
+  CHECK_THROWS_AS(t.backward(a, RowMatrix<double>::Zero(3, 2)), Error);
+  CHECK_THROWS_AS(add(a, t.input(RowMatrix<double>::Zero(3, 3))), Error);
+}
+
+TEST_CASE("ParameterStore: names, order, lookup") {
+  ParameterStore<float> store;
+  store.add("encoder.agent.layers.0.attn.q_proj.weight", 4, 4);
+  store.add("encoder.agent.layers.0.attn.q_proj.bias", 1, 4);
+  store.add("head.weight", 2, 4);
+  CHECK(store.size() == 3);
+  CHECK(store.scalar_count() == 16 + 4 + 8);
+  std::vector<std::string> names;
+  for (const auto& p : store) names.push_back(p.name);
+  CHECK(names == std::vector<std::string>{"encoder.agent.layers.0.attn.q_proj.weight",
+                                          "encoder.agent.layers.0.attn.q_proj.bias", "head.weight"});
+  CHECK(store.at("head.weight").index == 2);
+  CHECK(store.find("nope") == nullptr);
+  CHECK_THROWS_AS(store.at("nope"), Error);
+  CHECK_THROWS_AS(store.add("head.weight", 1, 1), Error);
+  CHECK_THROWS_AS(store.add("bad..name", 1, 1), Error);
+  CHECK_THROWS_AS(store.add("", 1, 1), Error);
+  CHECK_THROWS_AS(store.add("trailing.", 1, 1), Error);
+  CHECK_THROWS_AS(store.add("sp ace", 1, 1), Error);
+  CHECK(join_name("encoder", "weight") == "encoder.weight");
+  CHECK(join_name("", "weight") == "weight");
+}
+
+TEST_CASE("check_gradients catches a wrong gradient and an overwriting backward") {
+  // A deliberately wrong op: value x^2, backward claims 3x.
+  auto wrong = [](Tape<double>& t, const std::vector<Var<double>>& in) {
+    const Index out = t.push_op(in[0].rows(), in[0].cols(), {in[0].id});
+    t.value_mut(out) = in[0].value().array().square().matrix();
+    if (t.requires_grad(out))
+      t.set_backward(out, [ia = in[0].id, out](Tape<double>& tp) {
+        tp.grad_acc(ia).array() += 3.0 * tp.value(ia).array() * tp.grad(out).array();
+      });
+    return t.var(out);
+  };
+  CHECK_FALSE(check_gradients(wrong, {mat(1, 3, {0.5, -1, 2})}).ok);
+  // Right derivative but assigns instead of adding.
+  auto overwrite = [](Tape<double>& t, const std::vector<Var<double>>& in) {
+    const Index out = t.push_op(in[0].rows(), in[0].cols(), {in[0].id});
+    t.value_mut(out) = in[0].value().array().square().matrix();
+    if (t.requires_grad(out))
+      t.set_backward(out, [ia = in[0].id, out](Tape<double>& tp) {
+        tp.grad_acc(ia) = (2.0 * tp.value(ia).array() * tp.grad(out).array()).matrix();
+      });
+    return t.var(out);
+  };
+  CHECK_FALSE(check_gradients(overwrite, {mat(1, 3, {0.5, -1, 2})}).ok);
+  auto right = [](Tape<double>&, const std::vector<Var<double>>& in) { return square(in[0]); };
+  const auto r = check_gradients(right, {mat(1, 3, {0.5, -1, 2})});
+  CHECK_MESSAGE(r.ok, r.report);
+}
