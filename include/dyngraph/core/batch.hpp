@@ -1,0 +1,202 @@
+#pragma once
+/// \file
+/// Batching: several graphs of one schema as one disjoint union (block-diagonal adjacency), with the offsets to
+/// find each graph's nodes and edges and the way back. This is how a model processes many scenarios at once.
+
+#include <algorithm>
+#include <array>
+#include <iterator>
+#include <ranges>
+#include <string>
+#include <vector>
+
+#include "dyngraph/core/hetero_graph.hpp"
+
+namespace dyngraph {
+
+/// The disjoint union of G graphs. Node rows of graph g of type T are
+/// [node_offsets<T>()[g], node_offsets<T>()[g+1]) in `graph`; likewise edges with edge_offsets<R>() (each graph's
+/// edges stay contiguous because destinations of later graphs have larger indices). Node ids in `graph` are
+/// renumbered 0..N-1 (ids of different graphs may collide); the originals are kept for split().
+template <SchemaType S, class Scalar = float>
+class Batch {
+public:
+  using graph_type = HeteroGraph<S, Scalar>;
+
+  /// The union; feed this to a model.
+  graph_type graph;
+
+  Index num_graphs() const noexcept { return static_cast<Index>(node_offsets_[0].size()) - 1; }
+
+  template <class T>
+  std::span<const Index> node_offsets() const {
+    return node_offsets_[S::template node_index<T>()];
+  }
+  template <class R>
+  std::span<const Index> edge_offsets() const {
+    return edge_offsets_[S::template relation_index<R>()];
+  }
+  /// Which graph node row i (of type T) came from. O(log G).
+  template <class T>
+  Index graph_of_node(Index i) const {
+    const auto& off = node_offsets_[S::template node_index<T>()];
+    return static_cast<Index>(std::upper_bound(off.begin(), off.end(), i) - off.begin()) - 1;
+  }
+  /// The rows of a per-node matrix (one row per node of type T in `graph`, e.g. a model's output) that belong
+  /// to graph g. A view into `m`.
+  template <class T, class Derived>
+  auto rows_of(const Eigen::MatrixBase<Derived>& m, Index g) const {
+    const auto off = node_offsets<T>();
+    return m.middleRows(off[static_cast<std::size_t>(g)],
+                        off[static_cast<std::size_t>(g) + 1] - off[static_cast<std::size_t>(g)]);
+  }
+
+  /// Undoes collate: the G graphs, with their original node ids, edges and attributes.
+  std::vector<graph_type> split() const {
+    std::vector<graph_type> out(static_cast<std::size_t>(num_graphs()));
+    S::for_each_node_type([&](auto tag) {
+      using T = typename decltype(tag)::type;
+      const auto& all = graph.template nodes<T>();
+      const auto& off = node_offsets_[S::template node_index<T>()];
+      const auto& ids = original_ids_[S::template node_index<T>()];
+      for (std::size_t g = 0; g < out.size(); ++g) {
+        const Index a = off[g], n = off[g + 1] - off[g];
+        NodeStore<Scalar> store(std::vector<NodeId>(ids.begin() + a, ids.begin() + a + n),
+                                all.coordinates().middleRows(a, n), all.features().middleRows(a, n));
+        for (const auto& [name, m] : all.attributes()) store.set_attribute(name, m.middleRows(a, n));
+        out[g].template set_nodes<T>(std::move(store));
+      }
+    });
+    S::for_each_relation([&](auto tag) {
+      using R = typename decltype(tag)::type;
+      const auto& all = graph.template edges<R>();
+      const auto& eoff = edge_offsets_[S::template relation_index<R>()];
+      const auto& soff = node_offsets_[S::template node_index<typename R::Src>()];
+      const auto& doff = node_offsets_[S::template node_index<typename R::Dst>()];
+      for (std::size_t g = 0; g < out.size(); ++g) {
+        const Index e0 = eoff[g], ne = eoff[g + 1] - eoff[g];
+        std::vector<Index> src(static_cast<std::size_t>(ne)), dst(static_cast<std::size_t>(ne));
+        for (Index k = 0; k < ne; ++k) {
+          src[static_cast<std::size_t>(k)] = all.src()[static_cast<std::size_t>(e0 + k)] - soff[g];
+          dst[static_cast<std::size_t>(k)] = all.dst()[static_cast<std::size_t>(e0 + k)] - doff[g];
+        }
+        // Edges are already in (dst, src) order, so from_edges keeps them in place.
+        out[g].template set_edges<R>(RelationStore<Scalar>::from_edges(
+            soff[g + 1] - soff[g], doff[g + 1] - doff[g], src, dst, all.edge_attr().middleRows(e0, ne)));
+      }
+    });
+    return out;
+  }
+
+  template <std::ranges::forward_range Graphs>
+  friend auto collate(const Graphs& graphs);
+
+private:
+  std::array<std::vector<Index>, S::num_node_types> node_offsets_;
+  std::array<std::vector<Index>, S::num_relations> edge_offsets_;
+  std::array<std::vector<NodeId>, S::num_node_types> original_ids_;
+};
+
+/// Collates a range of graphs (HeteroGraph or Snapshot, one schema and scalar) into a Batch. Feature and edge
+/// attribute widths and the attribute names of each node type must agree across graphs; throws GraphError
+/// naming the graph, node type or relation otherwise. An empty range gives a batch of 0 graphs.
+template <std::ranges::forward_range Graphs>
+auto collate(const Graphs& graphs) {
+  using G = std::ranges::range_value_t<Graphs>;
+  using S = typename G::schema;
+  using Scalar = typename G::scalar;
+  Batch<S, Scalar> batch;
+  const auto num_graphs = static_cast<std::size_t>(std::ranges::distance(graphs));
+
+  S::for_each_node_type([&](auto tag) {
+    using T = typename decltype(tag)::type;
+    constexpr auto ti = S::template node_index<T>();
+    auto& off = batch.node_offsets_[ti];
+    off.assign(1, 0);
+    Index feature_cols = -1;
+    for (const auto& g : graphs) {
+      const auto& st = g.template nodes<T>();
+      if (feature_cols < 0) feature_cols = st.features().cols();
+      if (st.features().cols() != feature_cols)
+        throw GraphError("collate: node type '" + std::string(T::name) + "' has " +
+                         std::to_string(st.features().cols()) + " feature columns in graph " +
+                         std::to_string(off.size() - 1) + " but " + std::to_string(feature_cols) + " in graph 0");
+      off.push_back(off.back() + st.size());
+    }
+    const Index n = off.back();
+    Coordinates coords(n, 2);
+    RowMatrix<Scalar> features(n, std::max<Index>(feature_cols, 0));
+    auto& ids = batch.original_ids_[ti];
+    ids.reserve(static_cast<std::size_t>(n));
+    std::size_t g_index = 0;
+    for (const auto& g : graphs) {
+      const auto& st = g.template nodes<T>();
+      coords.middleRows(off[g_index], st.size()) = st.coordinates();
+      features.middleRows(off[g_index], st.size()) = st.features();
+      ids.insert(ids.end(), st.ids().begin(), st.ids().end());
+      ++g_index;
+    }
+    auto store = NodeStore<Scalar>::with_coordinates(std::move(coords), std::move(features));
+    // Attributes: the first graph's names must be present, with the same widths, in all graphs.
+    if (num_graphs > 0) {
+      const auto& first = std::ranges::begin(graphs)->template nodes<T>();
+      for (const auto& [name, m0] : first.attributes()) {
+        RowMatrix<Scalar> all(n, m0.cols());
+        g_index = 0;
+        for (const auto& g : graphs) {
+          const auto& st = g.template nodes<T>();
+          if (!st.has_attribute(name) || st.attribute(name).cols() != m0.cols())
+            throw GraphError("collate: node type '" + std::string(T::name) + "': attribute '" + name +
+                             "' is missing or has a different width in graph " + std::to_string(g_index));
+          all.middleRows(off[g_index], st.size()) = st.attribute(name);
+          ++g_index;
+        }
+        store.set_attribute(name, std::move(all));
+      }
+      g_index = 0;
+      for (const auto& g : graphs) {
+        if (g.template nodes<T>().attributes().size() != first.attributes().size())
+          throw GraphError("collate: node type '" + std::string(T::name) + "': graph " + std::to_string(g_index) +
+                           " has attributes that graph 0 lacks");
+        ++g_index;
+      }
+    }
+    batch.graph.template set_nodes<T>(std::move(store));
+  });
+
+  S::for_each_relation([&](auto tag) {
+    using R = typename decltype(tag)::type;
+    auto& eoff = batch.edge_offsets_[S::template relation_index<R>()];
+    const auto& soff = batch.node_offsets_[S::template node_index<typename R::Src>()];
+    const auto& doff = batch.node_offsets_[S::template node_index<typename R::Dst>()];
+    eoff.assign(1, 0);
+    Index attr_cols = -1;
+    for (const auto& g : graphs) {
+      const auto& e = g.template edges<R>();
+      if (e.num_edges() > 0) {
+        if (attr_cols < 0) attr_cols = e.edge_attr().cols();
+        if (e.edge_attr().cols() != attr_cols)
+          throw GraphError("collate: relation " + R::name() + " has edge attributes of different widths");
+      }
+      eoff.push_back(eoff.back() + e.num_edges());
+    }
+    const Index ne = eoff.back();
+    std::vector<Index> src(static_cast<std::size_t>(ne)), dst(static_cast<std::size_t>(ne));
+    RowMatrix<Scalar> attr(ne, std::max<Index>(attr_cols, 0));
+    std::size_t g_index = 0;
+    for (const auto& g : graphs) {
+      const auto& e = g.template edges<R>();
+      for (Index k = 0; k < e.num_edges(); ++k) {
+        src[static_cast<std::size_t>(eoff[g_index] + k)] = e.src()[static_cast<std::size_t>(k)] + soff[g_index];
+        dst[static_cast<std::size_t>(eoff[g_index] + k)] = e.dst()[static_cast<std::size_t>(k)] + doff[g_index];
+      }
+      if (e.num_edges() > 0) attr.middleRows(eoff[g_index], e.num_edges()) = e.edge_attr();
+      ++g_index;
+    }
+    batch.graph.template set_edges<R>(
+        RelationStore<Scalar>::from_edges(soff.back(), doff.back(), src, dst, std::move(attr)));
+  });
+  return batch;
+}
+
+}  // namespace dyngraph
