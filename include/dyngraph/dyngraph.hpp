@@ -3,5 +3,6 @@
 /// Everything in dyngraph's core target. Forecasting support (formats, metrics, plots) is in
 /// dyngraph/forecast.hpp and needs the dyngraph::forecast target.
 #include "dyngraph/autodiff.hpp"
+#include "dyngraph/core.hpp"
 #include "dyngraph/util.hpp"
 #include "dyngraph/io.hpp"
