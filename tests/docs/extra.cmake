@@ -1,0 +1,11 @@
+# Documentation checks: quoted code equals the compiled examples it quotes; example programs print what the docs
+# say they print.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME docs_snippets_match_examples
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_snippets.py ${PROJECT_SOURCE_DIR})
+if(DYNGRAPH_BUILD_EXAMPLES)
+  # Hand-derived: agents 2 and 3 keep their states (rows 1 and 2 of snapshot 0), agent 4 is new and gets 0.
+  add_test(NAME example_graph_tour COMMAND graph_tour)
+  set_tests_properties(example_graph_tour PROPERTIES
+    PASS_REGULAR_EXPRESSION "carried state rows: 2 3 0\nbatch of 2 graphs: 6 agents, 6 lane->agent edges; agent row 4 is from graph 1")
+endif()
