@@ -1,0 +1,80 @@
+#pragma once
+/// \file
+/// Layer normalisation over each row (torch.nn.functional.layer_norm over the last dimension): biased
+/// variance, y = (x - mean) / sqrt(var + eps) * gamma + beta. The backward recomputes the row statistics
+/// instead of storing them. Backward accumulates (+=).
+
+#include <cmath>
+#include <string>
+
+#include "dyngraph/autodiff/tape.hpp"
+
+namespace dyngraph::ad {
+
+/// x: rows x cols (cols >= 1), gamma and beta: 1 x cols -> rows x cols.
+template <class Scalar>
+Var<Scalar> layer_norm(Var<Scalar> x, Var<Scalar> gamma, Var<Scalar> beta, Scalar eps = Scalar(1e-5)) {
+  Tape<Scalar>& t = *x.tape;
+  t.check_var(x, "layer_norm");
+  t.check_var(gamma, "layer_norm");
+  t.check_var(beta, "layer_norm");
+  const Index rows = x.rows(), cols = x.cols();
+  if (cols == 0) throw Error("layer_norm: rows must have at least one column");
+  if (gamma.rows() != 1 || gamma.cols() != cols || beta.rows() != 1 || beta.cols() != cols)
+    throw Error("layer_norm: gamma and beta must be 1x" + std::to_string(cols));
+  const Index out = t.push_op(rows, cols, {x.id, gamma.id, beta.id});
+  // Mean and 1/std of row i of xs (cols entries).
+  auto stats = [cols, eps](const Scalar* xi, Scalar& mu, Scalar& rstd) {
+    Scalar s = 0;
+    for (Index j = 0; j < cols; ++j) s += xi[j];
+    mu = s / Scalar(cols);
+    Scalar v = 0;
+    for (Index j = 0; j < cols; ++j) v += (xi[j] - mu) * (xi[j] - mu);
+    rstd = Scalar(1) / std::sqrt(v / Scalar(cols) + eps);
+  };
+  {
+    const Scalar* px = t.value(x.id).data();
+    const Scalar* pg = t.value(gamma.id).data();
+    const Scalar* pb = t.value(beta.id).data();
+    Scalar* py = t.value_mut(out).data();
+    for (Index i = 0; i < rows; ++i) {
+      Scalar mu, rstd;
+      stats(px + i * cols, mu, rstd);
+      for (Index j = 0; j < cols; ++j) py[i * cols + j] = (px[i * cols + j] - mu) * rstd * pg[j] + pb[j];
+    }
+  }
+  if (t.requires_grad(out))
+    t.set_backward(out, [ix = x.id, ig = gamma.id, ib = beta.id, out, rows, cols, stats](Tape<Scalar>& tp) {
+      const Scalar* g = tp.grad(out).data();
+      const Scalar* px = tp.value(ix).data();
+      const Scalar* pg = tp.value(ig).data();
+      Scalar* gx = tp.requires_grad(ix) ? tp.grad_acc(ix).data() : nullptr;
+      Scalar* gg = tp.requires_grad(ig) ? tp.grad_acc(ig).data() : nullptr;
+      Scalar* gb = tp.requires_grad(ib) ? tp.grad_acc(ib).data() : nullptr;
+      for (Index i = 0; i < rows; ++i) {
+        const Scalar* xi = px + i * cols;
+        const Scalar* gi = g + i * cols;
+        Scalar mu, rstd;
+        stats(xi, mu, rstd);
+        Scalar mean_gh = 0, mean_gh_xh = 0;
+        for (Index j = 0; j < cols; ++j) {
+          const Scalar xh = (xi[j] - mu) * rstd;
+          const Scalar gh = gi[j] * pg[j];
+          mean_gh += gh;
+          mean_gh_xh += gh * xh;
+          if (gg != nullptr) gg[j] += gi[j] * xh;
+          if (gb != nullptr) gb[j] += gi[j];
+        }
+        mean_gh /= Scalar(cols);
+        mean_gh_xh /= Scalar(cols);
+        if (gx != nullptr)
+          for (Index j = 0; j < cols; ++j) {
+            const Scalar xh = (xi[j] - mu) * rstd;
+            gx[i * cols + j] += rstd * (gi[j] * pg[j] - mean_gh - xh * mean_gh_xh);
+          }
+      }
+    });
+  return t.var(out);
+}
+
+}  // namespace dyngraph::ad

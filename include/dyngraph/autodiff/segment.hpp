@@ -1,0 +1,225 @@
+#pragma once
+/// \file
+/// Row gathers and segment reductions for message passing: gather_rows, scatter_add_rows,
+/// scatter_mean_rows, scatter_max_rows and segment_softmax. A "segment index" gives, for each row of the
+/// source (an edge), the destination row (a node) in [0, num_segments). Indices are validated (dyngraph::Error
+/// on an out-of-range index) and copied into the backward closure, so the caller's vector may die.
+/// Empty segments give 0 rows of output values (and receive no gradient). Backward accumulates (+=).
+
+#include <limits>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "dyngraph/autodiff/tape.hpp"
+
+namespace dyngraph::ad {
+namespace detail {
+
+inline void check_indices(std::span<const Index> index, Index bound, const char* op, const char* what) {
+  for (std::size_t k = 0; k < index.size(); ++k)
+    if (index[k] < 0 || index[k] >= bound)
+      throw Error(std::string(op) + ": " + what + "[" + std::to_string(k) + "] = " + std::to_string(index[k]) +
+                  " is outside [0, " + std::to_string(bound) + ")");
+}
+
+inline void check_segment_args(Index rows, std::span<const Index> segment, Index num_segments, const char* op) {
+  if (num_segments < 0) throw Error(std::string(op) + ": num_segments must be >= 0");
+  if (static_cast<Index>(segment.size()) != rows)
+    throw Error(std::string(op) + ": segment index has " + std::to_string(segment.size()) +
+                " entries but the source has " + std::to_string(rows) + " rows");
+  check_indices(segment, num_segments, op, "segment");
+}
+
+}  // namespace detail
+
+/// out(k, :) = a(index[k], :): a is n x c -> index.size() x c. Backward scatter-adds into a's rows.
+template <class Scalar>
+Var<Scalar> gather_rows(Var<Scalar> a, std::span<const Index> index) {
+  Tape<Scalar>& t = *a.tape;
+  t.check_var(a, "gather_rows");
+  detail::check_indices(index, a.rows(), "gather_rows", "index");
+  const Index m = static_cast<Index>(index.size()), c = a.cols();
+  const Index out = t.push_op(m, c, {a.id});
+  {
+    const Scalar* x = t.value(a.id).data();
+    Scalar* y = t.value_mut(out).data();
+    for (Index k = 0; k < m; ++k) {
+      const Scalar* src = x + index[static_cast<std::size_t>(k)] * c;
+      for (Index j = 0; j < c; ++j) y[k * c + j] = src[j];
+    }
+  }
+  if (t.requires_grad(out))
+    t.set_backward(out, [ia = a.id, out, idx = std::vector<Index>(index.begin(), index.end()), c](Tape<Scalar>& tp) {
+      const Scalar* g = tp.grad(out).data();
+      Scalar* ga = tp.grad_acc(ia).data();
+      for (std::size_t k = 0; k < idx.size(); ++k) {
+        Scalar* dst = ga + idx[k] * c;
+        const Scalar* gk = g + static_cast<Index>(k) * c;
+        for (Index j = 0; j < c; ++j) dst[j] += gk[j];
+      }
+    });
+  return t.var(out);
+}
+
+/// out(s, :) = sum of src(k, :) over k with segment[k] == s: src is E x c -> num_segments x c.
+template <class Scalar>
+Var<Scalar> scatter_add_rows(Var<Scalar> src, std::span<const Index> segment, Index num_segments) {
+  Tape<Scalar>& t = *src.tape;
+  t.check_var(src, "scatter_add_rows");
+  detail::check_segment_args(src.rows(), segment, num_segments, "scatter_add_rows");
+  const Index e = src.rows(), c = src.cols();
+  const Index out = t.push_op(num_segments, c, {src.id});
+  {
+    const Scalar* x = t.value(src.id).data();
+    auto& ym = t.value_mut(out);
+    ym.setZero();
+    Scalar* y = ym.data();
+    for (Index k = 0; k < e; ++k) {
+      Scalar* dst = y + segment[static_cast<std::size_t>(k)] * c;
+      for (Index j = 0; j < c; ++j) dst[j] += x[k * c + j];
+    }
+  }
+  if (t.requires_grad(out))
+    t.set_backward(out, [ia = src.id, out, seg = std::vector<Index>(segment.begin(), segment.end()), c](
+                            Tape<Scalar>& tp) {
+      const Scalar* g = tp.grad(out).data();
+      Scalar* ga = tp.grad_acc(ia).data();
+      for (std::size_t k = 0; k < seg.size(); ++k) {
+        const Scalar* gs = g + seg[k] * c;
+        Scalar* dst = ga + static_cast<Index>(k) * c;
+        for (Index j = 0; j < c; ++j) dst[j] += gs[j];
+      }
+    });
+  return t.var(out);
+}
+
+/// out(s, :) = mean of src(k, :) over k with segment[k] == s (0 for an empty segment) -> num_segments x c.
+template <class Scalar>
+Var<Scalar> scatter_mean_rows(Var<Scalar> src, std::span<const Index> segment, Index num_segments) {
+  Tape<Scalar>& t = *src.tape;
+  t.check_var(src, "scatter_mean_rows");
+  detail::check_segment_args(src.rows(), segment, num_segments, "scatter_mean_rows");
+  const Index e = src.rows(), c = src.cols();
+  std::vector<Scalar> inv_count(static_cast<std::size_t>(num_segments), Scalar(0));
+  for (Index s : segment) inv_count[static_cast<std::size_t>(s)] += Scalar(1);
+  for (Scalar& v : inv_count) v = v > Scalar(0) ? Scalar(1) / v : Scalar(0);
+  const Index out = t.push_op(num_segments, c, {src.id});
+  {
+    const Scalar* x = t.value(src.id).data();
+    auto& ym = t.value_mut(out);
+    ym.setZero();
+    Scalar* y = ym.data();
+    for (Index k = 0; k < e; ++k) {
+      const std::size_t s = static_cast<std::size_t>(segment[static_cast<std::size_t>(k)]);
+      Scalar* dst = y + static_cast<Index>(s) * c;
+      for (Index j = 0; j < c; ++j) dst[j] += x[k * c + j] * inv_count[s];
+    }
+  }
+  if (t.requires_grad(out))
+    t.set_backward(out, [ia = src.id, out, seg = std::vector<Index>(segment.begin(), segment.end()), c,
+                         inv_count = std::move(inv_count)](Tape<Scalar>& tp) {
+      const Scalar* g = tp.grad(out).data();
+      Scalar* ga = tp.grad_acc(ia).data();
+      for (std::size_t k = 0; k < seg.size(); ++k) {
+        const Scalar w = inv_count[static_cast<std::size_t>(seg[k])];
+        const Scalar* gs = g + seg[k] * c;
+        Scalar* dst = ga + static_cast<Index>(k) * c;
+        for (Index j = 0; j < c; ++j) dst[j] += gs[j] * w;
+      }
+    });
+  return t.var(out);
+}
+
+/// out(s, j) = max of src(k, j) over k with segment[k] == s (0 for an empty segment) -> num_segments x c.
+/// The gradient of out(s, j) goes to the first row attaining the maximum (as torch_scatter's scatter_max).
+template <class Scalar>
+Var<Scalar> scatter_max_rows(Var<Scalar> src, std::span<const Index> segment, Index num_segments) {
+  Tape<Scalar>& t = *src.tape;
+  t.check_var(src, "scatter_max_rows");
+  detail::check_segment_args(src.rows(), segment, num_segments, "scatter_max_rows");
+  const Index e = src.rows(), c = src.cols();
+  std::vector<Index> arg(static_cast<std::size_t>(num_segments * c), -1);
+  const Index out = t.push_op(num_segments, c, {src.id});
+  {
+    const Scalar* x = t.value(src.id).data();
+    auto& ym = t.value_mut(out);
+    ym.setZero();
+    Scalar* y = ym.data();
+    for (Index k = 0; k < e; ++k) {
+      const Index s = segment[static_cast<std::size_t>(k)];
+      for (Index j = 0; j < c; ++j) {
+        Index& a = arg[static_cast<std::size_t>(s * c + j)];
+        if (a < 0 || x[k * c + j] > y[s * c + j]) {
+          a = k;
+          y[s * c + j] = x[k * c + j];
+        }
+      }
+    }
+  }
+  if (t.requires_grad(out))
+    t.set_backward(out, [ia = src.id, out, arg = std::move(arg), c](Tape<Scalar>& tp) {
+      const Scalar* g = tp.grad(out).data();
+      Scalar* ga = tp.grad_acc(ia).data();
+      for (std::size_t q = 0; q < arg.size(); ++q)
+        if (arg[q] >= 0) ga[arg[q] * c + static_cast<Index>(q) % c] += g[q];
+    });
+  return t.var(out);
+}
+
+/// Softmax of scores over the rows of each segment, independently per column (attention over a node's
+/// in-edges, one column per head): scores E x h -> E x h, each segment's column sums to 1.
+template <class Scalar>
+Var<Scalar> segment_softmax(Var<Scalar> scores, std::span<const Index> segment, Index num_segments) {
+  Tape<Scalar>& t = *scores.tape;
+  t.check_var(scores, "segment_softmax");
+  detail::check_segment_args(scores.rows(), segment, num_segments, "segment_softmax");
+  const Index e = scores.rows(), c = scores.cols();
+  const Index out = t.push_op(e, c, {scores.id});
+  {
+    const Scalar* x = t.value(scores.id).data();
+    Scalar* y = t.value_mut(out).data();
+    std::vector<Scalar> mx(static_cast<std::size_t>(num_segments * c), -std::numeric_limits<Scalar>::infinity());
+    std::vector<Scalar> den(static_cast<std::size_t>(num_segments * c), Scalar(0));
+    for (Index k = 0; k < e; ++k) {
+      const Index s = segment[static_cast<std::size_t>(k)];
+      for (Index j = 0; j < c; ++j) {
+        Scalar& m = mx[static_cast<std::size_t>(s * c + j)];
+        if (x[k * c + j] > m) m = x[k * c + j];
+      }
+    }
+    for (Index k = 0; k < e; ++k) {
+      const Index s = segment[static_cast<std::size_t>(k)];
+      for (Index j = 0; j < c; ++j) {
+        const std::size_t q = static_cast<std::size_t>(s * c + j);
+        y[k * c + j] = std::exp(x[k * c + j] - mx[q]);
+        den[q] += y[k * c + j];
+      }
+    }
+    for (Index k = 0; k < e; ++k) {
+      const Index s = segment[static_cast<std::size_t>(k)];
+      for (Index j = 0; j < c; ++j) y[k * c + j] /= den[static_cast<std::size_t>(s * c + j)];
+    }
+  }
+  if (t.requires_grad(out))
+    t.set_backward(out, [ia = scores.id, out, seg = std::vector<Index>(segment.begin(), segment.end()), c,
+                         num_segments](Tape<Scalar>& tp) {
+      const Scalar* g = tp.grad(out).data();
+      const Scalar* y = tp.value(out).data();
+      Scalar* ga = tp.grad_acc(ia).data();
+      std::vector<Scalar> dot(static_cast<std::size_t>(num_segments * c), Scalar(0));
+      for (std::size_t k = 0; k < seg.size(); ++k)
+        for (Index j = 0; j < c; ++j) {
+          const Index kk = static_cast<Index>(k) * c + j;
+          dot[static_cast<std::size_t>(seg[k] * c + j)] += g[kk] * y[kk];
+        }
+      for (std::size_t k = 0; k < seg.size(); ++k)
+        for (Index j = 0; j < c; ++j) {
+          const Index kk = static_cast<Index>(k) * c + j;
+          ga[kk] += y[kk] * (g[kk] - dot[static_cast<std::size_t>(seg[k] * c + j)]);
+        }
+    });
+  return t.var(out);
+}
+
+}  // namespace dyngraph::ad

@@ -1,0 +1,276 @@
+// Every operation: hand-computed values, and check_gradients on ordinary and empty shapes.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <random>
+
+#include "dyngraph/autodiff.hpp"
+
+using namespace dyngraph;
+using namespace dyngraph::ad;
+
+namespace {
+using M = RowMatrix<double>;
+using Vs = std::vector<Var<double>>;
+
+M rnd(Index r, Index c, unsigned seed, double lo = -2.0, double hi = 2.0) {
+  std::mt19937 g(seed);
+  std::uniform_real_distribution<double> u(lo, hi);
+  M m(r, c);
+  for (Index k = 0; k < m.size(); ++k) m.data()[k] = u(g);
+  return m;
+}
+M mat(Index r, Index c, std::initializer_list<double> v) {
+  M m(r, c);
+  Index k = 0;
+  for (double x : v) m.data()[k++] = x;
+  return m;
+}
+
+template <class F>
+void grad_ok(F f, const std::vector<M>& in, ParameterStore<double>* store = nullptr) {
+  const GradCheckResult r = check_gradients(f, in, store);
+  CHECK_MESSAGE(r.ok, r.report);
+}
+}  // namespace
+
+TEST_CASE("matmul, matmul_nt and linear gradients (including 0 rows and 0 inner size)") {
+  for (Index n : {0, 1, 4}) {
+    for (Index k : {0, 3}) {
+      CAPTURE(n);
+      CAPTURE(k);
+      grad_ok([](Tape<double>&, const Vs& v) { return matmul(v[0], v[1]); }, {rnd(n, k, 1), rnd(k, 5, 2)});
+      grad_ok([](Tape<double>&, const Vs& v) { return matmul_nt(v[0], v[1]); }, {rnd(n, k, 3), rnd(5, k, 4)});
+      grad_ok([](Tape<double>&, const Vs& v) { return linear(v[0], v[1], v[2]); },
+              {rnd(n, k, 5), rnd(2, k, 6), rnd(1, 2, 7)});
+    }
+  }
+  Tape<double> t;
+  auto y = linear(t.input(mat(1, 2, {1, 2})), t.input(mat(2, 2, {1, 0, 3, 4})), t.input(mat(1, 2, {10, 20})));
+  CHECK(y.value() == mat(1, 2, {11, 31}));
+}
+
+TEST_CASE("elementwise ops broadcast rows, columns and scalars") {
+  const std::vector<std::pair<Index, Index>> shapes = {{3, 4}, {1, 4}, {3, 1}, {1, 1}};
+  for (auto [r, c] : shapes) {
+    CAPTURE(r);
+    CAPTURE(c);
+    const M a = rnd(3, 4, 11), b = rnd(r, c, 12, 0.5, 2.0);  // b away from 0 for div
+    grad_ok([](Tape<double>&, const Vs& v) { return add(v[0], v[1]); }, {a, b});
+    grad_ok([](Tape<double>&, const Vs& v) { return sub(v[1], v[0]); }, {a, b});
+    grad_ok([](Tape<double>&, const Vs& v) { return mul(v[0], v[1]); }, {a, b});
+    grad_ok([](Tape<double>&, const Vs& v) { return div(v[0], v[1]); }, {a, b});
+  }
+  grad_ok([](Tape<double>&, const Vs& v) { return add(v[0], v[1]); }, {rnd(0, 4, 1), rnd(1, 4, 2)});
+  grad_ok([](Tape<double>&, const Vs& v) { return mul(v[0], v[1]); }, {rnd(0, 4, 1), rnd(0, 1, 2)});
+  grad_ok([](Tape<double>&, const Vs& v) { return scale(v[0], 2.5) - v[0] * 0.5; }, {rnd(2, 3, 3)});
+  grad_ok([](Tape<double>&, const Vs& v) { return -add_scalar(v[0], 3.0); }, {rnd(2, 3, 3)});
+  Tape<double> t;
+  auto y = div(t.input(mat(2, 2, {1, 2, 3, 4})), t.input(mat(2, 1, {2, 4})));
+  CHECK(y.value() == mat(2, 2, {0.5, 1, 0.75, 1}));
+  auto z = sub(t.input(mat(2, 2, {1, 2, 3, 4})), t.input(mat(1, 2, {1, 1})));
+  CHECK(z.value() == mat(2, 2, {0, 1, 2, 3}));
+}
+
+TEST_CASE("unary functions: values and gradients") {
+  Tape<double> t;
+  auto x = t.input(mat(1, 3, {-1.0, 0.0, 2.0}));
+  CHECK(relu(x).value() == mat(1, 3, {0, 0, 2}));
+  // gelu(1) = 0.5 (1 + erf(1/sqrt 2)) = 0.8413447460685429 (standard normal CDF at 1).
+  auto g = gelu(t.input(mat(1, 2, {1.0, -1.0})));
+  CHECK(g.value()(0, 0) == doctest::Approx(0.8413447460685429).epsilon(1e-14));
+  CHECK(g.value()(0, 1) == doctest::Approx(-0.15865525393145707).epsilon(1e-14));
+  CHECK(sigmoid(t.input(mat(1, 2, {0.0, -800.0}))).value() == mat(1, 2, {0.5, 0.0}));
+  CHECK(sigmoid(t.input(mat(1, 1, {800.0}))).value()(0, 0) == 1.0);
+  const M a = rnd(3, 5, 21);
+  grad_ok([](Tape<double>&, const Vs& v) { return relu(v[0]); }, {a});
+  grad_ok([](Tape<double>&, const Vs& v) { return gelu(v[0]); }, {a});
+  grad_ok([](Tape<double>&, const Vs& v) { return tanh(v[0]); }, {a});
+  grad_ok([](Tape<double>&, const Vs& v) { return sigmoid(v[0]); }, {a});
+  grad_ok([](Tape<double>&, const Vs& v) { return exp(v[0]); }, {a});
+  grad_ok([](Tape<double>&, const Vs& v) { return square(v[0]); }, {a});
+  grad_ok([](Tape<double>&, const Vs& v) { return log(v[0]); }, {rnd(3, 5, 22, 0.2, 3.0)});
+  grad_ok([](Tape<double>&, const Vs& v) { return sqrt(v[0]); }, {rnd(3, 5, 23, 0.2, 3.0)});
+  grad_ok([](Tape<double>&, const Vs& v) { return gelu(v[0]); }, {M(0, 5)});
+}
+
+TEST_CASE("softmax and log-softmax by row") {
+  Tape<double> t;
+  auto s = softmax_rows(t.input(mat(2, 2, {0.0, std::log(3.0), 1000.0, 1000.0})));
+  CHECK(s.value()(0, 0) == doctest::Approx(0.25));
+  CHECK(s.value()(0, 1) == doctest::Approx(0.75));
+  CHECK(s.value()(1, 0) == doctest::Approx(0.5));  // no overflow
+  auto l = log_softmax_rows(t.input(mat(1, 2, {0.0, std::log(3.0)})));
+  CHECK(l.value()(0, 0) == doctest::Approx(std::log(0.25)));
+  for (Index r : {0, 1, 4}) {
+    grad_ok([](Tape<double>&, const Vs& v) { return softmax_rows(v[0]); }, {rnd(r, 5, 31)});
+    grad_ok([](Tape<double>&, const Vs& v) { return log_softmax_rows(v[0]); }, {rnd(r, 5, 32)});
+  }
+}
+
+TEST_CASE("layer norm over rows") {
+  Tape<double> t;
+  // Row (1, 3): mean 2, biased variance 1 -> (-1, 1) / sqrt(1 + eps).
+  auto y = layer_norm(t.input(mat(1, 2, {1, 3})), t.input(mat(1, 2, {2, 1})), t.input(mat(1, 2, {0, 5})), 0.0);
+  CHECK(y.value()(0, 0) == doctest::Approx(-2.0));
+  CHECK(y.value()(0, 1) == doctest::Approx(6.0));
+  for (Index r : {0, 1, 3})
+    grad_ok([](Tape<double>&, const Vs& v) { return layer_norm(v[0], v[1], v[2]); },
+            {rnd(r, 6, 41), rnd(1, 6, 42), rnd(1, 6, 43)});
+  CHECK_THROWS_AS(layer_norm(t.input(M(2, 0)), t.input(M(1, 0)), t.input(M(1, 0))), Error);
+}
+
+TEST_CASE("reductions by row, column and in total") {
+  Tape<double> t;
+  auto x = t.input(mat(2, 3, {1, 2, 3, 4, 5, 6}));
+  CHECK(row_sums(x).value() == mat(2, 1, {6, 15}));
+  CHECK(col_sums(x).value() == mat(1, 3, {5, 7, 9}));
+  CHECK(sum(x).value()(0, 0) == 21);
+  CHECK(row_means(x).value() == mat(2, 1, {2, 5}));
+  CHECK(col_means(x).value() == mat(1, 3, {2.5, 3.5, 4.5}));
+  CHECK(mean(x).value()(0, 0) == 3.5);
+  CHECK(mean(t.input(M(0, 3))).value()(0, 0) == 0.0);
+  for (auto [r, c] : std::vector<std::pair<Index, Index>>{{3, 4}, {0, 4}, {3, 0}}) {
+    const M a = rnd(r, c, 51);
+    grad_ok([](Tape<double>&, const Vs& v) { return row_sums(v[0]); }, {a});
+    grad_ok([](Tape<double>&, const Vs& v) { return col_sums(v[0]); }, {a});
+    grad_ok([](Tape<double>&, const Vs& v) { return sum(v[0]); }, {a});
+    grad_ok([](Tape<double>&, const Vs& v) { return row_means(v[0]); }, {a});
+    grad_ok([](Tape<double>&, const Vs& v) { return col_means(v[0]); }, {a});
+    grad_ok([](Tape<double>&, const Vs& v) { return mean(v[0]); }, {a});
+  }
+}
+
+TEST_CASE("shape ops: transpose, reshape, concat, slice") {
+  Tape<double> t;
+  auto x = t.input(mat(2, 3, {1, 2, 3, 4, 5, 6}));
+  CHECK(transpose(x).value() == mat(3, 2, {1, 4, 2, 5, 3, 6}));
+  CHECK(reshape(x, 3, 2).value() == mat(3, 2, {1, 2, 3, 4, 5, 6}));
+  CHECK(slice(x, 1, 1, 1, 2).value() == mat(1, 2, {5, 6}));
+  CHECK(concat_cols(Vs{x, slice_cols(x, 0, 1)}).value() == mat(2, 4, {1, 2, 3, 1, 4, 5, 6, 4}));
+  CHECK(concat_rows(Vs{x, slice_rows(x, 1, 1)}).value() == mat(3, 3, {1, 2, 3, 4, 5, 6, 4, 5, 6}));
+  CHECK_THROWS_AS(slice(x, 1, 2, 0, 1), Error);
+  CHECK_THROWS_AS(reshape(x, 4, 2), Error);
+  CHECK_THROWS_AS(concat_rows(Vs{x, transpose(x)}), Error);
+  const M a = rnd(3, 4, 61);
+  grad_ok([](Tape<double>&, const Vs& v) { return transpose(v[0]); }, {a});
+  grad_ok([](Tape<double>&, const Vs& v) { return reshape(v[0], 6, 2); }, {a});
+  grad_ok([](Tape<double>&, const Vs& v) { return slice(v[0], 1, 2, 1, 3); }, {a});
+  grad_ok([](Tape<double>&, const Vs& v) { return slice(v[0], 1, 0, 1, 3); }, {a});
+  grad_ok([](Tape<double>&, const Vs& v) { return concat_rows(Vs{v[0], v[1], v[0]}); }, {a, rnd(0, 4, 62)});
+  grad_ok([](Tape<double>&, const Vs& v) { return concat_cols(Vs{v[1], v[0], v[1]}); }, {a, rnd(3, 2, 63)});
+  grad_ok([](Tape<double>&, const Vs& v) { return transpose(v[0]); }, {M(0, 3)});
+}
+
+TEST_CASE("gather and scatter rows against brute force, with empty and isolated segments") {
+  Tape<double> t;
+  auto x = t.input(mat(3, 2, {1, 2, 3, 4, 5, 6}));
+  const std::vector<Index> idx = {2, 0, 2};
+  CHECK(gather_rows(x, idx).value() == mat(3, 2, {5, 6, 1, 2, 5, 6}));
+  const std::vector<Index> seg = {0, 3, 0};  // segments 1 and 2 are empty
+  CHECK(scatter_add_rows(x, seg, 4).value() == mat(4, 2, {6, 8, 0, 0, 0, 0, 3, 4}));
+  CHECK(scatter_mean_rows(x, seg, 4).value() == mat(4, 2, {3, 4, 0, 0, 0, 0, 3, 4}));
+  auto mx = scatter_max_rows(t.input(mat(3, 2, {1, 9, -3, -4, 5, -6})), seg, 4);
+  CHECK(mx.value() == mat(4, 2, {5, 9, 0, 0, 0, 0, -3, -4}));
+  CHECK_THROWS_AS(gather_rows(x, std::vector<Index>{3}), Error);
+  CHECK_THROWS_AS(scatter_add_rows(x, std::vector<Index>{0, 1}, 2), Error);
+  CHECK_THROWS_AS(scatter_add_rows(x, std::vector<Index>{0, 1, 2}, 2), Error);
+
+  // gradient of scatter_max goes to the arg-max only
+  auto src = t.input(mat(3, 1, {1, 7, 7}));
+  auto m2 = scatter_max_rows(src, std::vector<Index>{0, 0, 0}, 1);
+  t.backward(m2, mat(1, 1, {2.0}));
+  CHECK(src.grad() == mat(3, 1, {0, 2, 0}));
+
+  const std::vector<Index> gidx = {4, 0, 0, 3, 1};
+  const std::vector<Index> sg = {1, 1, 3, 0, 1, 3};  // segment 2 and 4 isolated
+  grad_ok([&](Tape<double>&, const Vs& v) { return gather_rows(v[0], gidx); }, {rnd(5, 3, 71)});
+  grad_ok([&](Tape<double>&, const Vs& v) { return scatter_add_rows(v[0], sg, 5); }, {rnd(6, 3, 72)});
+  grad_ok([&](Tape<double>&, const Vs& v) { return scatter_mean_rows(v[0], sg, 5); }, {rnd(6, 3, 73)});
+  grad_ok([&](Tape<double>&, const Vs& v) { return scatter_max_rows(v[0], sg, 5); }, {rnd(6, 3, 74)});
+  // 0 edges
+  const std::vector<Index> none;
+  grad_ok([&](Tape<double>&, const Vs& v) { return gather_rows(v[0], none); }, {rnd(5, 3, 75)});
+  grad_ok([&](Tape<double>&, const Vs& v) { return scatter_add_rows(v[0], none, 3); }, {M(0, 3)});
+  grad_ok([&](Tape<double>&, const Vs& v) { return scatter_mean_rows(v[0], none, 3); }, {M(0, 3)});
+  grad_ok([&](Tape<double>&, const Vs& v) { return scatter_max_rows(v[0], none, 3); }, {M(0, 3)});
+  grad_ok([&](Tape<double>&, const Vs& v) { return segment_softmax(v[0], none, 3); }, {M(0, 2)});
+}
+
+TEST_CASE("segment softmax normalises each segment and column") {
+  const std::vector<Index> seg = {2, 0, 2, 2, 0};  // segment 1 isolated
+  Tape<double> t;
+  const M s = rnd(5, 2, 81);
+  auto y = segment_softmax(t.input(s), seg, 3);
+  for (Index j = 0; j < 2; ++j) {
+    // brute force for segment 2: rows 0, 2, 3
+    const double den = std::exp(s(0, j)) + std::exp(s(2, j)) + std::exp(s(3, j));
+    CHECK(y.value()(0, j) == doctest::Approx(std::exp(s(0, j)) / den));
+    CHECK(y.value()(3, j) == doctest::Approx(std::exp(s(3, j)) / den));
+    CHECK(y.value()(1, j) + y.value()(4, j) == doctest::Approx(1.0));
+  }
+  grad_ok([&](Tape<double>&, const Vs& v) { return segment_softmax(v[0], seg, 3); }, {s});
+}
+
+TEST_CASE("masked_fill with full and broadcast masks") {
+  Tape<double> t;
+  Mask m(1, 3);
+  m << true, false, false;
+  auto y = masked_fill(t.input(mat(2, 3, {1, 2, 3, 4, 5, 6})), m, -1.0);
+  CHECK(y.value() == mat(2, 3, {-1, 2, 3, -1, 5, 6}));
+  Mask full = Mask::Zero(2, 3);
+  full(1, 2) = true;
+  grad_ok([&](Tape<double>&, const Vs& v) { return masked_fill(v[0], m, 7.0); }, {rnd(2, 3, 91)});
+  grad_ok([&](Tape<double>&, const Vs& v) { return masked_fill(v[0], full, 7.0); }, {rnd(2, 3, 92)});
+  // -inf fill then softmax: masked keys get exactly zero weight
+  auto p = softmax_rows(masked_fill(t.input(mat(1, 3, {1, 2, 3})), m, -std::numeric_limits<double>::infinity()));
+  CHECK(p.value()(0, 0) == 0.0);
+  CHECK_THROWS_AS(masked_fill(t.input(M(2, 2)), m, 0.0), Error);
+}
+
+TEST_CASE("smooth L1 follows torch (beta, beta = 0)") {
+  Tape<double> t;
+  auto a = t.input(mat(1, 4, {0.0, 0.5, 3.0, -2.0}));
+  auto b = t.input(mat(1, 4, {0.0, 0.0, 0.0, 0.0}));
+  // beta = 1: 0, 0.5*0.25, 3 - 0.5, 2 - 0.5
+  CHECK(smooth_l1(a, b, 1.0).value() == mat(1, 4, {0, 0.125, 2.5, 1.5}));
+  CHECK(smooth_l1(a, b, 0.0).value() == mat(1, 4, {0, 0.5, 3, 2}));
+  grad_ok([](Tape<double>&, const Vs& v) { return smooth_l1(v[0], v[1], 0.7); }, {rnd(3, 4, 101), rnd(3, 4, 102)});
+  grad_ok([](Tape<double>&, const Vs& v) { return smooth_l1(v[0], v[1], 0.7); }, {M(0, 2), rnd(1, 2, 103)});
+}
+
+TEST_CASE("cross-entropy and winner-take-all") {
+  Tape<double> t;
+  auto ce = cross_entropy(t.input(mat(1, 2, {0.0, std::log(3.0)})), std::vector<Index>{1});
+  CHECK(ce.value()(0, 0) == doctest::Approx(-std::log(0.75)));
+  CHECK_THROWS_AS(cross_entropy(t.input(mat(1, 2, {0, 0})), std::vector<Index>{2}), Error);
+  const std::vector<Index> target = {0, 3, 2};
+  grad_ok([&](Tape<double>&, const Vs& v) { return cross_entropy(v[0], target); }, {rnd(3, 4, 111)});
+  grad_ok([&](Tape<double>&, const Vs& v) { return cross_entropy(v[0], std::vector<Index>{}); }, {M(0, 4)});
+
+  auto costs = t.input(mat(2, 3, {3, 1, 2, 0, 5, 0}));
+  auto w = winner_take_all(costs);
+  CHECK(w.value() == mat(2, 1, {1, 0}));
+  CHECK(argmin_rows(costs.value()) == std::vector<Index>{1, 0});
+  t.backward(w, mat(2, 1, {1, 1}));
+  CHECK(costs.grad() == mat(2, 3, {0, 1, 0, 1, 0, 0}));  // tie -> first mode
+  grad_ok([](Tape<double>&, const Vs& v) { return winner_take_all(v[0]); }, {rnd(4, 6, 112)});
+  grad_ok([](Tape<double>&, const Vs& v) { return winner_take_all(v[0]); }, {M(0, 6)});
+}
+
+TEST_CASE("a composite graph with fan-out checks end to end, with parameters") {
+  ParameterStore<double> store;
+  store.add("w1", rnd(4, 3, 121));
+  store.add("b1", rnd(1, 4, 122));
+  store.add("g", rnd(1, 4, 123));
+  store.add("b", rnd(1, 4, 124));
+  const std::vector<Index> seg = {0, 1, 1, 0, 2};
+  auto f = [&](Tape<double>& t, const Vs& v) {
+    auto h = gelu(linear(v[0], t.param(store.at("w1")), t.param(store.at("b1"))));     // 5 x 4
+    auto pooled = gather_rows(scatter_mean_rows(h, seg, 5), seg);                          // h used 3 times
+    auto n = layer_norm(add(h, pooled), t.param(store.at("g")), t.param(store.at("b")));  // 5 x 4
+    auto a = segment_softmax(matmul(n, t.param(store.at("w1"))), seg, 5);                 // w1 used twice
+    return mean(mul(a, tanh(slice_cols(n, 0, 3))));
+  };
+  grad_ok(f, {rnd(5, 3, 125)}, &store);
+}
