@@ -5,3 +5,5 @@
 #include "dyngraph/dyngraph.hpp"
 #include "dyngraph/forecast/lane_map.hpp"
 #include "dyngraph/forecast/scenario.hpp"
+#include "dyngraph/forecast/prediction.hpp"
+#include "dyngraph/forecast/metrics.hpp"
