@@ -1,0 +1,6 @@
+#pragma once
+/// \file
+/// INTERACTION dataset formats: raw track files, v1.2 challenge CSVs, lanelet2 .osm maps.
+#include "dyngraph/forecast/interaction/challenge_csv.hpp"
+#include "dyngraph/forecast/interaction/track_columns.hpp"
+#include "dyngraph/forecast/interaction/track_file.hpp"

@@ -1,0 +1,141 @@
+#pragma once
+/// \file
+/// Raw INTERACTION recordings: `recorded_trackfiles/<Scenario>/vehicle_tracks_NNN.csv` (11 columns, with
+/// psi_rad, length, width) and `pedestrian_tracks_NNN.csv` (the first 8 columns). Columns are found by header
+/// name. Every track is one block of rows with contiguous frames (10 Hz, timestamp_ms = first + 100 per frame).
+/// cut_into_cases() turns a recording into 4 s cases (Scenarios) like the challenge CSVs.
+
+#include <algorithm>
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <string_view>
+#include <unordered_map>
+#include <vector>
+
+#include "dyngraph/forecast/csv.hpp"
+#include "dyngraph/forecast/interaction/track_columns.hpp"
+#include "dyngraph/forecast/scenario.hpp"
+
+namespace dyngraph::forecast::interaction {
+
+/// One recorded track: states at frames first_frame, first_frame + 1, ... (no gaps).
+struct RecordedTrack {
+  std::string id;  ///< track_id as written ("1", "P1")
+  AgentType type = AgentType::Unknown;
+  std::int64_t first_frame = 0;
+  std::int64_t first_timestamp_ms = 0;
+  std::vector<AgentState> states;  ///< metres, m/s, radians; yaw/length/width NaN for pedestrians/bicycles
+
+  std::int64_t last_frame() const { return first_frame + static_cast<std::int64_t>(states.size()) - 1; }
+};
+
+/// Parses a track file held in memory; `file` names it in errors. Throws InputError naming file, line and
+/// column for: missing columns, malformed or non-finite numbers, an unknown agent_type, a track whose rows are
+/// not one block, a repeated (track_id, frame_id), a gap in a track's frames, a timestamp that is not
+/// first + 100 ms per frame, or a track that changes agent_type.
+inline std::vector<RecordedTrack> parse_track_file(std::string_view text, const std::string& file) {
+  CsvReader r(text, file);
+  const TrackColumns cols = TrackColumns::find(r);
+  std::vector<RecordedTrack> tracks;
+  std::unordered_map<std::string, std::size_t> seen;  // track id -> index in tracks
+  while (r.next_record()) {
+    const TrackRow row = parse_track_row(r, cols);
+    RecordedTrack* cur = tracks.empty() ? nullptr : &tracks.back();
+    if (cur == nullptr || cur->id != row.track_id) {
+      const std::string id(row.track_id);
+      if (seen.count(id))
+        throw r.error(cols.track_id, "track '" + id + "' appears again after other tracks; the rows of a track "
+                                     "must form one block");
+      seen.emplace(id, tracks.size());
+      RecordedTrack& t = tracks.emplace_back();
+      t.id = id;
+      t.type = row.type;
+      t.first_frame = row.frame_id;
+      t.first_timestamp_ms = row.timestamp_ms;
+      t.states.push_back(row.state);
+      continue;
+    }
+    if (row.type != cur->type)
+      throw r.error(cols.agent_type, "track '" + cur->id + "' changes agent_type from '" +
+                                     std::string(to_string(cur->type)) + "' to '" + std::string(to_string(row.type)) + "'");
+    const std::int64_t expected = cur->last_frame() + 1;
+    if (row.frame_id <= cur->last_frame())
+      throw r.error(cols.frame_id, "duplicate or out-of-order (track_id, frame_id) = (" + cur->id + ", " +
+                                   std::to_string(row.frame_id) + "); expected frame " + std::to_string(expected));
+    if (row.frame_id != expected)
+      throw r.error(cols.frame_id, "frames of track '" + cur->id + "' are not contiguous: expected " +
+                                   std::to_string(expected) + ", found " + std::to_string(row.frame_id));
+    const std::int64_t expected_ms = cur->first_timestamp_ms + kFrameMilliseconds * (row.frame_id - cur->first_frame);
+    if (row.timestamp_ms != expected_ms)
+      throw r.error(cols.timestamp_ms, "expected " + std::to_string(expected_ms) + " for frame " +
+                                       std::to_string(row.frame_id) + " (10 Hz), found " +
+                                       std::to_string(row.timestamp_ms));
+    cur->states.push_back(row.state);
+  }
+  return tracks;
+}
+
+/// Reads a track file from disk (see parse_track_file).
+inline std::vector<RecordedTrack> read_track_file(const std::filesystem::path& path) {
+  return parse_track_file(read_text_file(path), path.string());
+}
+
+/// How to cut a recording into cases.
+struct CaseCutOptions {
+  TimeSplit split = TimeSplit::interaction();  ///< steps per case: observed + future
+  std::int64_t stride_frames = 40;              ///< frames between the starts of consecutive cases
+  std::string location;                         ///< Scenario::location of every case (the scenario name)
+};
+
+/// Cuts tracks (from one recording, frames on one clock) into cases of split.total_steps() frames, starting at
+/// the smallest frame and advancing by stride_frames while the whole window lies inside the recording. A case
+/// holds every track with at least one state in its window (invalid steps elsewhere) and is kept only if some
+/// agent is valid at the present step. Case ids are "1", "2", ... in time order; the map is left null.
+/// Throws dyngraph::Error if stride_frames < 1.
+inline std::vector<Scenario> cut_into_cases(std::span<const RecordedTrack> tracks, const CaseCutOptions& options = {}) {
+  if (options.stride_frames < 1) throw Error("cut_into_cases: stride_frames must be at least 1");
+  std::vector<Scenario> cases;
+  if (tracks.empty()) return cases;
+  std::int64_t lo = tracks.front().first_frame, hi = tracks.front().last_frame();
+  for (const RecordedTrack& t : tracks) {
+    lo = std::min(lo, t.first_frame);
+    hi = std::max(hi, t.last_frame());
+  }
+  const Index steps = options.split.total_steps();
+  const auto step_ms = static_cast<std::int64_t>(std::llround(options.split.dt * 1000.0));
+  for (std::int64_t start = lo; start + steps - 1 <= hi; start += options.stride_frames) {
+    Scenario sc;
+    sc.location = options.location;
+    sc.split = options.split;
+    sc.first_frame = start;
+    bool has_present = false, has_time = false;
+    for (const RecordedTrack& t : tracks) {
+      const std::int64_t a = std::max(start, t.first_frame), b = std::min(start + steps - 1, t.last_frame());
+      if (a > b) continue;
+      if (!has_time) {
+        sc.first_timestamp_s = static_cast<double>(t.first_timestamp_ms + step_ms * (start - t.first_frame)) / 1000.0;
+        has_time = true;
+      }
+      Agent agent;
+      agent.id = t.id;
+      agent.type = t.type;
+      agent.states.assign(static_cast<std::size_t>(steps), AgentState{});
+      agent.valid.assign(static_cast<std::size_t>(steps), 0);
+      for (std::int64_t f = a; f <= b; ++f) {
+        const auto step = static_cast<std::size_t>(f - start);
+        agent.states[step] = t.states[static_cast<std::size_t>(f - t.first_frame)];
+        agent.valid[step] = 1;
+      }
+      has_present = has_present || agent.is_valid(options.split.present_step());
+      sc.agents.push_back(std::move(agent));
+    }
+    if (!has_present) continue;
+    sc.id = std::to_string(cases.size() + 1);
+    cases.push_back(std::move(sc));
+  }
+  return cases;
+}
+
+}  // namespace dyngraph::forecast::interaction
