@@ -67,9 +67,11 @@ public:
       pending_.resize(static_cast<std::size_t>(keep));
     }
     if (!std::is_sorted(pending_.begin(), pending_.end(), by_src)) std::sort(pending_.begin(), pending_.end(), by_src);
+    const std::size_t needed = list_.src.size() + pending_.size();
+    if (needed > list_.src.capacity()) reserve_for(needed, d);
+    list_.dst.insert(list_.dst.end(), pending_.size(), d);
     for (const Candidate& c : pending_) {
       list_.src.push_back(c.src);
-      list_.dst.push_back(d);
       list_.distance.push_back(c.distance);
     }
     pending_.clear();
@@ -79,6 +81,21 @@ public:
   EdgeList take() { return std::move(list_); }
 
 private:
+  // Grows the output a few times instead of doubling ~log2(E) times: once 64 destinations are done, to the
+  // edges per destination so far extrapolated to all destinations (+25%). Reallocation copies and first-touch
+  // page faults dominated large builds before.
+  void reserve_for(std::size_t needed, Index d) {
+    std::size_t target = std::max<std::size_t>(2 * list_.src.capacity(), 1024);
+    if (d >= 63) {
+      const double per_dst = static_cast<double>(needed) / static_cast<double>(d + 1);
+      target = std::max(target, static_cast<std::size_t>(1.25 * per_dst * static_cast<double>(list_.num_dst)));
+    }
+    target = std::max(target, needed);
+    list_.src.reserve(target);
+    list_.dst.reserve(target);
+    list_.distance.reserve(target);
+  }
+
   std::optional<Index> max_neighbors_;
   std::vector<Candidate> pending_;
   EdgeList list_;
