@@ -4,6 +4,7 @@
 /// Needs the dyngraph::forecast CMake target (pugixml, snappy, zlib, zstd).
 #include "dyngraph/dyngraph.hpp"
 #include "dyngraph/forecast/lane_map.hpp"
+#include "dyngraph/forecast/parquet.hpp"
 #include "dyngraph/forecast/scenario.hpp"
 #include "dyngraph/forecast/prediction.hpp"
 #include "dyngraph/forecast/metrics.hpp"
