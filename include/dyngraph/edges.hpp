@@ -11,4 +11,5 @@
 #include "dyngraph/edges/radius_brute_force.hpp"
 #include "dyngraph/edges/radius_grid.hpp"
 #include "dyngraph/edges/radius_options.hpp"
+#include "dyngraph/edges/to_relation_store.hpp"
 #include "dyngraph/edges/uniform_grid.hpp"
