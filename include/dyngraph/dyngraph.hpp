@@ -4,5 +4,6 @@
 /// dyngraph/forecast.hpp and needs the dyngraph::forecast target.
 #include "dyngraph/autodiff.hpp"
 #include "dyngraph/core.hpp"
+#include "dyngraph/edges.hpp"
 #include "dyngraph/util.hpp"
 #include "dyngraph/io.hpp"
