@@ -7,3 +7,4 @@
 #include "dyngraph/edges.hpp"
 #include "dyngraph/util.hpp"
 #include "dyngraph/io.hpp"
+#include "dyngraph/optim.hpp"

@@ -21,9 +21,7 @@ std::string le64(std::uint64_t n) {
 }
 
 // A file image from a header text and a data buffer, with the correct length prefix.
-std::string image_of(const std::string& header, const std::string& data) {
-  return le64(header.size()) + header + data;
-}
+std::string image_of(const std::string& header, const std::string& data) { return le64(header.size()) + header + data; }
 
 std::string f32_bytes(std::initializer_list<float> v) {
   std::string s(v.size() * 4, '\0');
@@ -62,7 +60,7 @@ TEST_CASE("safetensors: the writer produces the documented byte layout") {
   TensorFile f;
   f.tensors["a"] = Tensor::from_values<float>({2}, std::vector<float>{1.0f, -2.0f});
   const std::string header = R"({"a":{"data_offsets":[0,8],"dtype":"F32","shape":[2]}})";  // 54 bytes
-  const std::string padded = header + std::string(2, ' ');                                   // 56 = 7 * 8
+  const std::string padded = header + std::string(2, ' ');                                 // 56 = 7 * 8
   CHECK(io::encode_safetensors(f) == image_of(padded, f32_bytes({1.0f, -2.0f})));
 }
 
@@ -144,8 +142,7 @@ TEST_CASE("safetensors: a corpus of corrupt files gives InputErrors naming the o
       {"overflowing shape",
        image_of(R"({"t":{"dtype":"F64","shape":[4294967296,4294967296],"data_offsets":[0,8]}})", data),
        "does not match data_offsets"},
-      {"reversed offsets", image_of(R"({"t":{"dtype":"F32","shape":[0],"data_offsets":[8,0]}})", data),
-       "begin <= end"},
+      {"reversed offsets", image_of(R"({"t":{"dtype":"F32","shape":[0],"data_offsets":[8,0]}})", data), "begin <= end"},
       {"missing offsets", image_of(R"({"t":{"dtype":"F32","shape":[2]}})", data), "missing field 'data_offsets'"},
       {"unknown key", image_of(R"({"t":{"dtype":"F32","shape":[2],"data_offsets":[0,8],"x":1}})", data),
        "unexpected key 'x'"},

@@ -49,9 +49,12 @@ enum class DType { F32, F64, I64 };
 /// The safetensors spelling of a dtype ("F32", "F64", "I64").
 inline std::string_view dtype_name(DType d) {
   switch (d) {
-    case DType::F32: return "F32";
-    case DType::F64: return "F64";
-    case DType::I64: return "I64";
+    case DType::F32:
+      return "F32";
+    case DType::F64:
+      return "F64";
+    case DType::I64:
+      return "I64";
   }
   return "?";
 }
@@ -62,8 +65,10 @@ inline std::size_t dtype_size(DType d) { return d == DType::F32 ? 4 : 8; }
 /// The DType of a C++ element type (float, double, std::int64_t).
 template <class T>
 constexpr DType dtype_of() {
-  if constexpr (std::is_same_v<T, float>) return DType::F32;
-  else if constexpr (std::is_same_v<T, double>) return DType::F64;
+  if constexpr (std::is_same_v<T, float>)
+    return DType::F32;
+  else if constexpr (std::is_same_v<T, double>)
+    return DType::F64;
   else {
     static_assert(std::is_same_v<T, std::int64_t>, "safetensors elements are float, double or std::int64_t");
     return DType::I64;
@@ -107,9 +112,7 @@ public:
 
   DType dtype() const { return dtype_; }
   const std::vector<std::int64_t>& shape() const { return shape_; }
-  std::int64_t num_elements() const {
-    return static_cast<std::int64_t>(bytes_.size() / dtype_size(dtype_));
-  }
+  std::int64_t num_elements() const { return static_cast<std::int64_t>(bytes_.size() / dtype_size(dtype_)); }
   std::span<const std::byte> bytes() const { return bytes_; }
 
   /// A copy of the elements in row-major order. Throws dyngraph::Error if T is not the stored dtype (no
@@ -168,9 +171,9 @@ struct TensorFile {
   RowMatrix<T> matrix(const std::string& name) const {
     const Tensor& t = at(name);
     if (t.dtype() != dtype_of<T>())
-      throw InputError(source, InputError::Location::none(), "tensor '" + name + "'",
-                       "dtype is " + std::string(dtype_name(t.dtype())) + ", expected " +
-                           std::string(dtype_name(dtype_of<T>())));
+      throw InputError(
+          source, InputError::Location::none(), "tensor '" + name + "'",
+          "dtype is " + std::string(dtype_name(t.dtype())) + ", expected " + std::string(dtype_name(dtype_of<T>())));
     return t.to_matrix<T>();
   }
 
@@ -195,7 +198,7 @@ inline std::string shape_string(const std::vector<std::int64_t>& shape) {
 }
 
 [[noreturn]] inline void throw_input_error(const std::string& source, std::uint64_t byte, std::string field,
-                                          std::string problem) {
+                                           std::string problem) {
   throw InputError(source, InputError::Location::at_byte(byte), std::move(field), std::move(problem));
 }
 
@@ -214,9 +217,8 @@ inline std::optional<std::uint64_t> json_unsigned(const nlohmann::json& v) {
 inline std::string encode_safetensors(const TensorFile& file) {
   std::vector<const std::pair<const std::string, Tensor>*> order;
   for (const auto& kv : file.tensors) order.push_back(&kv);
-  std::stable_sort(order.begin(), order.end(), [](auto* a, auto* b) {
-    return dtype_size(a->second.dtype()) > dtype_size(b->second.dtype());
-  });
+  std::stable_sort(order.begin(), order.end(),
+                   [](auto* a, auto* b) { return dtype_size(a->second.dtype()) > dtype_size(b->second.dtype()); });
   nlohmann::json header = nlohmann::json::object();
   std::uint64_t offset = 0;
   for (const auto* kv : order) {
@@ -250,17 +252,20 @@ inline TensorFile decode_safetensors(std::string_view image, std::string source)
     detail::throw_input_error(source, byte, std::move(field), std::move(problem));
   };
   if (image.size() < 8)
-    fail(0, "header length", "file has " + std::to_string(image.size()) +
-                                 " bytes, too short for the 8-byte header length (truncated file)");
+    fail(
+        0, "header length",
+        "file has " + std::to_string(image.size()) + " bytes, too short for the 8-byte header length (truncated file)");
   std::uint64_t n = 0;
   for (int b = 0; b < 8; ++b) n |= static_cast<std::uint64_t>(static_cast<unsigned char>(image[b])) << (8 * b);
   const std::uint64_t after = image.size() - 8;
   if (n > after)
-    fail(0, "header length", "header length " + std::to_string(n) + " exceeds the " + std::to_string(after) +
-                                 " bytes after the length field (truncated or corrupt file)");
+    fail(0, "header length",
+         "header length " + std::to_string(n) + " exceeds the " + std::to_string(after) +
+             " bytes after the length field (truncated or corrupt file)");
   if (n > detail::max_safetensors_header_bytes)
-    fail(0, "header length", "header length " + std::to_string(n) + " exceeds the limit of " +
-                                 std::to_string(detail::max_safetensors_header_bytes) + " bytes");
+    fail(0, "header length",
+         "header length " + std::to_string(n) + " exceeds the limit of " +
+             std::to_string(detail::max_safetensors_header_bytes) + " bytes");
   const std::string_view text = image.substr(8, n);
   if (text.empty() || text.front() != '{') fail(8, "header", "expected a JSON object starting with '{'");
   nlohmann::json header;
@@ -298,10 +303,15 @@ inline TensorFile decode_safetensors(std::string_view image, std::string source)
     if (!info.contains("dtype") || !info["dtype"].is_string()) fail(8, field, "missing string field 'dtype'");
     const std::string dt = info["dtype"].get<std::string>();
     Entry e{name, DType::F32, {}, 0, 0};
-    if (dt == "F32") e.dtype = DType::F32;
-    else if (dt == "F64") e.dtype = DType::F64;
-    else if (dt == "I64") e.dtype = DType::I64;
-    else throw UnsupportedError(source, Loc::at_byte(8), field, "unsupported dtype '" + dt + "' (supported: F32, F64, I64)");
+    if (dt == "F32")
+      e.dtype = DType::F32;
+    else if (dt == "F64")
+      e.dtype = DType::F64;
+    else if (dt == "I64")
+      e.dtype = DType::I64;
+    else
+      throw UnsupportedError(source, Loc::at_byte(8), field,
+                             "unsupported dtype '" + dt + "' (supported: F32, F64, I64)");
     if (!info.contains("shape") || !info["shape"].is_array()) fail(8, field, "missing array field 'shape'");
     std::uint64_t count = 1;
     bool overflow = false;
@@ -331,15 +341,13 @@ inline TensorFile decode_safetensors(std::string_view image, std::string source)
                " bytes)");
     entries.push_back(std::move(e));
   }
-  std::sort(entries.begin(), entries.end(), [](const Entry& a, const Entry& b) {
-    return a.begin != b.begin ? a.begin < b.begin : a.end < b.end;
-  });
+  std::sort(entries.begin(), entries.end(),
+            [](const Entry& a, const Entry& b) { return a.begin != b.begin ? a.begin < b.begin : a.end < b.end; });
   std::uint64_t expected = 0;
   for (std::size_t i = 0; i < entries.size(); ++i) {
     const Entry& e = entries[i];
     if (e.begin < expected)
-      fail(data_start + e.begin, "tensor '" + e.name + "'",
-           "data overlaps tensor '" + entries[i - 1].name + "'");
+      fail(data_start + e.begin, "tensor '" + e.name + "'", "data overlaps tensor '" + entries[i - 1].name + "'");
     if (e.begin > expected)
       fail(data_start + expected, "tensor '" + e.name + "'",
            "data buffer has a hole of " + std::to_string(e.begin - expected) + " bytes before this tensor");

@@ -1,0 +1,109 @@
+#pragma once
+/// \file
+/// Adam (Kingma & Ba, with bias correction) and AdamW (Loshchilov & Hutter, decoupled weight decay), with the
+/// update rules of torch.optim.Adam / torch.optim.AdamW (amsgrad=False, maximize=False):
+///
+///     t += 1;  g = grad (+ weight_decay * w for Adam's L2 form)
+///     m = beta1 m + (1 - beta1) g;   v = beta2 v + (1 - beta2) g^2
+///     w -= lr / (1 - beta1^t) * m / (sqrt(v) / sqrt(1 - beta2^t) + eps)
+///     AdamW first multiplies w by (1 - lr * weight_decay) and does not add weight decay to g.
+///
+/// t is counted per parameter (a parameter without a gradient in a step keeps its count, as in torch).
+/// State buffers: "exp_avg" (m) and "exp_avg_sq" (v), shaped like the parameter.
+
+#include <cmath>
+#include <string_view>
+
+#include "dyngraph/optim/optimizer.hpp"
+
+namespace dyngraph::optim {
+
+/// Hyper-parameters of Adam and AdamW (torch defaults, except that AdamW's weight decay defaults to 0.01).
+struct AdamOptions {
+  double lr = 1e-3;
+  double beta1 = 0.9;
+  double beta2 = 0.999;
+  double eps = 1e-8;
+  double weight_decay = 0.0;
+};
+
+namespace detail {
+
+/// One Adam/AdamW step on p (assigns p.value, updates the buffers). `decoupled` selects AdamW's decay.
+template <class Scalar>
+void adam_update(ad::Parameter<Scalar>& p, std::int64_t t, RowMatrix<Scalar>& m, RowMatrix<Scalar>& v,
+                 const AdamOptions& o, double lr, bool decoupled) {
+  // Coefficients are formed in double and rounded once, as torch does with its Python-float arguments.
+  const Scalar b1 = static_cast<Scalar>(o.beta1), b2 = static_cast<Scalar>(o.beta2);
+  const Scalar one_minus_b1 = static_cast<Scalar>(1.0 - o.beta1);
+  const Scalar one_minus_b2 = static_cast<Scalar>(1.0 - o.beta2);
+  const Scalar wd = static_cast<Scalar>(o.weight_decay);
+  const double bias1 = 1.0 - std::pow(o.beta1, static_cast<double>(t));
+  const double bias2_sqrt = std::sqrt(1.0 - std::pow(o.beta2, static_cast<double>(t)));
+  const Scalar step_size = static_cast<Scalar>(lr / bias1);
+  const Scalar inv_bias2_sqrt = static_cast<Scalar>(bias2_sqrt);
+  const Scalar eps = static_cast<Scalar>(o.eps);
+  const Scalar decay = static_cast<Scalar>(1.0 - lr * o.weight_decay);
+  Scalar* w = p.value.data();
+  const Scalar* g = p.grad.data();
+  Scalar* mm = m.data();
+  Scalar* vv = v.data();
+  const Index n = p.value.size();
+  for (Index i = 0; i < n; ++i) {
+    Scalar gi = g[i];
+    if (decoupled)
+      w[i] *= decay;
+    else if (wd != Scalar(0))
+      gi += wd * w[i];
+    mm[i] = mm[i] * b1 + one_minus_b1 * gi;
+    vv[i] = vv[i] * b2 + one_minus_b2 * gi * gi;
+    w[i] -= step_size * (mm[i] / (std::sqrt(vv[i]) / inv_bias2_sqrt + eps));
+  }
+}
+
+}  // namespace detail
+
+/// Adam with L2 weight decay added to the gradient (torch.optim.Adam).
+template <class Scalar>
+class Adam : public Optimizer<Scalar> {
+public:
+  explicit Adam(AdamOptions options = {}) : Optimizer<Scalar>(options.lr), o_(options) {}
+  std::string_view kind() const override { return "adam"; }
+  const AdamOptions& options() const noexcept { return o_; }
+
+protected:
+  void update(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s) override {
+    ++s.step;
+    detail::adam_update(p, s.step, this->buffer(s, "exp_avg", p), this->buffer(s, "exp_avg_sq", p), o_,
+                        this->learning_rate(), false);
+  }
+
+private:
+  AdamOptions o_;
+};
+
+/// AdamW: Adam with decoupled weight decay (torch.optim.AdamW). Default weight_decay 0.01 as in torch.
+template <class Scalar>
+class AdamW : public Optimizer<Scalar> {
+public:
+  static AdamOptions defaults() {
+    AdamOptions o;
+    o.weight_decay = 0.01;
+    return o;
+  }
+  explicit AdamW(AdamOptions options = defaults()) : Optimizer<Scalar>(options.lr), o_(options) {}
+  std::string_view kind() const override { return "adamw"; }
+  const AdamOptions& options() const noexcept { return o_; }
+
+protected:
+  void update(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s) override {
+    ++s.step;
+    detail::adam_update(p, s.step, this->buffer(s, "exp_avg", p), this->buffer(s, "exp_avg_sq", p), o_,
+                        this->learning_rate(), true);
+  }
+
+private:
+  AdamOptions o_;
+};
+
+}  // namespace dyngraph::optim

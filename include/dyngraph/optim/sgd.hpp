@@ -1,0 +1,65 @@
+#pragma once
+/// \file
+/// Stochastic gradient descent with momentum, dampening, Nesterov momentum and L2 weight decay, with the
+/// update rule of torch.optim.SGD:
+///
+///     g = grad + weight_decay * w
+///     first step with momentum:  b = g;   later:  b = momentum b + (1 - dampening) g
+///     d = nesterov ? g + momentum b : b   (d = g without momentum)
+///     w -= lr d
+///
+/// State buffer (only with momentum != 0): "momentum_buffer", shaped like the parameter.
+
+#include <string_view>
+
+#include "dyngraph/optim/optimizer.hpp"
+
+namespace dyngraph::optim {
+
+/// Hyper-parameters of SGD (torch defaults).
+struct SGDOptions {
+  double lr = 1e-2;
+  double momentum = 0.0;
+  double dampening = 0.0;
+  double weight_decay = 0.0;
+  bool nesterov = false;
+};
+
+template <class Scalar>
+class SGD : public Optimizer<Scalar> {
+public:
+  explicit SGD(SGDOptions options = {}) : Optimizer<Scalar>(options.lr), o_(options) {
+    if (o_.nesterov && (o_.momentum <= 0 || o_.dampening != 0))
+      throw Error("SGD: Nesterov momentum needs momentum > 0 and dampening = 0");
+  }
+  std::string_view kind() const override { return "sgd"; }
+  const SGDOptions& options() const noexcept { return o_; }
+
+protected:
+  void update(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s) override {
+    const Scalar lr = static_cast<Scalar>(this->learning_rate());
+    const Scalar wd = static_cast<Scalar>(o_.weight_decay);
+    const Scalar mu = static_cast<Scalar>(o_.momentum);
+    const Scalar keep = static_cast<Scalar>(1.0 - o_.dampening);
+    const bool first = s.step == 0;
+    ++s.step;
+    Scalar* w = p.value.data();
+    const Scalar* g = p.grad.data();
+    const Index n = p.value.size();
+    if (o_.momentum == 0) {
+      for (Index i = 0; i < n; ++i) w[i] -= lr * (g[i] + wd * w[i]);
+      return;
+    }
+    Scalar* b = this->buffer(s, "momentum_buffer", p).data();
+    for (Index i = 0; i < n; ++i) {
+      const Scalar gi = g[i] + wd * w[i];
+      b[i] = first ? gi : mu * b[i] + keep * gi;
+      w[i] -= lr * (o_.nesterov ? gi + mu * b[i] : b[i]);
+    }
+  }
+
+private:
+  SGDOptions o_;
+};
+
+}  // namespace dyngraph::optim
