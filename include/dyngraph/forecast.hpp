@@ -8,3 +8,4 @@
 #include "dyngraph/forecast/scenario.hpp"
 #include "dyngraph/forecast/prediction.hpp"
 #include "dyngraph/forecast/metrics.hpp"
+#include "dyngraph/forecast/baselines.hpp"
