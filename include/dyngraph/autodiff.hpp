@@ -2,6 +2,7 @@
 /// \file
 /// Umbrella header of the autodiff module (namespace dyngraph::ad): the matrix tape, parameters,
 /// differentiable operations and check_gradients.
+#include "dyngraph/autodiff/attention.hpp"
 #include "dyngraph/autodiff/check_gradients.hpp"
 #include "dyngraph/autodiff/elementwise.hpp"
 #include "dyngraph/autodiff/layer_norm.hpp"
