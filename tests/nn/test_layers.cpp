@@ -1,0 +1,235 @@
+// Layers: names, shapes, init ranges, semantics, and check_gradients for every layer (double).
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <random>
+
+#include "dyngraph/nn.hpp"
+
+using namespace dyngraph;
+using namespace dyngraph::nn;
+using ad::check_gradients;
+using ad::Mask;
+
+namespace {
+using M = RowMatrix<double>;
+using Vs = std::vector<Var<double>>;
+
+M rnd(Index r, Index c, unsigned seed) {
+  std::mt19937 g(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  M m(r, c);
+  for (Index k = 0; k < m.size(); ++k) m.data()[k] = u(g);
+  return m;
+}
+std::vector<std::string> names(const ParameterStore<double>& s) {
+  std::vector<std::string> out;
+  for (const auto& p : s) out.push_back(p.name);
+  return out;
+}
+// Biases and LayerNorm parameters start at constants; randomise every parameter so gradient checks see
+// generic values.
+void randomise(ParameterStore<double>& s, unsigned seed) {
+  for (auto& p : s) p.value = rnd(p.value.rows(), p.value.cols(), seed++);
+}
+template <class F>
+void grad_ok(F f, const std::vector<M>& in, ParameterStore<double>& store) {
+  const auto r = check_gradients(f, in, &store);
+  CHECK_MESSAGE(r.ok, r.report);
+}
+}  // namespace
+
+TEST_CASE("Linear: torch layout, init bound, forward, gradients, empty batch") {
+  ParameterStore<double> store;
+  Rng rng(1);
+  Linear<double> lin(store, "enc.proj", 16, 3, rng);
+  CHECK(names(store) == std::vector<std::string>{"enc.proj.weight", "enc.proj.bias"});
+  CHECK(store.at("enc.proj.weight").value.rows() == 3);
+  CHECK(store.at("enc.proj.weight").value.cols() == 16);
+  CHECK(store.at("enc.proj.weight").value.cwiseAbs().maxCoeff() <= 0.25);  // 1/sqrt(16)
+  CHECK(store.at("enc.proj.bias").value.cwiseAbs().maxCoeff() <= 0.25);
+  CHECK(store.at("enc.proj.weight").value.cwiseAbs().maxCoeff() > 0.15);
+  Tape<double> t;
+  const M x = rnd(2, 16, 2);
+  auto y = lin.forward(t, t.constant(x));
+  const M expect = (x * store.at("enc.proj.weight").value.transpose()).rowwise() +
+                   store.at("enc.proj.bias").value.row(0);
+  CHECK((y.value() - expect).cwiseAbs().maxCoeff() < 1e-14);
+  CHECK_THROWS_AS(lin.forward(t, t.constant(M(2, 15))), Error);
+
+  ParameterStore<double> s2;
+  Linear<double> small(s2, "l", 3, 2, rng);
+  Linear<double> nobias(s2, "nb", 2, 2, rng, false);
+  CHECK_FALSE(s2.contains("nb.bias"));
+  randomise(s2, 10);
+  for (Index n : {0, 1, 4})
+    grad_ok([&](Tape<double>& tp, const Vs& v) { return nobias.forward(tp, small.forward(tp, v[0])); },
+            {rnd(n, 3, 3)}, s2);
+}
+
+TEST_CASE("LayerNorm and MLP (depth, activation, optional LayerNorm)") {
+  ParameterStore<double> store;
+  Rng rng(2);
+  LayerNorm<double> ln(store, "ln", 4);
+  CHECK(store.at("ln.weight").value == M::Ones(1, 4));
+  CHECK(store.at("ln.bias").value == M::Zero(1, 4));
+  MLP<double> mlp(store, "head", {.in = 4, .hidden = 5, .out = 2, .depth = 3, .activation = Activation::GELU, .layer_norm = true},
+                  rng);
+  CHECK(names(store) == std::vector<std::string>{"ln.weight", "ln.bias", "head.layers.0.weight", "head.layers.0.bias",
+                                                 "head.norms.0.weight", "head.norms.0.bias", "head.layers.1.weight",
+                                                 "head.layers.1.bias", "head.norms.1.weight", "head.norms.1.bias",
+                                                 "head.layers.2.weight", "head.layers.2.bias"});
+  randomise(store, 20);
+  for (Index n : {0, 3})
+    grad_ok([&](Tape<double>& tp, const Vs& v) { return mlp.forward(tp, ln.forward(tp, v[0])); }, {rnd(n, 4, 4)},
+            store);
+  // depth 1 is a single Linear
+  ParameterStore<double> s1;
+  MLP<double> one(s1, "m", {.in = 3, .hidden = 9, .out = 2, .depth = 1}, rng);
+  CHECK(s1.size() == 2);
+  CHECK(s1.at("m.layers.0.weight").value.cols() == 3);
+  CHECK_THROWS_AS(MLP<double>(s1, "bad", {.in = 3, .hidden = 9, .out = 2, .depth = 0}, rng), Error);
+  for (Activation a : {Activation::ReLU, Activation::Tanh, Activation::Sigmoid, Activation::Identity}) {
+    ParameterStore<double> sa;
+    MLP<double> m(sa, "m", {.in = 3, .hidden = 4, .out = 2, .depth = 2, .activation = a}, rng);
+    randomise(sa, 30);
+    grad_ok([&](Tape<double>& tp, const Vs& v) { return m.forward(tp, v[0]); }, {rnd(3, 3, 5)}, sa);
+  }
+}
+
+TEST_CASE("Embedding, learned and sinusoidal positional encodings") {
+  ParameterStore<double> store;
+  Rng rng(3);
+  Embedding<double> emb(store, "tok", 5, 3, rng);
+  LearnedPositionalEncoding<double> pos(store, "pos", 4, 3, rng);
+  const std::vector<Index> ids = {4, 0, 4}, at = {0, 1, 3};
+  Tape<double> t;
+  auto e = emb.forward(t, ids);
+  CHECK(e.value().row(0) == store.at("tok.weight").value.row(4));
+  CHECK_THROWS_AS(emb.forward(t, std::vector<Index>{5}), Error);
+  grad_ok([&](Tape<double>& tp, const Vs& v) { return pos.forward(tp, add(emb.forward(tp, ids), v[0]), at); },
+          {rnd(3, 3, 6)}, store);
+  // sinusoidal: hand values; odd width
+  const std::vector<double> p = {0.0, 1.0, 2.5};
+  const M pe = sinusoidal_encoding<double>(p, 5);
+  CHECK(pe.row(0) == (M(1, 5) << 0, 1, 0, 1, 0).finished());
+  CHECK(pe(1, 0) == doctest::Approx(std::sin(1.0)));
+  CHECK(pe(1, 1) == doctest::Approx(std::cos(1.0)));
+  CHECK(pe(2, 2) == doctest::Approx(std::sin(2.5 / std::pow(10000.0, 2.0 / 5.0))));
+  CHECK(pe(2, 3) == doctest::Approx(std::cos(2.5 / std::pow(10000.0, 2.0 / 5.0))));
+  CHECK(pe(2, 4) == doctest::Approx(std::sin(2.5 / std::pow(10000.0, 4.0 / 5.0))));
+  ParameterStore<double> none;
+  grad_ok([&](Tape<double>& tp, const Vs& v) { return add_sinusoidal_encoding(tp, v[0], p); }, {rnd(3, 4, 7)}, none);
+}
+
+TEST_CASE("Dropout: eval is identity, training keeps about 1-p scaled by 1/(1-p), seeded") {
+  Tape<double> t;
+  Dropout<double> d(0.25, 7), d_same(0.25, 7);
+  auto x = t.constant(M::Ones(200, 50));
+  auto y = d.forward(t, x);
+  auto y2 = d_same.forward(t, x);
+  CHECK(y.value() == y2.value());
+  Index kept = 0;
+  for (Index k = 0; k < y.value().size(); ++k) {
+    const double v = y.value().data()[k];
+    CHECK((v == 0.0 || std::abs(v - 1.0 / 0.75) < 1e-15));
+    kept += v != 0.0;
+  }
+  // 10000 Bernoulli(0.75) draws: mean 7500, sd ~43; 6 sd bounds.
+  CHECK(kept > 7500 - 260);
+  CHECK(kept < 7500 + 260);
+  d.eval();
+  CHECK(d.forward(t, x).id == x.id);
+  CHECK_THROWS_AS(Dropout<double>(1.5), Error);
+  ParameterStore<double> none;
+  grad_ok([&](Tape<double>& tp, const Vs& v) { Dropout<double> fresh(0.5, 3); return fresh.forward(tp, v[0]); },
+          {rnd(4, 5, 8)}, none);
+}
+
+TEST_CASE("Conv1d with kernel size 1 is a Linear over positions") {
+  ParameterStore<double> store;
+  Rng rng(4);
+  Conv1dK1<double> conv(store, "conv", 6, 2, rng);
+  CHECK(store.at("conv.weight").value.rows() == 2);
+  CHECK(store.at("conv.weight").value.cols() == 6);
+  randomise(store, 40);
+  grad_ok([&](Tape<double>& tp, const Vs& v) { return conv.forward(tp, v[0]); }, {rnd(7, 6, 9)}, store);
+}
+
+TEST_CASE("MultiHeadAttention: names, shapes, self and cross attention gradients with masks") {
+  ParameterStore<double> store;
+  Rng rng(5);
+  MultiHeadAttention<double> mha(store, "attn", 4, 2, rng);
+  CHECK(names(store) == std::vector<std::string>{"attn.in_proj_weight", "attn.in_proj_bias", "attn.out_proj.weight",
+                                                 "attn.out_proj.bias"});
+  CHECK(store.at("attn.in_proj_weight").value.rows() == 12);
+  CHECK(store.at("attn.in_proj_weight").value.cwiseAbs().maxCoeff() <= std::sqrt(6.0 / 16.0));
+  CHECK_THROWS_AS(MultiHeadAttention<double>(store, "bad", 5, 2, rng), Error);
+  randomise(store, 50);
+  Mask kpm = Mask::Zero(2, 3);
+  kpm(1, 2) = true;
+  Mask causal = Mask::Zero(3, 3);
+  for (Index i = 0; i < 3; ++i)
+    for (Index j = i + 1; j < 3; ++j) causal(i, j) = true;
+  grad_ok([&](Tape<double>& tp, const Vs& v) { return mha.forward(tp, v[0], v[0], v[0], 2, {&kpm, &causal}); },
+          {rnd(6, 4, 10)}, store);
+  // cross attention: 2 queries per sequence over 3 keys
+  grad_ok([&](Tape<double>& tp, const Vs& v) { return mha.forward(tp, v[0], v[1], v[2], 2, {&kpm, nullptr}); },
+          {rnd(4, 4, 11), rnd(6, 4, 12), rnd(6, 4, 13)}, store);
+  // packed self-attention equals the unpacked path
+  Tape<double> t;
+  const M x = rnd(6, 4, 14);
+  auto a = t.constant(x), b = t.constant(x);
+  CHECK((mha.forward(t, a, a, a, 2).value() - mha.forward(t, a, b, b, 2).value()).cwiseAbs().maxCoeff() < 1e-14);
+  // zero sequences
+  grad_ok([&](Tape<double>& tp, const Vs& v) { return mha.forward(tp, v[0], v[0], v[0], 3); }, {M(0, 4)}, store);
+}
+
+TEST_CASE("TransformerEncoderLayer: torch names, post- and pre-norm gradients, eval determinism") {
+  for (bool norm_first : {false, true}) {
+    CAPTURE(norm_first);
+    ParameterStore<double> store;
+    Rng rng(6);
+    TransformerEncoderLayer<double> layer(store, "enc.layers.0",
+                                          {.d_model = 4, .num_heads = 2, .dim_feedforward = 6,
+                                           .activation = Activation::GELU, .norm_first = norm_first},
+                                          rng);
+    CHECK(names(store) == std::vector<std::string>{
+                              "enc.layers.0.self_attn.in_proj_weight", "enc.layers.0.self_attn.in_proj_bias",
+                              "enc.layers.0.self_attn.out_proj.weight", "enc.layers.0.self_attn.out_proj.bias",
+                              "enc.layers.0.linear1.weight", "enc.layers.0.linear1.bias", "enc.layers.0.linear2.weight",
+                              "enc.layers.0.linear2.bias", "enc.layers.0.norm1.weight", "enc.layers.0.norm1.bias",
+                              "enc.layers.0.norm2.weight", "enc.layers.0.norm2.bias"});
+    randomise(store, 60);
+    layer.eval();
+    Mask kpm = Mask::Zero(2, 3);
+    kpm(0, 0) = true;
+    grad_ok([&](Tape<double>& tp, const Vs& v) { return layer.forward(tp, v[0], 2, {&kpm, nullptr}); },
+            {rnd(6, 4, 15)}, store);
+    // training mode: dropout changes the output
+    Tape<double> t;
+    const M x = rnd(6, 4, 16);
+    const M eval_out = layer.forward(t, t.constant(x), 2).value();
+    layer.train();
+    CHECK((layer.forward(t, t.constant(x), 2).value() - eval_out).cwiseAbs().maxCoeff() > 1e-3);
+  }
+}
+
+TEST_CASE("a float model trains: loss decreases with plain gradient steps") {
+  ParameterStore<float> store;
+  Rng rng(7);
+  MLP<float> mlp(store, "m", {.in = 2, .hidden = 16, .out = 1, .depth = 2, .activation = Activation::Tanh}, rng);
+  RowMatrix<float> x = RowMatrix<float>::Random(64, 2), y(64, 1);
+  for (Index i = 0; i < 64; ++i) y(i, 0) = x(i, 0) * x(i, 1);
+  Tape<float> t;
+  float first = 0, last = 0;
+  for (int step = 0; step < 300; ++step) {
+    t.reset();
+    store.zero_grad();
+    auto loss = ad::mean(ad::square(ad::sub(mlp.forward(t, t.constant_ref(x)), t.constant_ref(y))));
+    t.backward(loss);
+    for (auto& p : store) p.value -= 0.2f * p.grad;
+    (step == 0 ? first : last) = loss.value()(0, 0);
+  }
+  CHECK(last < 0.5f * first);
+}
