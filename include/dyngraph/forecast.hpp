@@ -9,3 +9,4 @@
 #include "dyngraph/forecast/prediction.hpp"
 #include "dyngraph/forecast/metrics.hpp"
 #include "dyngraph/forecast/baselines.hpp"
+#include "dyngraph/forecast/submission.hpp"

@@ -1,0 +1,7 @@
+#pragma once
+/// \file
+/// Submission module umbrella: INTERACTION multi-agent submission CSVs and Argoverse 2 multi-world
+/// predictions (JSON), both readable and writable.
+#include "dyngraph/forecast/submission/av2_predictions.hpp"
+#include "dyngraph/forecast/submission/case_ids.hpp"
+#include "dyngraph/forecast/submission/interaction_submission.hpp"

@@ -1,0 +1,27 @@
+#pragma once
+/// \file
+/// Canonical spelling of case and track ids when matching submissions to ground truth: writers such as FJMP's
+/// emit integer ids as floats ("12.0"), readers keep ids as strings ("12").
+
+#include <charconv>
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+namespace dyngraph::forecast {
+
+/// "12.0" and "12" give "12"; anything that is not an integer written in decimal is returned unchanged.
+inline std::string canonical_id(std::string_view id) {
+  std::string_view digits = id;
+  if (const auto dot = id.find('.'); dot != std::string_view::npos) {
+    const std::string_view frac = id.substr(dot + 1);
+    if (frac.empty() || frac.find_first_not_of('0') != std::string_view::npos) return std::string(id);
+    digits = id.substr(0, dot);
+  }
+  std::int64_t v = 0;
+  const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), v);
+  if (digits.empty() || ec != std::errc() || end != digits.data() + digits.size()) return std::string(id);
+  return std::to_string(v);
+}
+
+}  // namespace dyngraph::forecast
