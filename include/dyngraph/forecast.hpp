@@ -10,3 +10,4 @@
 #include "dyngraph/forecast/metrics.hpp"
 #include "dyngraph/forecast/baselines.hpp"
 #include "dyngraph/forecast/submission.hpp"
+#include "dyngraph/forecast/interaction.hpp"
