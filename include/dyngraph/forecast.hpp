@@ -11,3 +11,4 @@
 #include "dyngraph/forecast/baselines.hpp"
 #include "dyngraph/forecast/submission.hpp"
 #include "dyngraph/forecast/interaction.hpp"
+#include "dyngraph/forecast/scene_frame.hpp"
