@@ -12,3 +12,4 @@
 #include "dyngraph/forecast/submission.hpp"
 #include "dyngraph/forecast/interaction.hpp"
 #include "dyngraph/forecast/scene_frame.hpp"
+#include "dyngraph/forecast/plot.hpp"

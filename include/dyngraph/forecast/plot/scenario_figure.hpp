@@ -1,0 +1,163 @@
+#pragma once
+/// \file
+/// A scenario figure in the style of the ProgD paper's qualitative results: lane centrelines (dashed) and bounds,
+/// every agent's box at t = 0 in grey, observed history in orange, the ground-truth future in navy, and the K
+/// joint modes of a prediction in one colour per mode (dashed) with an 'x' at each end point.
+///
+/// Element classes (for tests and style sheets): `lane-centerline`, `lane-bound`, `agent-box` (one per agent
+/// observed at the present step), `history` (agents with >= 2 observed points), `ground-truth` (focus agents
+/// with future ground truth), `prediction mode-k` and `endpoint mode-k` (one each per drawn mode and predicted
+/// agent). Focus agents are the prediction's agents, or default_prediction_targets() without a prediction; the
+/// view frames them (present, history, future, predictions) plus a margin.
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "dyngraph/forecast/baselines/predictor.hpp"
+#include "dyngraph/forecast/lane_map.hpp"
+#include "dyngraph/forecast/plot/svg_canvas.hpp"
+#include "dyngraph/forecast/prediction.hpp"
+#include "dyngraph/forecast/scenario.hpp"
+
+namespace dyngraph::forecast::plot {
+
+struct ScenarioFigureOptions {
+  double width_px = 1000, height_px = 800;
+  double margin_m = 12;     ///< free space around the focus agents, metres
+  Index max_modes = 6;      ///< draw modes 0..max_modes-1 (the paper shows 3)
+  bool draw_lanes = true;
+  std::string title;        ///< default: "<location> case <id>"
+};
+
+/// Footprint used for agents without a box (INTERACTION pedestrians/bicycles), metres (FJMP's average).
+inline constexpr double kDefaultFootprint = 0.7;
+
+namespace detail {
+
+inline bool crossable(LaneMark m) {
+  return m == LaneMark::Virtual || m == LaneMark::Dashed || m == LaneMark::DoubleDashed || m == LaneMark::None;
+}
+
+/// Lane centrelines and bounds that meet `view`.
+inline void draw_lanes(SvgPanel& panel, const LaneMap& map, const WorldBox& view) {
+  for (const Lane& lane : map.lanes) {
+    WorldBox b;
+    for (Index i = 0; i < lane.centerline.rows(); ++i) b.add(lane.centerline(i, 0), lane.centerline(i, 1));
+    for (const LaneBoundary* bound : {&lane.left, &lane.right})
+      for (Index i = 0; i < bound->points.rows(); ++i) b.add(bound->points(i, 0), bound->points(i, 1));
+    if (!b.intersects(view)) continue;
+    for (const LaneBoundary* bound : {&lane.left, &lane.right}) {
+      const bool border = bound->mark == LaneMark::RoadBorder;
+      panel.polyline(bound->points,
+                     {border ? "#505050" : "#8a8a8a", border ? 2.0 : 1.2, crossable(bound->mark) ? "6 5" : ""},
+                     "lane-bound");
+    }
+    panel.polyline(lane.centerline, {kLaneColor, 0.8, "2 4"}, "lane-centerline");
+  }
+}
+
+/// The 4 corners of an agent's box at `step` (a kDefaultFootprint square along its velocity without a box).
+inline Coordinates box_corners(const AgentState& s) {
+  const bool boxed = s.length > 0 && s.width > 0 && std::isfinite(s.yaw);
+  const double l = boxed ? s.length : kDefaultFootprint, w = boxed ? s.width : kDefaultFootprint;
+  const double yaw = boxed ? s.yaw : std::atan2(s.vy, s.vx);
+  const double c = std::cos(yaw), sn = std::sin(yaw);
+  Coordinates out(4, 2);
+  const double corners[4][2] = {{l / 2, w / 2}, {-l / 2, w / 2}, {-l / 2, -w / 2}, {l / 2, -w / 2}};
+  for (int i = 0; i < 4; ++i) {
+    out(i, 0) = s.x + corners[i][0] * c - corners[i][1] * sn;
+    out(i, 1) = s.y + corners[i][0] * sn + corners[i][1] * c;
+  }
+  return out;
+}
+
+/// Rows of the valid states of `agent` in [from, to] (inclusive), N x 2.
+inline Coordinates valid_positions(const Agent& agent, Index from, Index to) {
+  Coordinates out(std::max<Index>(0, to - from + 1), 2);
+  Index n = 0;
+  for (Index s = from; s <= to; ++s)
+    if (agent.is_valid(s)) {
+      out(n, 0) = agent.at(s).x;
+      out(n, 1) = agent.at(s).y;
+      ++n;
+    }
+  out.conservativeResize(n, 2);
+  return out;
+}
+
+}  // namespace detail
+
+/// Draws `scenario` (and `prediction`, if not null; it must be valid for the scenario) into a new figure.
+inline SvgFigure scenario_figure(const Scenario& scenario, const Prediction* prediction,
+                                 const ScenarioFigureOptions& options = {}) {
+  if (prediction) prediction->validate(&scenario);
+  const Index present = scenario.split.present_step(), last = scenario.num_steps() - 1;
+  const std::vector<Index> focus = prediction ? prediction->agents : default_prediction_targets(scenario);
+  const Index modes = prediction ? std::min(prediction->num_modes, options.max_modes) : 0;
+
+  WorldBox view;
+  for (Index a : focus) {
+    const Agent& agent = scenario.agents[static_cast<std::size_t>(a)];
+    for (Index s = 0; s <= last; ++s)
+      if (agent.is_valid(s)) view.add(agent.at(s).x, agent.at(s).y);
+  }
+  if (prediction)
+    for (Index r = 0; r < prediction->positions.rows(); ++r)
+      if (r / (prediction->num_agents() * prediction->num_steps) < modes)
+        view.add(prediction->positions(r, 0), prediction->positions(r, 1));
+  if (view.empty() && scenario.map)
+    for (const Lane& lane : scenario.map->lanes)
+      for (Index i = 0; i < lane.centerline.rows(); ++i) view.add(lane.centerline(i, 0), lane.centerline(i, 1));
+  view = view.padded(options.margin_m);
+
+  SvgFigure fig(options.width_px, options.height_px);
+  SvgPanel& panel = fig.add_panel(0, 0, options.width_px, options.height_px, view);
+  if (options.draw_lanes && scenario.map) detail::draw_lanes(panel, *scenario.map, view);
+
+  for (const Agent& agent : scenario.agents) {
+    if (agent.is_valid(present))
+      panel.polygon(detail::box_corners(agent.at(present)), kAgentBoxColor, {"#606060", 0.8}, "agent-box", 0.85);
+    const Coordinates history = detail::valid_positions(agent, 0, present);
+    panel.polyline(history, {kHistoryColor, 2.2}, "history");
+  }
+  for (Index a : focus) {
+    const Agent& agent = scenario.agents[static_cast<std::size_t>(a)];
+    panel.polyline(detail::valid_positions(agent, present, last), {kGroundTruthColor, 2.2}, "ground-truth");
+  }
+  for (Index k = 0; k < modes; ++k) {
+    const std::string cls = "mode-" + std::to_string(k);
+    for (Index n = 0; n < prediction->num_agents(); ++n) {
+      const Agent& agent = scenario.agents[static_cast<std::size_t>(prediction->agents[static_cast<std::size_t>(n)])];
+      Coordinates path(prediction->num_steps + 1, 2);
+      Index from = 1;
+      if (agent.is_valid(present)) {
+        path(0, 0) = agent.at(present).x;
+        path(0, 1) = agent.at(present).y;
+        from = 0;
+      }
+      path.bottomRows(prediction->num_steps) = prediction->trajectory(k, n);
+      panel.polyline(path.bottomRows(path.rows() - from), {mode_color(k), 1.8, "5 3"}, "prediction " + cls);
+      panel.cross(prediction->x(k, n, prediction->num_steps - 1), prediction->y(k, n, prediction->num_steps - 1), 5,
+                  mode_color(k), 2.0, "endpoint " + cls);
+    }
+  }
+
+  const std::string title =
+      options.title.empty() ? (scenario.location.empty() ? "" : scenario.location + " ") + "case " + scenario.id
+                            : options.title;
+  panel.overlay_label(12, 22, title, 15);
+  panel.overlay_label(12, 42, "history", 12, kHistoryColor);
+  panel.overlay_label(72, 42, "ground truth", 12, kGroundTruthColor);
+  for (Index k = 0; k < modes; ++k) {
+    char p[64];
+    std::snprintf(p, sizeof p, "mode %lld (p=%.2f)", static_cast<long long>(k + 1), prediction->probabilities[k]);
+    panel.overlay_label(12 + 110.0 * static_cast<double>(k), 60, p, 12, mode_color(k));
+  }
+  char scale[64];
+  std::snprintf(scale, sizeof scale, "%.1f px/m", panel.scale());
+  panel.overlay_label(options.width_px - 80, options.height_px - 12, scale, 11, "#707070");
+  return fig;
+}
+
+}  // namespace dyngraph::forecast::plot
