@@ -4,4 +4,5 @@
 /// the road graph with its budgeted DFS reachability (lane -> agent candidate lists).
 #include "dyngraph/bgl/flat_view.hpp"
 #include "dyngraph/bgl/relation_view.hpp"
+#include "dyngraph/bgl/road_graph.hpp"
 #include "dyngraph/bgl/view_base.hpp"
