@@ -13,3 +13,4 @@
 #include "dyngraph/forecast/interaction.hpp"
 #include "dyngraph/forecast/scene_frame.hpp"
 #include "dyngraph/forecast/plot.hpp"
+#include "dyngraph/forecast/lane_graph.hpp"
