@@ -5,6 +5,7 @@
 #include "dyngraph/dyngraph.hpp"
 #include "dyngraph/forecast/lane_map.hpp"
 #include "dyngraph/forecast/parquet.hpp"
+#include "dyngraph/forecast/av2.hpp"
 #include "dyngraph/forecast/scenario.hpp"
 #include "dyngraph/forecast/prediction.hpp"
 #include "dyngraph/forecast/metrics.hpp"

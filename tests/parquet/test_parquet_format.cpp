@@ -129,7 +129,7 @@ TEST_CASE("RLE/bit-packed hybrid: the spec's examples, and encoder/decoder agree
     CHECK(out == v);
   }
   SUBCASE("data too short and bad widths throw") {
-    std::vector<std::uint32_t> out(9);
+    std::vector<std::uint32_t> out(16);
     CHECK_THROWS_AS(pq::decode_rle_hybrid(bytes_of({0x03, 0x88}), 3, 8, out.data(), ctx, "t"), dyngraph::InputError);
     CHECK_THROWS_AS(pq::decode_rle_hybrid(bytes_of({0x14, 0x05}), 3, 11, out.data(), ctx, "t"), dyngraph::InputError);
     CHECK_THROWS_AS(pq::decode_rle_hybrid(bytes_of({0x14, 0x09}), 3, 5, out.data(), ctx, "t"), dyngraph::InputError);
