@@ -10,6 +10,7 @@
 #include "test_support.hpp"
 
 using namespace dyngraph::forecast;
+using dyngraph::CandidateLists;
 using dyngraph::Index;
 
 namespace {
@@ -184,4 +185,76 @@ TEST_CASE("the real INTERACTION test map: two one-segment lanes, no road edges")
   CHECK(std::abs(g.centers(1, 1) - 5.5) < 1e-5);
   CHECK(std::abs(g.lengths[0] - 100.0) < 1e-5);
   for (const auto& e : g.edges) CHECK(e.size() == 0);
+}
+
+TEST_CASE("road graph of the lane nodes: successor links follow the driving direction") {
+  const LaneGraph g = build_lane_graph(small_map());
+  const auto road = to_road_graph(g);
+  CHECK(road.num_segments() == 4);
+  CHECK(road.length(3) == 20.0);
+  CHECK(std::vector<Index>(road.neighbours(0, dyngraph::bgl::LaneLink::successor).begin(),
+                           road.neighbours(0, dyngraph::bgl::LaneLink::successor).end()) == std::vector<Index>{1});
+  CHECK(road.neighbours(1, dyngraph::bgl::LaneLink::successor)[0] == 2);
+  CHECK(road.neighbours(2, dyngraph::bgl::LaneLink::predecessor)[0] == 1);
+  CHECK(road.neighbours(0, dyngraph::bgl::LaneLink::left)[0] == 3);
+  CHECK(road.neighbours(3, dyngraph::bgl::LaneLink::right)[0] == 0);
+  CHECK(road.num_links(dyngraph::bgl::LaneLink::successor) == 2);
+}
+
+TEST_CASE("DFS candidates: start segments by distance and heading, budget speed x horizon + margin") {
+  const LaneGraph g = build_lane_graph(small_map());
+  const auto road = to_road_graph(g);
+  CandidateOptions opt;
+  opt.horizon_s = 3.0;
+  auto list = [&](const CandidateQuery& q, const CandidateOptions& o) {
+    const auto c = lane_candidates(g, road, std::span(&q, 1), o);
+    REQUIRE(c.num_lists() == 1);
+    return std::vector<Index>(c.list(0).begin(), c.list(0).end());
+  };
+  // Standing still at (2, 0.5) heading east: budget = margin = 10 m. Start: segment 0 (0.5 m away; C's segment
+  // is 3 m away, inside r0 = 5 m, and also eastbound). Successor 1 costs 10 (kept), B's segment 20 (dropped).
+  CHECK(list({{2, 0.5}, 0.0, 0.0, true}, opt) == std::vector<Index>{0, 1, 3});
+  // 5 m/s: budget 25 m reaches B.
+  CHECK(list({{2, 0.5}, 0.0, 5.0, true}, opt) == std::vector<Index>{0, 1, 2, 3});
+  // The cap bounds the budget.
+  CandidateOptions capped = opt;
+  capped.max_path_length = 5.0;
+  CHECK(list({{2, 0.5}, 0.0, 5.0, true}, capped) == std::vector<Index>{0, 3});
+  // Heading west: no segment agrees, no candidates; unknown heading: any direction.
+  CHECK(list({{2, 0.5}, std::numbers::pi, 5.0, true}, opt).empty());
+  CHECK(list({{2, 0.5}, std::nan(""), 0.0, true}, opt) == std::vector<Index>{0, 1, 3});
+  // Far from every lane.
+  CHECK(list({{2, 50}, 0.0, 5.0, true}, opt).empty());
+  // Lane changes off: only A's own segments and its successors; r0 = 1 m excludes C's segment as a start.
+  CandidateOptions no_change = opt;
+  no_change.lane_change_cost = std::nullopt;
+  no_change.start_radius = 1.0;
+  CHECK(list({{2, 0.5}, 0.0, 0.0, true}, no_change) == std::vector<Index>{0, 1});
+  // Pedestrians: every segment within 5 m (segment distance, not centre distance).
+  CandidateOptions ped = opt;
+  ped.pedestrian_radius = 5.0;
+  CHECK(list({{10, 1.75}, std::nan(""), 1.0, false}, ped) == std::vector<Index>{0, 1, 3});
+  CHECK(distance_to_lane_node(g, 2, {10, 1.75}) == doctest::Approx(std::hypot(10.0, 1.75)));
+  CandidateOptions unset;
+  CHECK_THROWS_AS(lane_candidates(g, road, std::span<const CandidateQuery>(), unset), dyngraph::Error);
+}
+
+TEST_CASE("DFS candidates of the real recording on the real test map") {
+  const auto root = dyngraph::testing::data_dir() / "interaction";
+  const LaneMap map = interaction::read_lanelet2_osm(root / "maps/.TestScenarioForScripts.osm");
+  const auto cases = interaction::cut_into_cases(
+      interaction::read_track_file(root / "recorded_trackfiles/.TestScenarioForScripts/vehicle_tracks_000.csv"));
+  REQUIRE(cases.size() == 2);
+  const LaneGraph g = build_lane_graph(map);
+  const auto road = to_road_graph(g);
+  // Case 1: car 1 at (10, 2.5) heading east on lanelet 20; lanelet 21's segment (3 m away) also runs east.
+  // Car 2 is not yet present.
+  const CandidateLists c1 = lane_candidates(g, road, cases[0]);
+  REQUIRE(c1.num_lists() == 2);
+  CHECK(std::vector<Index>(c1.list(0).begin(), c1.list(0).end()) == std::vector<Index>{0, 1});
+  CHECK(c1.list(1).empty());
+  // Case 2: car 2 heads west (psi 3.1415) against both one-way lanelets: no candidates.
+  const CandidateLists c2 = lane_candidates(g, road, cases[1]);
+  CHECK(c2.list(0).size() == 2);
+  CHECK(c2.list(1).empty());
 }

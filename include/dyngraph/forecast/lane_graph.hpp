@@ -10,6 +10,7 @@
 ///  - left / right: for each segment of a lane with a left (right) neighbour lane, the nearest segment of that
 ///    neighbour by centre distance, if within LaneGraphOptions::max_cross_distance.
 /// Lane-level (polyline) edges of the same four types join lanes for the polyline layer of the road GCN.
+/// lane_candidates() computes ProgD's per-agent DFS candidate lane nodes on the bgl::RoadGraph of the nodes.
 /// Coordinates are those of the map (apply a SceneFrame to the map first for scene-centric models).
 /// Value types; build_* functions are pure and thread-safe.
 
@@ -18,6 +19,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <numbers>
 #include <set>
 #include <span>
 #include <string>
@@ -26,9 +28,15 @@
 #include <utility>
 #include <vector>
 
+#include <optional>
+
+#include "dyngraph/bgl/road_graph.hpp"
 #include "dyngraph/core/hetero_graph.hpp"
 #include "dyngraph/core/schema.hpp"
+#include "dyngraph/edges/candidate_lists.hpp"
 #include "dyngraph/forecast/lane_map.hpp"
+#include "dyngraph/forecast/scenario.hpp"
+#include "dyngraph/forecast/scene_frame.hpp"
 #include "dyngraph/util/error.hpp"
 #include "dyngraph/util/types.hpp"
 
@@ -254,6 +262,128 @@ HeteroGraph<LaneGraphSchema, Scalar> to_hetero_graph(const LaneGraph& g) {
   assign_lane_graph(graph, g);
   graph.validate();
   return graph;
+}
+
+/// The bgl::RoadGraph of the lane nodes: segment lengths, and per road edge (src is a T of dst) the link
+/// dst -> src of type T (successor links lead from a segment to the segments that continue it).
+inline bgl::RoadGraph to_road_graph(const LaneGraph& g) {
+  std::vector<bgl::LaneEdge> links;
+  const std::pair<RoadEdgeType, bgl::LaneLink> kinds[] = {{RoadEdgeType::Predecessor, bgl::LaneLink::predecessor},
+                                                          {RoadEdgeType::Successor, bgl::LaneLink::successor},
+                                                          {RoadEdgeType::Left, bgl::LaneLink::left},
+                                                          {RoadEdgeType::Right, bgl::LaneLink::right}};
+  for (const auto& [type, link] : kinds) {
+    const RoadEdges& e = g.edges_of(type);
+    for (Index k = 0; k < e.size(); ++k)
+      links.push_back({e.dst[static_cast<std::size_t>(k)], e.src[static_cast<std::size_t>(k)], link});
+  }
+  return bgl::RoadGraph(g.lengths, links);
+}
+
+/// One agent for lane_candidates: present position (metres), heading (radians; NaN if unknown), speed (m/s).
+struct CandidateQuery {
+  Eigen::Vector2d position = Eigen::Vector2d::Zero();
+  double heading = std::numeric_limits<double>::quiet_NaN();
+  double speed = 0.0;
+  bool is_vehicle = true;
+};
+
+/// Settings of lane_candidates (ProgD "DFS candidates"). Distances in metres, angles in radians.
+struct CandidateOptions {
+  double start_radius = 5.0;                              ///< r0: start segments within this distance of the agent
+  double max_heading_difference = std::numbers::pi / 4;   ///< start segments' direction vs. the agent's heading
+  std::optional<double> horizon_s;                        ///< seconds; the Scenario overload defaults to the split's
+  double margin = 10.0;                                   ///< added to speed x horizon
+  double max_path_length = 150.0;                         ///< cap of the DFS budget
+  std::optional<double> lane_change_cost = 0.0;           ///< left/right moves at this cost; nullopt: successors only
+  double pedestrian_radius = 20.0;                        ///< non-vehicles: every segment within this distance
+};
+
+/// Distance (metres) from p to lane segment i.
+inline double distance_to_lane_node(const LaneGraph& g, Index i, const Eigen::Vector2d& p) {
+  const double half = 0.5 * g.lengths[static_cast<std::size_t>(i)];
+  const double dx = g.directions(i, 0), dy = g.directions(i, 1);
+  const double ax = g.centers(i, 0) - half * dx, ay = g.centers(i, 1) - half * dy;
+  const double t = std::clamp((p.x() - ax) * dx + (p.y() - ay) * dy, 0.0, 2 * half);
+  return std::hypot(p.x() - (ax + t * dx), p.y() - (ay + t * dy));
+}
+
+/// Candidate lane nodes per agent, ascending, as CandidateLists (list i for queries[i]), for lane -> agent
+/// edges. Vehicles: start from the segments within start_radius whose direction differs from the heading by
+/// at most max_heading_difference (any direction if the heading is NaN); walk successors (and left/right at
+/// lane_change_cost) depth-first while the path length (bgl::reachable_lists) is within
+/// min(speed * horizon_s + margin, max_path_length). Non-vehicles: all segments within pedestrian_radius.
+/// `road` must be to_road_graph(g). O(agents x nodes) for the start search. Throws dyngraph::Error if
+/// horizon_s is unset or any setting is negative or NaN, or road does not match g.
+inline CandidateLists lane_candidates(const LaneGraph& g, const bgl::RoadGraph& road,
+                                      std::span<const CandidateQuery> queries, const CandidateOptions& options) {
+  if (!options.horizon_s) throw Error("lane_candidates: horizon_s is not set");
+  for (double v : {options.start_radius, options.max_heading_difference, *options.horizon_s, options.margin,
+                   options.max_path_length, options.pedestrian_radius})
+    if (!(v >= 0)) throw Error("lane_candidates: settings must be >= 0 and not NaN");
+  if (road.num_segments() != g.num_nodes()) throw Error("lane_candidates: the road graph does not match the lane graph");
+  const Index n = g.num_nodes();
+  CandidateLists starts;
+  starts.offsets.push_back(0);
+  std::vector<double> budgets;
+  for (const CandidateQuery& q : queries) {
+    if (q.is_vehicle) {
+      const double c = std::cos(q.heading), s = std::sin(q.heading);
+      const double min_cos = std::cos(options.max_heading_difference);
+      for (Index i = 0; i < n; ++i) {
+        if (distance_to_lane_node(g, i, q.position) > options.start_radius) continue;
+        if (!std::isnan(q.heading) && g.directions(i, 0) * c + g.directions(i, 1) * s < min_cos) continue;
+        starts.indices.push_back(i);
+      }
+    }
+    starts.offsets.push_back(static_cast<Index>(starts.indices.size()));
+    const double reach = std::abs(q.speed) * *options.horizon_s + options.margin;
+    budgets.push_back(std::isfinite(reach) ? std::min(reach, options.max_path_length) : options.max_path_length);
+  }
+  const CandidateLists reached = bgl::reachable_lists(road, starts, budgets, bgl::ReachOptions{options.lane_change_cost});
+  CandidateLists out;
+  out.offsets.push_back(0);
+  for (std::size_t a = 0; a < queries.size(); ++a) {
+    if (queries[a].is_vehicle) {
+      const auto list = reached.list(static_cast<Index>(a));
+      out.indices.insert(out.indices.end(), list.begin(), list.end());
+    } else {
+      for (Index i = 0; i < n; ++i)
+        if (distance_to_lane_node(g, i, queries[a].position) <= options.pedestrian_radius) out.indices.push_back(i);
+    }
+    out.offsets.push_back(static_cast<Index>(out.indices.size()));
+  }
+  return out;
+}
+
+/// lane_candidates for every agent of a scenario, from its state at the present step (position, heading by
+/// agent_heading, speed |v|, is_vehicle(type)); agents not valid at the present step get empty lists. An unset
+/// horizon_s becomes the split's future_steps x dt.
+inline CandidateLists lane_candidates(const LaneGraph& g, const bgl::RoadGraph& road, const Scenario& sc,
+                                      CandidateOptions options = {}) {
+  if (!options.horizon_s) options.horizon_s = static_cast<double>(sc.split.future_steps) * sc.split.dt;
+  const Index t = sc.split.present_step();
+  std::vector<CandidateQuery> queries;
+  std::vector<std::size_t> valid_agents;
+  for (std::size_t a = 0; a < sc.agents.size(); ++a) {
+    const Agent& agent = sc.agents[a];
+    if (!agent.is_valid(t)) continue;
+    const AgentState& s = agent.at(t);
+    queries.push_back({{s.x, s.y}, agent_heading(agent, t), std::hypot(s.vx, s.vy), is_vehicle(agent.type)});
+    valid_agents.push_back(a);
+  }
+  const CandidateLists valid = lane_candidates(g, road, queries, options);
+  CandidateLists out;
+  out.offsets.assign(sc.agents.size() + 1, 0);
+  std::size_t next = 0;
+  for (std::size_t a = 0; a < sc.agents.size(); ++a) {
+    if (next < valid_agents.size() && valid_agents[next] == a) {
+      const auto list = valid.list(static_cast<Index>(next++));
+      out.indices.insert(out.indices.end(), list.begin(), list.end());
+    }
+    out.offsets[a + 1] = static_cast<Index>(out.indices.size());
+  }
+  return out;
 }
 
 }  // namespace dyngraph::forecast
