@@ -9,4 +9,5 @@
 #include "dyngraph/edges.hpp"
 #include "dyngraph/util.hpp"
 #include "dyngraph/io.hpp"
+#include "dyngraph/mp.hpp"
 #include "dyngraph/optim.hpp"

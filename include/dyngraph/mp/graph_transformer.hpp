@@ -1,0 +1,149 @@
+#pragma once
+/// \file
+/// `GraphTransformerLayer<Schema, Dst>`: multi-head attention of the nodes of type Dst over their in-edges,
+/// with ONE softmax over all in-edges of a destination across every relation into Dst (plus an optional
+/// self-loop), then the post-norm Transformer block (torch.nn.TransformerEncoderLayer order):
+///
+///     q_i = W_q x_i;   for an edge e = (j -> i) of relation r:
+///     k_e = W_k x_j + P_k [dx, dy, dist] + t_k[r],   v_e = W_v x_j + P_v [dx, dy, dist] + t_v[r]
+///     alpha_e,h = softmax over all in-edges e' of i of  q_i,h . k_e',h / sqrt(d / heads)
+///     a_i = W_o (sum_e alpha_e v_e) + b_o
+///     y_i = LN2(u_i + FF(u_i)),  u_i = LN1(x_i + a_i),  FF = Linear(d, ff) -> ReLU -> Linear(ff, d)
+///
+/// (dx, dy) = c_j - c_i in metres; t_k, t_v are learned per-relation (edge-type) embeddings, the self-loop
+/// being one more type with zero relative position. All node types that send into Dst must have d_model
+/// features (W_k, W_v are shared). A destination without in-edges (and no self-loop) attends to nothing: its
+/// attention output is b_o. Parameters under `prefix`: query, key, value, key_position, value_position,
+/// key_type, value_type, out, norm1, norm2, ff.
+/// Thread safety: forward only reads the parameters.
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "dyngraph/autodiff/elementwise.hpp"
+#include "dyngraph/autodiff/linalg.hpp"
+#include "dyngraph/autodiff/segment.hpp"
+#include "dyngraph/autodiff/shape.hpp"
+#include "dyngraph/mp/node_features.hpp"
+#include "dyngraph/nn/layer_norm.hpp"
+#include "dyngraph/nn/linear.hpp"
+#include "dyngraph/nn/mlp.hpp"
+
+namespace dyngraph::mp {
+
+struct GraphTransformerOptions {
+  Index d_model = 0;
+  Index heads = 1;         ///< must divide d_model
+  Index ff_dim = 0;        ///< feed-forward width (0: 2 * d_model)
+  bool self_loops = true;  ///< every destination also attends to itself
+};
+
+template <class Schema, class Dst, class Scalar = float>
+class GraphTransformerLayer : public nn::Module<Scalar> {
+public:
+  using Features = NodeFeatures<Schema, Scalar>;
+  static constexpr std::size_t dst_index = Schema::template node_index<Dst>();
+  static constexpr Index num_types = static_cast<Index>(Schema::template relations_into<Dst>::size) + 1;
+
+  GraphTransformerLayer(ad::ParameterStore<Scalar>& store, std::string prefix, GraphTransformerOptions o, nn::Rng& rng)
+      : nn::Module<Scalar>(store, std::move(prefix)),
+        o_(check(o, this->prefix())),
+        query_(store, this->child_name("query"), o_.d_model, o_.d_model, rng),
+        key_(store, this->child_name("key"), o_.d_model, o_.d_model, rng),
+        value_(store, this->child_name("value"), o_.d_model, o_.d_model, rng),
+        key_pos_(store, this->child_name("key_position"), 3, o_.d_model, rng, false),
+        value_pos_(store, this->child_name("value_position"), 3, o_.d_model, rng, false),
+        key_type_(&this->add_parameter("key_type", nn::normal_init<Scalar>(num_types, o_.d_model, 0.02, rng))),
+        value_type_(&this->add_parameter("value_type", nn::normal_init<Scalar>(num_types, o_.d_model, 0.02, rng))),
+        out_(store, this->child_name("out"), o_.d_model, o_.d_model, rng),
+        norm1_(store, this->child_name("norm1"), o_.d_model),
+        norm2_(store, this->child_name("norm2"), o_.d_model),
+        ff_(store, this->child_name("ff"), nn::MLPOptions{o_.d_model, o_.ff_dim, o_.d_model, 2}, rng) {
+    const Index dh = o_.d_model / o_.heads;
+    head_sum_ = RowMatrix<Scalar>::Zero(o_.d_model, o_.heads);
+    for (Index c = 0; c < o_.d_model; ++c) head_sum_(c, c / dh) = Scalar(1);
+    head_spread_ = head_sum_.transpose();
+  }
+
+  /// Updates the Dst features of x on graph g: N_Dst x d_model -> N_Dst x d_model (other types unchanged).
+  Features forward(ad::Tape<Scalar>& tape, const HeteroGraph<Schema, Scalar>& g, const Features& x) const {
+    const ad::Var<Scalar> xd = x.at(dst_index);
+    const Index n = xd.rows();
+    if (xd.cols() != o_.d_model)
+      throw Error("GraphTransformerLayer '" + this->prefix() + "': destination features have " +
+                  std::to_string(xd.cols()) + " columns, expected " + std::to_string(o_.d_model));
+    std::vector<ad::Var<Scalar>> keys, values;
+    std::vector<Index> dst;
+    Index type = 0;
+    const ad::Var<Scalar> ktype = tape.param(*key_type_), vtype = tape.param(*value_type_);
+    auto add_edges = [&](ad::Var<Scalar> xs, std::span<const Index> src, std::span<const Index> d,
+                         RowMatrix<Scalar> pos) {
+      const ad::Var<Scalar> rows = ad::gather_rows(xs, src);
+      const ad::Var<Scalar> p = tape.constant(std::move(pos));
+      keys.push_back(
+          ad::add(ad::add(key_.forward(tape, rows), key_pos_.forward(tape, p)), ad::slice_rows(ktype, type, 1)));
+      values.push_back(
+          ad::add(ad::add(value_.forward(tape, rows), value_pos_.forward(tape, p)), ad::slice_rows(vtype, type, 1)));
+      dst.insert(dst.end(), d.begin(), d.end());
+    };
+    Schema::for_each_relation([&](auto tag) {
+      using R = typename decltype(tag)::type;
+      if constexpr (std::is_same_v<typename R::Dst, Dst>) {
+        constexpr std::size_t si = Schema::template node_index<typename R::Src>();
+        const RelationStore<Scalar>& edges = g.template edges<R>();
+        if (edges.num_edges() > 0) {
+          if (x.at(si).cols() != o_.d_model)
+            throw Error("GraphTransformerLayer '" + this->prefix() + "': source features of " + R::name() + " have " +
+                        std::to_string(x.at(si).cols()) + " columns, expected " + std::to_string(o_.d_model));
+          add_edges(x.at(si), edges.src(), edges.dst(),
+                    relative_positions(edges, g.nodes_at(si).coordinates(), g.template nodes<Dst>().coordinates()));
+        }
+        ++type;
+      }
+    });
+    std::vector<Index> self(static_cast<std::size_t>(n));
+    for (Index i = 0; i < n; ++i) self[static_cast<std::size_t>(i)] = i;
+    if (o_.self_loops && n > 0) add_edges(xd, self, self, RowMatrix<Scalar>::Zero(n, 3));
+
+    const Index d = o_.d_model;
+    ad::Var<Scalar> attended;
+    if (dst.empty()) {
+      attended = tape.constant(RowMatrix<Scalar>::Zero(n, d));
+    } else {
+      const ad::Var<Scalar> k = ad::concat_rows(keys), v = ad::concat_rows(values);
+      const ad::Var<Scalar> q = ad::gather_rows(query_.forward(tape, xd), dst);
+      const Scalar scale = Scalar(1) / std::sqrt(static_cast<Scalar>(d / o_.heads));
+      const ad::Var<Scalar> scores = ad::scale(ad::matmul(ad::mul(q, k), tape.constant_ref(head_sum_)), scale);
+      const ad::Var<Scalar> alpha = ad::segment_softmax(scores, dst, n);
+      const ad::Var<Scalar> weighted = ad::mul(v, ad::matmul(alpha, tape.constant_ref(head_spread_)));
+      attended = ad::scatter_add_rows(weighted, dst, n);
+    }
+    const ad::Var<Scalar> u = norm1_.forward(tape, ad::add(xd, out_.forward(tape, attended)));
+    Features y = x;
+    y.at(dst_index) = norm2_.forward(tape, ad::add(u, ff_.forward(tape, u)));
+    return y;
+  }
+
+  const GraphTransformerOptions& options() const noexcept { return o_; }
+
+private:
+  static GraphTransformerOptions check(GraphTransformerOptions o, const std::string& prefix) {
+    if (o.d_model <= 0 || o.heads <= 0 || o.d_model % o.heads != 0)
+      throw Error("GraphTransformerLayer '" + prefix + "': d_model must be a positive multiple of heads");
+    if (o.ff_dim == 0) o.ff_dim = 2 * o.d_model;
+    return o;
+  }
+
+  GraphTransformerOptions o_;
+  nn::Linear<Scalar> query_, key_, value_, key_pos_, value_pos_;
+  ad::Parameter<Scalar>* key_type_;
+  ad::Parameter<Scalar>* value_type_;
+  nn::Linear<Scalar> out_;
+  nn::LayerNorm<Scalar> norm1_, norm2_;
+  nn::MLP<Scalar> ff_;
+  RowMatrix<Scalar> head_sum_;     // d x heads: column h sums the d / heads features of head h
+  RowMatrix<Scalar> head_spread_;  // heads x d: copies a head's weight to its features
+};
+
+}  // namespace dyngraph::mp

@@ -1,0 +1,79 @@
+#pragma once
+// Schemas and small random graphs shared by the message-passing tests.
+#include <random>
+#include <vector>
+
+#include "dyngraph/core.hpp"
+
+namespace mp_test {
+
+using dyngraph::Coordinates;
+using dyngraph::Index;
+using dyngraph::RowMatrix;
+
+struct Agent {
+  static constexpr std::string_view name = "agent";
+};
+struct Lane {
+  static constexpr std::string_view name = "lane";
+};
+struct Near {
+  static constexpr std::string_view name = "near";
+};
+struct On {
+  static constexpr std::string_view name = "on";
+};
+struct Next {
+  static constexpr std::string_view name = "next";
+};
+using AgentNear = dyngraph::Relation<Agent, Near, Agent>;
+using LaneToAgent = dyngraph::Relation<Lane, On, Agent>;
+using LaneNext = dyngraph::Relation<Lane, Next, Lane>;
+using Scene = dyngraph::Schema<dyngraph::NodeTypes<Agent, Lane>, dyngraph::Relations<AgentNear, LaneToAgent, LaneNext>>;
+using Homo = dyngraph::Schema<dyngraph::NodeTypes<Agent>, dyngraph::Relations<AgentNear>>;
+
+template <class Scalar>
+RowMatrix<Scalar> random_matrix(Index r, Index c, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  RowMatrix<Scalar> m(r, c);
+  for (Index i = 0; i < m.size(); ++i) m.data()[i] = static_cast<Scalar>(u(rng));
+  return m;
+}
+
+inline Coordinates random_coords(Index n, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(-5.0, 5.0);
+  Coordinates c(n, 2);
+  for (Index i = 0; i < c.size(); ++i) c.data()[i] = u(rng);
+  return c;
+}
+
+template <class Scalar>
+dyngraph::RelationStore<Scalar> random_edges(Index ns, Index nd, Index e, std::mt19937_64& rng, Index skip_dst = -1) {
+  std::vector<Index> src, dst;
+  for (Index k = 0; k < e; ++k) {
+    Index d = static_cast<Index>(rng() % static_cast<std::uint64_t>(nd));
+    if (d == skip_dst) continue;
+    src.push_back(static_cast<Index>(rng() % static_cast<std::uint64_t>(ns)));
+    dst.push_back(d);
+  }
+  return dyngraph::RelationStore<Scalar>::from_edges(ns, nd, src, dst);
+}
+
+/// A Scene graph: `na` agents, `nl` lanes with random coordinates and features; agent `isolated` receives no
+/// edge of any relation; LaneToAgent has `lane_edges` edges (0 allowed).
+template <class Scalar>
+dyngraph::HeteroGraph<Scene, Scalar> scene_graph(Index na, Index nl, Index fa, Index fl, Index lane_edges,
+                                                 std::uint64_t seed, Index isolated = -1) {
+  std::mt19937_64 rng(seed);
+  dyngraph::HeteroGraph<Scene, Scalar> g;
+  g.template set_nodes<Agent>(
+      dyngraph::NodeStore<Scalar>::with_coordinates(random_coords(na, rng), random_matrix<Scalar>(na, fa, rng)));
+  g.template set_nodes<Lane>(
+      dyngraph::NodeStore<Scalar>::with_coordinates(random_coords(nl, rng), random_matrix<Scalar>(nl, fl, rng)));
+  g.template set_edges<AgentNear>(random_edges<Scalar>(na, na, 3 * na, rng, isolated));
+  g.template set_edges<LaneToAgent>(random_edges<Scalar>(nl, na, lane_edges, rng, isolated));
+  g.template set_edges<LaneNext>(random_edges<Scalar>(nl, nl, 2 * nl, rng));
+  return g;
+}
+
+}  // namespace mp_test
