@@ -15,3 +15,4 @@
 #include "dyngraph/forecast/scene_frame.hpp"
 #include "dyngraph/forecast/plot.hpp"
 #include "dyngraph/forecast/lane_graph.hpp"
+#include "dyngraph/forecast/synthetic.hpp"
