@@ -11,3 +11,4 @@
 #include "dyngraph/io.hpp"
 #include "dyngraph/mp.hpp"
 #include "dyngraph/optim.hpp"
+#include "dyngraph/parallel.hpp"

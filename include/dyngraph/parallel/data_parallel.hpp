@@ -1,0 +1,110 @@
+#pragma once
+/// \file
+/// `DataParallel`: forward and backward over the independent samples of a batch on several threads, one
+/// tape per thread, with a reproducible gradient reduction.
+///
+/// run(store, n, f) splits samples 0..n-1 into num_threads contiguous chunks (thread t gets
+/// [t n / T, (t+1) n / T)); each thread records f(tape, sample) -> 1 x 1 loss on its own tape, runs backward
+/// with cotangent 1 / n, and adds the parameter gradients into its own buffers in sample order. After all
+/// threads finish, the buffers are added into Parameter::grad in thread order 0, 1, ..., T-1. So:
+///   - the result is the gradient of the MEAN sample loss, accumulated (+=) into Parameter::grad;
+///   - for a fixed thread count the gradients are bit-for-bit reproducible (no atomics, fixed order);
+///   - different thread counts sum in a different order and agree to float rounding.
+/// f must be safe to call concurrently: read-only use of modules and parameters (every dyngraph layer's
+/// forward is), no shared mutable state; it may use its own seeded RNG per sample for reproducibility.
+/// An exception thrown by f on any thread is rethrown by run() after all threads have stopped; gradients are
+/// then left unchanged.
+/// Thread safety: one run() at a time per DataParallel object; nothing else may write the store meanwhile.
+
+#include <exception>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "dyngraph/autodiff/parameter.hpp"
+#include "dyngraph/autodiff/tape.hpp"
+#include "dyngraph/util/error.hpp"
+
+namespace dyngraph::parallel {
+
+/// The number of hardware threads (at least 1).
+inline int hardware_threads() {
+  const unsigned n = std::thread::hardware_concurrency();
+  return n == 0 ? 1 : static_cast<int>(n);
+}
+
+template <class Scalar>
+class DataParallel {
+public:
+  /// Throws dyngraph::Error unless num_threads >= 1.
+  explicit DataParallel(int num_threads = hardware_threads()) {
+    if (num_threads < 1) throw Error("DataParallel: num_threads must be >= 1");
+    for (int t = 0; t < num_threads; ++t) workers_.push_back(std::make_unique<Worker>());
+  }
+
+  int num_threads() const noexcept { return static_cast<int>(workers_.size()); }
+
+  /// Runs f(ad::Tape<Scalar>&, Index sample) -> ad::Var<Scalar> (1 x 1) for every sample (see the file
+  /// comment), adds the gradient of the mean loss into the parameters' grad (+=) and returns the mean loss.
+  /// num_samples == 0 returns 0 and changes nothing.
+  template <class F>
+  double run(ad::ParameterStore<Scalar>& store, Index num_samples, F&& f) {
+    if (num_samples <= 0) return 0.0;
+    const Index threads = static_cast<Index>(workers_.size());
+    const Scalar weight = Scalar(1) / static_cast<Scalar>(num_samples);
+    auto work = [&](Index t) {
+      Worker& w = *workers_[static_cast<std::size_t>(t)];
+      w.loss = 0;
+      w.error = nullptr;
+      try {
+        w.grads.resize(static_cast<std::size_t>(store.size()));
+        w.live.assign(static_cast<std::size_t>(store.size()), 0);
+        const RowMatrix<Scalar> cotangent = RowMatrix<Scalar>::Constant(1, 1, weight);
+        for (Index s = t * num_samples / threads; s < (t + 1) * num_samples / threads; ++s) {
+          w.tape.reset();
+          const ad::Var<Scalar> loss = f(w.tape, s);
+          if (loss.tape != &w.tape || loss.rows() != 1 || loss.cols() != 1)
+            throw Error("DataParallel: the sample function must return a 1x1 loss on the tape it was given");
+          w.loss += static_cast<double>(loss.value()(0, 0));
+          w.tape.backward(loss, cotangent, ad::BackwardOptions{.flush_parameter_grads = false});
+          for (const auto& [param, grad] : w.tape.parameter_grads()) {
+            const auto i = static_cast<std::size_t>(param->index);
+            RowMatrix<Scalar>& acc = w.grads[i];
+            if (!w.live[i]) acc.setZero(grad->rows(), grad->cols());  // keeps the buffer of the last run
+            w.live[i] = 1;
+            acc.noalias() += *grad;
+          }
+        }
+        w.tape.reset();
+      } catch (...) {
+        w.error = std::current_exception();
+      }
+    };
+    std::vector<std::thread> pool;
+    for (Index t = 1; t < threads; ++t) pool.emplace_back(work, t);
+    work(0);
+    for (std::thread& th : pool) th.join();
+    for (const auto& w : workers_)
+      if (w->error) std::rethrow_exception(w->error);
+    double total = 0;
+    for (const auto& w : workers_) {
+      total += w->loss;
+      for (Index i = 0; i < store.size(); ++i)
+        if (w->live[static_cast<std::size_t>(i)]) store[i].accumulate_grad(w->grads[static_cast<std::size_t>(i)]);
+    }
+    return total / static_cast<double>(num_samples);
+  }
+
+private:
+  struct Worker {
+    ad::Tape<Scalar> tape;
+    std::vector<RowMatrix<Scalar>> grads;  // per parameter index
+    std::vector<char> live;                // grads[i] holds this run's gradient
+    double loss = 0;
+    std::exception_ptr error;
+  };
+  std::vector<std::unique_ptr<Worker>> workers_;
+};
+
+}  // namespace dyngraph::parallel
