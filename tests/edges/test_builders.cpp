@@ -193,6 +193,10 @@ TEST_CASE("non-finite coordinates, bad radii and bad caps are clear errors") {
             .starts_with("radius_edges_brute_force: radius: is inf"));
   CHECK(message_of([&] { radius_edges(good, good, {.radius = 1.0, .max_neighbors = -2}); }) ==
         "radius_edges: max_neighbors: is -2; expected >= 0 or none");
+  CHECK(message_of([&] { UniformGrid(bad_y, 1.0); }) ==
+        "UniformGrid: points row 1: y is nan; expected finite coordinates in metres");
+  CHECK(message_of([&] { radius_edges(UniformGrid(good, 1.0), bad_x, o); }) ==
+        "radius_edges: dst_coords row 0: x is inf; expected finite coordinates in metres");
   const std::vector<Index> off{0, 0, 0};
   CHECK(message_of([&] { candidate_radius_edges(good, bad_y, off, {}, o); }) ==
         "candidate_radius_edges: dst_coords row 1: y is nan; expected finite coordinates in metres");

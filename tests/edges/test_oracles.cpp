@@ -137,6 +137,9 @@ TEST_CASE("grid radius edges equal brute force: two sets, one set, both metrics,
         const RadiusOptions o{.radius = c.radius, .metric = m, .max_neighbors = cap};
         const EdgeList brute = radius_edges_brute_force(src, dst, o);
         check_same(radius_edges(src, dst, o), brute);
+        // A prebuilt grid of any cell size gives the same edges.
+        for (const double cell : {0.0, 0.1 * c.extent, 3.0 * c.radius})
+          check_same(radius_edges(UniformGrid(src, cell), dst, o), brute);
         for (const SelfLoops loops : {SelfLoops::excluded, SelfLoops::included}) {
           check_same(radius_edges(src, o, loops), radius_edges_brute_force(src, o, loops));
         }

@@ -16,18 +16,14 @@ namespace dyngraph {
 
 namespace detail {
 
-inline EdgeList radius_grid_impl(std::string_view builder, const Coordinates& src_coords,
-                                 const Coordinates& dst_coords, const RadiusOptions& options, bool skip_self) {
-  check_length(builder, "radius", options.radius);
-  check_max_neighbors(builder, options.max_neighbors);
-  check_finite_coordinates(builder, "src_coords", src_coords);
-  check_finite_coordinates(builder, "dst_coords", dst_coords);
+// Queries `grid` (built over the sources, any cell size) for every destination. Arguments already checked.
+inline EdgeList radius_grid_query(const UniformGrid& grid, const Coordinates& dst_coords, const RadiusOptions& options,
+                                  bool skip_self) {
   const double r = options.radius;
   const Metric metric = options.metric;
-  const UniformGrid grid(src_coords, r);
   const Index nd = dst_coords.rows();
   const double* q = dst_coords.data();
-  EdgeListBuilder out(src_coords.rows(), nd, metric, options.max_neighbors);
+  EdgeListBuilder out(grid.size(), nd, metric, options.max_neighbors);
   for (Index d = 0; d < nd; ++d) {
     const double qx = q[2 * d];
     const double qy = q[2 * d + 1];
@@ -44,6 +40,15 @@ inline EdgeList radius_grid_impl(std::string_view builder, const Coordinates& sr
   return out.take();
 }
 
+inline EdgeList radius_grid_impl(std::string_view builder, const Coordinates& src_coords,
+                                 const Coordinates& dst_coords, const RadiusOptions& options, bool skip_self) {
+  check_length(builder, "radius", options.radius);
+  check_max_neighbors(builder, options.max_neighbors);
+  check_finite_coordinates(builder, "src_coords", src_coords);
+  check_finite_coordinates(builder, "dst_coords", dst_coords);
+  return radius_grid_query(UniformGrid(src_coords, options.radius), dst_coords, options, skip_self);
+}
+
 }  // namespace detail
 
 /// Edges src -> dst for every source row of `src_coords` (Ns x 2, metres) within `options.radius` of a
@@ -53,6 +58,17 @@ inline EdgeList radius_grid_impl(std::string_view builder, const Coordinates& sr
 inline EdgeList radius_edges(const Coordinates& src_coords, const Coordinates& dst_coords,
                              const RadiusOptions& options) {
   return detail::radius_grid_impl("radius_edges", src_coords, dst_coords, options, false);
+}
+
+/// The same with a prebuilt grid over the sources (row i of the grid's points is source i): reuse one grid
+/// across calls while the sources do not move (lane nodes of a scenario, queried once per snapshot). Any cell
+/// size gives the same result; about one radius is fastest. The grid must outlive the call only.
+inline EdgeList radius_edges(const UniformGrid& sources, const Coordinates& dst_coords, const RadiusOptions& options) {
+  constexpr std::string_view builder = "radius_edges";
+  detail::check_length(builder, "radius", options.radius);
+  detail::check_max_neighbors(builder, options.max_neighbors);
+  detail::check_finite_coordinates(builder, "dst_coords", dst_coords);
+  return detail::radius_grid_query(sources, dst_coords, options, false);
 }
 
 /// One-set case: edges between the rows of `coords` (N x 2, metres); the edge d -> d only with

@@ -7,12 +7,13 @@
 #include <cmath>
 #include <vector>
 
+#include "dyngraph/edges/detail/checks.hpp"
 #include "dyngraph/util/types.hpp"
 
 namespace dyngraph {
 
 /// Immutable after construction; const queries are safe from many threads. Holds its own copy of the
-/// points (no reference to the input). Coordinates must be finite (the builders check before building).
+/// points (no reference to the input).
 class UniformGrid {
 public:
   /// An empty grid (every query visits nothing).
@@ -21,7 +22,10 @@ public:
   /// Buckets the rows of `points` (N x 2, metres) into cells of side at least `min_cell_size` metres. The side
   /// grows when needed so the grid has at most 6N + 4 cells (a tiny radius over a large map does not
   /// allocate a huge grid). Inside a cell, points keep increasing row order.
+  /// Throws InputError on a non-finite coordinate or a negative / non-finite cell size.
   UniformGrid(const Coordinates& points, double min_cell_size) {
+    detail::check_length("UniformGrid", "min_cell_size", min_cell_size);
+    detail::check_finite_coordinates("UniformGrid", "points", points);
     const Index n = points.rows();
     if (n == 0) return;
     const double* p = points.data();
