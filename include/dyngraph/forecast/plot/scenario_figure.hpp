@@ -10,7 +10,9 @@
 /// agent). Focus agents are the prediction's agents, or default_prediction_targets() without a prediction; the
 /// view frames them (present, history, future, predictions) plus a margin.
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -24,6 +26,7 @@ namespace dyngraph::forecast::plot {
 
 struct ScenarioFigureOptions {
   double width_px = 1000, height_px = 800;
+  bool fit_height = true;   ///< shrink the height to the view's aspect ratio (at least 300 px)
   double margin_m = 12;     ///< free space around the focus agents, metres
   Index max_modes = 6;      ///< draw modes 0..max_modes-1 (the paper shows 3)
   bool draw_lanes = true;
@@ -110,9 +113,12 @@ inline SvgFigure scenario_figure(const Scenario& scenario, const Prediction* pre
     for (const Lane& lane : scenario.map->lanes)
       for (Index i = 0; i < lane.centerline.rows(); ++i) view.add(lane.centerline(i, 0), lane.centerline(i, 1));
   view = view.padded(options.margin_m);
+  double height = options.height_px;
+  if (options.fit_height)
+    height = std::clamp(options.width_px * (view.max_y - view.min_y) / (view.max_x - view.min_x), 300.0, options.height_px);
 
-  SvgFigure fig(options.width_px, options.height_px);
-  SvgPanel& panel = fig.add_panel(0, 0, options.width_px, options.height_px, view);
+  SvgFigure fig(options.width_px, height);
+  SvgPanel& panel = fig.add_panel(0, 0, options.width_px, height, view);
   if (options.draw_lanes && scenario.map) detail::draw_lanes(panel, *scenario.map, view);
 
   for (const Agent& agent : scenario.agents) {
@@ -123,7 +129,7 @@ inline SvgFigure scenario_figure(const Scenario& scenario, const Prediction* pre
   }
   for (Index a : focus) {
     const Agent& agent = scenario.agents[static_cast<std::size_t>(a)];
-    panel.polyline(detail::valid_positions(agent, present, last), {kGroundTruthColor, 2.2}, "ground-truth");
+    panel.polyline(detail::valid_positions(agent, present, last), {kGroundTruthColor, 3.0}, "ground-truth");
   }
   for (Index k = 0; k < modes; ++k) {
     const std::string cls = "mode-" + std::to_string(k);
@@ -156,7 +162,7 @@ inline SvgFigure scenario_figure(const Scenario& scenario, const Prediction* pre
   }
   char scale[64];
   std::snprintf(scale, sizeof scale, "%.1f px/m", panel.scale());
-  panel.overlay_label(options.width_px - 80, options.height_px - 12, scale, 11, "#707070");
+  panel.overlay_label(options.width_px - 80, height - 12, scale, 11, "#707070");
   return fig;
 }
 

@@ -1,0 +1,46 @@
+// progd metrics: score submission files against ground truth with the official metric suites.
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "cli/args.hpp"
+#include "cli/command.hpp"
+#include "dyngraph/forecast/metrics.hpp"
+#include "dyngraph/forecast/submission/interaction_evaluation.hpp"
+#include "dyngraph/util/atomic_file.hpp"
+
+namespace {
+
+using namespace dyngraph::forecast;
+
+int run(const std::vector<std::string>& argv) {
+  progd::cli::Args args("progd metrics --format interaction --gt GT --pred PRED [--json FILE] [--variant official|fjmp]",
+                        "Scores predictions against ground truth and prints the aggregate table.\n"
+                        "interaction: GT is a challenge CSV with all 40 frames (or a directory of them), PRED a\n"
+                        "submission CSV <Scenario>_sub.csv (or a directory of them). Metrics per docs/metrics.md.");
+  args.option("format", "interaction")
+      .option("gt", "ground-truth file or directory")
+      .option("pred", "prediction file or directory")
+      .option("json", "also write per-case and aggregate results as JSON to this file", "")
+      .option("variant", "interaction only: official (INTERPRET challenge) or fjmp (all cars, pooled ADE)", "official");
+  if (!args.parse(argv)) return 0;
+  const std::string format = args.get("format");
+  if (format != "interaction") throw progd::cli::UsageError("unknown --format '" + format + "', expected interaction");
+  const std::string v = args.get("variant");
+  if (v != "official" && v != "fjmp") throw progd::cli::UsageError("unknown --variant '" + v + "', expected official or fjmp");
+  const InteractionVariant variant = v == "official" ? InteractionVariant::Official : InteractionVariant::Fjmp;
+  const std::vector<InteractionCaseMetrics> cases =
+      evaluate_interaction_submissions(read_challenge_cases(args.get("gt")), args.get("pred"), variant);
+  const InteractionSummary summary = summarize_interaction(cases, variant);
+  print_table(std::cout, summary);
+  if (const std::string json = args.get("json"); !json.empty()) {
+    dyngraph::write_file_atomically(json, metrics_report_json("interaction", summary, cases).dump(2) + "\n");
+    std::cout << "wrote " << json << "\n";
+  }
+  return 0;
+}
+
+const progd::cli::Registration reg{{"metrics", "score predictions with the INTERACTION / AV2 metric suites", run}};
+
+}  // namespace

@@ -1,0 +1,61 @@
+// progd predict: run a baseline predictor over a data set and write submission files.
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cli/args.hpp"
+#include "cli/command.hpp"
+#include "dyngraph/forecast/baselines.hpp"
+#include "dyngraph/forecast/submission.hpp"
+#include "dyngraph/forecast/submission/interaction_evaluation.hpp"
+
+namespace {
+
+using namespace dyngraph::forecast;
+
+std::unique_ptr<Predictor> make_predictor(const progd::cli::Args& args) {
+  const std::string model = args.get("model");
+  if (model == "cv") return std::make_unique<ConstantVelocityPredictor>();
+  if (model == "kinematic") {
+    KinematicOptions options;
+    const long long modes = args.get_int("modes");
+    if (modes < 1 || modes > static_cast<long long>(options.hypotheses.size()))
+      throw progd::cli::UsageError("--modes must be 1.." + std::to_string(options.hypotheses.size()) + " for the kinematic model");
+    options.hypotheses.resize(static_cast<std::size_t>(modes));
+    return std::make_unique<KinematicPredictor>(options);
+  }
+  throw progd::cli::UsageError("unknown --model '" + model + "', expected cv or kinematic");
+}
+
+int run(const std::vector<std::string>& argv) {
+  progd::cli::Args args("progd predict --model cv|kinematic --data GT --out DIR [--modes K]",
+                        "Predicts every case of the data with a baseline and writes one INTERACTION submission CSV per\n"
+                        "scenario (DIR/<Scenario>_sub.csv). GT is a challenge CSV (train/val with 40 frames or test with\n"
+                        "10) or a directory of them; only the observed frames are used.");
+  args.option("model", "cv (constant velocity, 1 mode) or kinematic (joint speed/yaw-rate hypotheses)")
+      .option("data", "challenge CSV file or directory")
+      .option("out", "output directory for the submission files")
+      .option("modes", "number of kinematic modes, 1..6", "6");
+  if (!args.parse(argv)) return 0;
+  const std::unique_ptr<Predictor> model = make_predictor(args);
+  const std::filesystem::path out = args.get("out");
+  const CasesByLocation data = read_challenge_cases(args.get("data"));
+  std::size_t total = 0;
+  for (const auto& [location, cases] : data) {
+    std::vector<Prediction> predictions;
+    predictions.reserve(cases.size());
+    for (const Scenario& s : cases) predictions.push_back(model->predict(s));
+    const std::filesystem::path file = out / interaction_submission_file_name(location);
+    write_interaction_submission(file, cases, predictions);
+    std::cout << file.string() << ": " << cases.size() << " cases (" << model->name() << ")\n";
+    total += cases.size();
+  }
+  std::cout << "predicted " << total << " cases in " << data.size() << " scenario(s)\n";
+  return 0;
+}
+
+const progd::cli::Registration reg{{"predict", "run a baseline (cv, kinematic) and write submission files", run}};
+
+}  // namespace

@@ -1,0 +1,129 @@
+// progd predict -> metrics -> plot end to end on submission/data/TestMerge_val.csv: two cases, cars at constant
+// velocity except car 2 of case 2, which accelerates at 1 m/s^2 from 5 m/s (so constant velocity is off by
+// 0.005 j^2 m at future step j), a pedestrian, and car 4 of case 2, seen only in frames 1..20 (predicted, but not
+// a target: no ground truth at the end).
+#include <doctest/doctest.h>
+
+#include <nlohmann/json.hpp>
+#include <pugixml.hpp>
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "test_support.hpp"
+
+namespace {
+
+const std::string kData = std::string(DYNGRAPH_TEST_SOURCE_DIR) + "/submission/data/TestMerge_val.csv";
+
+struct Run {
+  int status;
+  std::string output;
+};
+
+Run progd(const std::string& args, const std::filesystem::path& log) {
+  const std::string cmd = std::string("\"") + PROGD_EXECUTABLE + "\" " + args + " > \"" + log.string() + "\" 2>&1";
+  const int status = std::system(cmd.c_str());
+  std::ifstream in(log);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return {status, ss.str()};
+}
+
+nlohmann::json read_json(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  return nlohmann::json::parse(in);
+}
+
+// Hand-computed: case 1 scores 0; case 2 has targets car 1 (exact) and car 2 (errors 0.005 j^2, j = 1..30).
+constexpr double kCase2Ade = 0.005 * 9455.0 / 60.0;  // sum j^2 = 9455 over 2 agents x 30 steps
+constexpr double kCase2Fde = 4.5 / 2.0;              // 0.005 * 900 = 4.5 m for car 2, 0 for car 1
+
+}  // namespace
+
+TEST_CASE("progd predict -> metrics reproduces the hand-computed constant-velocity scores") {
+  dyngraph::testing::ScratchDir dir("progd-cli");
+  const auto out = dir.path() / "cv";
+  Run r = progd("predict --model cv --data \"" + kData + "\" --out \"" + out.string() + "\"", dir.path() / "log1");
+  REQUIRE_MESSAGE(r.status == 0, r.output);
+  REQUIRE(std::filesystem::exists(out / "TestMerge_sub.csv"));
+
+  for (const std::string variant : {"official", "fjmp"}) {
+    const auto json = dir.path() / (variant + ".json");
+    r = progd("metrics --format interaction --gt \"" + kData + "\" --pred \"" + out.string() + "\" --variant " + variant +
+                  " --json \"" + json.string() + "\"",
+              dir.path() / "log2");
+    REQUIRE_MESSAGE(r.status == 0, r.output);
+    CHECK(r.output.find("minJointFDE             1.125000") != std::string::npos);
+    const nlohmann::json j = read_json(json);
+    const auto& s = j["summary"];
+    CHECK(s["variant"] == variant);
+    CHECK(s["num_cases"] == 2);
+    CHECK(s["num_agents"] == 5);  // case 1: 3 cars; case 2: cars 1 and 2 (car 4 has no ground truth at the end)
+    CHECK(s["minJointADE"].get<double>() == doctest::Approx(kCase2Ade / 2));
+    CHECK(s["minJointFDE"].get<double>() == doctest::Approx(kCase2Fde / 2));
+    CHECK(s["minJointMR"].get<double>() == doctest::Approx(0.25));  // car 2 misses longitudinally (4.5 > 1.78 m)
+    CHECK(s["CrossCollisionRate"].get<double>() == 0.0);
+    CHECK(s["ConsistentMinJointMR"].get<double>() == doctest::Approx(0.25));
+    const auto& c1 = j["cases"][0];
+    CHECK(c1["case_id"] == "1");
+    CHECK(c1["minJointADE"].get<double>() < 1e-12);
+    CHECK(c1["minJointFDE"].get<double>() < 1e-12);
+    CHECK(j["cases"][1]["num_agents"] == 2);
+    CHECK(j["cases"][1]["minJointFDE"].get<double>() == doctest::Approx(kCase2Fde));
+  }
+}
+
+TEST_CASE("the kinematic baseline writes 6 modes and scores no worse than constant velocity") {
+  dyngraph::testing::ScratchDir dir("progd-cli-kin");
+  Run r = progd("predict --model kinematic --data \"" + kData + "\" --out \"" + dir.path().string() + "\"", dir.path() / "log");
+  REQUIRE_MESSAGE(r.status == 0, r.output);
+  std::ifstream sub(dir.path() / "TestMerge_sub.csv");
+  std::string header;
+  std::getline(sub, header);
+  CHECK(header.find(",x6,y6,psi_rad6") != std::string::npos);
+  const auto json = dir.path() / "m.json";
+  r = progd("metrics --format interaction --gt \"" + kData + "\" --pred \"" + dir.path().string() + "\" --json \"" +
+                json.string() + "\"",
+            dir.path() / "log2");
+  REQUIRE_MESSAGE(r.status == 0, r.output);
+  const nlohmann::json j = read_json(json);
+  CHECK(j["summary"]["minJointFDE"].get<double>() <= kCase2Fde / 2 + 1e-9);
+  CHECK(j["cases"][0]["mode_fde"].size() == 6);
+
+  // progd plot: one dashed path and one 'x' per mode and predicted agent (cars 1, 2 and 4 of case 2).
+  const auto svg = dir.path() / "fig.svg";
+  r = progd("plot --data \"" + kData + "\" --case 2 --pred \"" + (dir.path() / "TestMerge_sub.csv").string() +
+                "\" --modes 3 --out \"" + svg.string() + "\"",
+            dir.path() / "log3");
+  REQUIRE_MESSAGE(r.status == 0, r.output);
+  pugi::xml_document doc;
+  REQUIRE(doc.load_file(svg.c_str()));
+  CHECK(doc.select_nodes("//path[contains(@class, 'prediction')]").size() == 9);
+  CHECK(doc.select_nodes("//path[contains(@class, 'endpoint')]").size() == 9);
+  CHECK(doc.select_nodes("//path[@class='agent-box']").size() == 4);
+}
+
+TEST_CASE("progd metrics fails with a clear message on a missing case and on bad options") {
+  dyngraph::testing::ScratchDir dir("progd-cli-err");
+  std::ifstream in(kData);
+  std::string line, only_case_1;
+  while (std::getline(in, line))
+    if (line.rfind("2,", 0) != 0) only_case_1 += line + "\n";
+  { std::ofstream(dir.path() / "TestMerge_val.csv") << only_case_1; }
+  Run r = progd("predict --model cv --data \"" + (dir.path() / "TestMerge_val.csv").string() + "\" --out \"" +
+                    (dir.path() / "p").string() + "\"",
+                dir.path() / "log");
+  REQUIRE(r.status == 0);
+  r = progd("metrics --format interaction --gt \"" + kData + "\" --pred \"" + (dir.path() / "p").string() + "\"",
+            dir.path() / "log2");
+  CHECK(r.status != 0);
+  CHECK(r.output.find("no prediction for ground-truth case 2 of TestMerge") != std::string::npos);
+  r = progd("metrics --format nope --gt a --pred b", dir.path() / "log3");
+  CHECK(r.status != 0);
+  CHECK(r.output.find("unknown --format 'nope'") != std::string::npos);
+  r = progd("predict --model lstm --data a --out b", dir.path() / "log4");
+  CHECK(r.output.find("unknown --model 'lstm'") != std::string::npos);
+}
