@@ -71,15 +71,13 @@ TEST_CASE("fused attention equals the composed ops, with and without masks") {
 TEST_CASE("attention reads packed Q|K|V columns, self-attention through one node") {
   const Index B = 2, L = 3, E = 4, H = 2;
   const M qkv = rnd(B * L, 3 * E, 7);
-  auto f = [&](Tape<double>&, const Vs& x) {
-    return scaled_dot_product_attention(x[0], x[0], x[0],
-                                        {.batch = B, .heads = H, .embed_dim = E, .q_col = 0, .k_col = E, .v_col = 2 * E});
-  };
+  const AttentionLayout packed_layout{.batch = B, .heads = H, .embed_dim = E, .q_col = 0, .k_col = E, .v_col = 2 * E};
+  auto f = [&](Tape<double>&, const Vs& x) { return scaled_dot_product_attention(x[0], x[0], x[0], packed_layout); };
   const auto r = check_gradients(f, {qkv});
   CHECK_MESSAGE(r.ok, r.report);
   Tape<double> t;
   auto x = t.input(qkv);
-  auto packed = scaled_dot_product_attention(x, x, x, {.batch = B, .heads = H, .embed_dim = E, .q_col = 0, .k_col = E, .v_col = 2 * E});
+  auto packed = scaled_dot_product_attention(x, x, x, packed_layout);
   auto sep = scaled_dot_product_attention(slice_cols(x, 0, E), slice_cols(x, E, E), slice_cols(x, 2 * E, E),
                                           {.batch = B, .heads = H});
   CHECK((packed.value() - sep.value()).cwiseAbs().maxCoeff() < 1e-14);
@@ -95,7 +93,9 @@ TEST_CASE("attention: fully masked query rows give zeros; empty batches and bad 
   t.backward(sum(y));
   CHECK(q.grad() == M::Zero(L, E));
   // zero-length sequences
-  auto f = [&](Tape<double>&, const Vs& x) { return scaled_dot_product_attention(x[0], x[1], x[1], {.batch = 2, .heads = 2}); };
+  auto f = [&](Tape<double>&, const Vs& x) {
+    return scaled_dot_product_attention(x[0], x[1], x[1], {.batch = 2, .heads = 2});
+  };
   auto r = check_gradients(f, {M(0, 4), M(0, 4)});
   CHECK_MESSAGE(r.ok, r.report);
   r = check_gradients(f, {rnd(2, 4, 3), M(0, 4)});  // queries with no keys at all

@@ -73,8 +73,8 @@ TEST_CASE("LayerNorm and MLP (depth, activation, optional LayerNorm)") {
   LayerNorm<double> ln(store, "ln", 4);
   CHECK(store.at("ln.weight").value == M::Ones(1, 4));
   CHECK(store.at("ln.bias").value == M::Zero(1, 4));
-  MLP<double> mlp(store, "head", {.in = 4, .hidden = 5, .out = 2, .depth = 3, .activation = Activation::GELU, .layer_norm = true},
-                  rng);
+  const MLPOptions opt{.in = 4, .hidden = 5, .out = 2, .depth = 3, .activation = Activation::GELU, .layer_norm = true};
+  MLP<double> mlp(store, "head", opt, rng);
   CHECK(names(store) == std::vector<std::string>{"ln.weight", "ln.bias", "head.layers.0.weight", "head.layers.0.bias",
                                                  "head.norms.0.weight", "head.norms.0.bias", "head.layers.1.weight",
                                                  "head.layers.1.bias", "head.norms.1.weight", "head.norms.1.bias",
@@ -109,6 +109,9 @@ TEST_CASE("Embedding, learned and sinusoidal positional encodings") {
   CHECK_THROWS_AS(emb.forward(t, std::vector<Index>{5}), Error);
   grad_ok([&](Tape<double>& tp, const Vs& v) { return pos.forward(tp, add(emb.forward(tp, ids), v[0]), at); },
           {rnd(3, 3, 6)}, store);
+  const std::vector<Index> no_ids;
+  grad_ok([&](Tape<double>& tp, const Vs& v) { return pos.forward(tp, add(emb.forward(tp, no_ids), v[0]), no_ids); },
+          {M(0, 3)}, store);
   // sinusoidal: hand values; odd width
   const std::vector<double> p = {0.0, 1.0, 2.5};
   const M pe = sinusoidal_encoding<double>(p, 5);
@@ -129,12 +132,13 @@ TEST_CASE("Dropout: eval is identity, training keeps about 1-p scaled by 1/(1-p)
   auto y = d.forward(t, x);
   auto y2 = d_same.forward(t, x);
   CHECK(y.value() == y2.value());
-  Index kept = 0;
+  Index kept = 0, other = 0;
   for (Index k = 0; k < y.value().size(); ++k) {
     const double v = y.value().data()[k];
-    CHECK((v == 0.0 || std::abs(v - 1.0 / 0.75) < 1e-15));
-    kept += v != 0.0;
+    kept += v == 1.0 / 0.75;
+    other += v != 0.0 && v != 1.0 / 0.75;
   }
+  CHECK(other == 0);
   // 10000 Bernoulli(0.75) draws: mean 7500, sd ~43; 6 sd bounds.
   CHECK(kept > 7500 - 260);
   CHECK(kept < 7500 + 260);
@@ -154,6 +158,7 @@ TEST_CASE("Conv1d with kernel size 1 is a Linear over positions") {
   CHECK(store.at("conv.weight").value.cols() == 6);
   randomise(store, 40);
   grad_ok([&](Tape<double>& tp, const Vs& v) { return conv.forward(tp, v[0]); }, {rnd(7, 6, 9)}, store);
+  grad_ok([&](Tape<double>& tp, const Vs& v) { return conv.forward(tp, v[0]); }, {M(0, 6)}, store);
 }
 
 TEST_CASE("MultiHeadAttention: names, shapes, self and cross attention gradients with masks") {
@@ -206,6 +211,7 @@ TEST_CASE("TransformerEncoderLayer: torch names, post- and pre-norm gradients, e
     kpm(0, 0) = true;
     grad_ok([&](Tape<double>& tp, const Vs& v) { return layer.forward(tp, v[0], 2, {&kpm, nullptr}); },
             {rnd(6, 4, 15)}, store);
+    grad_ok([&](Tape<double>& tp, const Vs& v) { return layer.forward(tp, v[0], 2); }, {M(0, 4)}, store);
     // training mode: dropout changes the output
     Tape<double> t;
     const M x = rnd(6, 4, 16);

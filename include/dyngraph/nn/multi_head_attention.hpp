@@ -26,8 +26,8 @@ public:
       : Module<Scalar>(store, std::move(prefix)), embed_(embed_dim), heads_(num_heads) {
     if (num_heads < 1 || embed_dim % num_heads != 0)
       throw Error("MultiHeadAttention '" + this->prefix() + "': num_heads must divide embed_dim");
-    in_w_ = &this->add_parameter("in_proj_weight", uniform_init<Scalar>(3 * embed_dim, embed_dim,
-                                                                        xavier_uniform_bound(embed_dim, 3 * embed_dim), rng));
+    const double in_bound = xavier_uniform_bound(embed_dim, 3 * embed_dim);
+    in_w_ = &this->add_parameter("in_proj_weight", uniform_init<Scalar>(3 * embed_dim, embed_dim, in_bound, rng));
     in_b_ = &this->add_parameter("in_proj_bias", RowMatrix<Scalar>::Zero(1, 3 * embed_dim));
     out_w_ = &this->add_parameter("out_proj.weight", uniform_init<Scalar>(embed_dim, embed_dim,
                                                                          default_uniform_bound(embed_dim), rng));

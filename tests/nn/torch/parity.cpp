@@ -80,7 +80,8 @@ void compare_case(const std::string& prefix, ParameterStore<float>& store, const
   check_close("output." + prefix, out.value(), file.matrix<float>("output." + prefix));
   tape.backward(out, file.matrix<float>("cotangent." + prefix));
   for (std::size_t i = 0; i < inputs.size(); ++i)
-    check_close("grad of input " + inputs[i], xs[i].grad(), file.matrix<float>("grad.input." + prefix + "." + inputs[i]));
+    check_close("grad of input " + inputs[i], xs[i].grad(),
+                file.matrix<float>("grad.input." + prefix + "." + inputs[i]));
   for (auto& p : store) check_close("grad of " + p.name, p.grad, torch_matrix("grad." + p.name));
 }
 
@@ -155,8 +156,9 @@ TEST_CASE("MultiHeadAttention matches torch.nn.MultiheadAttention (batch_first, 
     MultiHeadAttention<float> mha(store, "mha_cross", o["embed_dim"], o["heads"], rng);
     const ad::Mask kpm = mask("mask.mha_cross.key_padding");
     const Index batch = o["batch"];
-    compare_case("mha_cross", store, {"q", "k", "v"},
-                 [&](Tape<float>& t, const auto& x) { return mha.forward(t, x[0], x[1], x[2], batch, {&kpm, nullptr}); });
+    compare_case("mha_cross", store, {"q", "k", "v"}, [&](Tape<float>& t, const auto& x) {
+      return mha.forward(t, x[0], x[1], x[2], batch, {&kpm, nullptr});
+    });
   }
 }
 
@@ -175,6 +177,7 @@ TEST_CASE("TransformerEncoderLayer matches torch (post-norm ReLU, pre-norm GELU)
     layer.eval();
     const ad::Mask kpm = mask("mask." + c + ".key_padding");
     const Index batch = o["batch"];
-    compare_case(c, store, {"x"}, [&](Tape<float>& t, const auto& x) { return layer.forward(t, x[0], batch, {&kpm, nullptr}); });
+    compare_case(c, store, {"x"},
+                 [&](Tape<float>& t, const auto& x) { return layer.forward(t, x[0], batch, {&kpm, nullptr}); });
   }
 }
