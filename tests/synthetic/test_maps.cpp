@@ -96,17 +96,18 @@ TEST_CASE("same-direction neighbours share a dashed line; other bounds are solid
   CHECK(dashed_pairs == 3 + 3 + 1);  // two-lane road: 3 sections; merge: 3 main sections + the acceleration lane
 }
 
-TEST_CASE("two-way streets share a solid centre line, used reversed by the opposite lane") {
+TEST_CASE("two-way streets: each direction's solid centre line runs over the same points, reversed") {
   const RoadNetwork net = make_map(MapKind::Crosswalk);
-  Index shared = 0;
+  Index opposite = 0;
   for (const Lane& a : net.map.lanes)
     for (const Lane& b : net.map.lanes)
-      if (a.id < b.id && a.left.source_id == b.left.source_id) {
+      if (a.id < b.id && a.left.points == b.left.points.colwise().reverse().eval()) {
         CHECK(a.left.mark == LaneMark::Solid);
-        CHECK(a.left.points == b.left.points.colwise().reverse().eval());
-        ++shared;
+        CHECK(b.left.mark == LaneMark::Solid);
+        CHECK(a.left.source_id != b.left.source_id);  // a lanelet2 lane takes its direction from its left way
+        ++opposite;
       }
-  CHECK(shared == 2);
+  CHECK(opposite == 2);
   CHECK(net.map.crosswalks.size() == 2);
   CHECK(net.walks.size() == 2);
   for (const Lane& lane : net.map.lanes) CHECK(net.crosswalk_zones[*net.map.index_of(lane.id)].size() == 1);

@@ -4,6 +4,7 @@
 /// following, gap acceptance, lane changes, pedestrians on zebra crossings) and INTERACTION-style cases cut from
 /// it, written through the INTERACTION challenge CSV and lanelet2 writers.
 #include "dyngraph/forecast/synthetic/cases.hpp"
+#include "dyngraph/forecast/synthetic/dataset.hpp"
 #include "dyngraph/forecast/synthetic/driver.hpp"
 #include "dyngraph/forecast/synthetic/geometry.hpp"
 #include "dyngraph/forecast/synthetic/map_builder.hpp"

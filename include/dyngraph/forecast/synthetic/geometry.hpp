@@ -31,11 +31,12 @@ inline double wrap_angle(double a) {
 /// A straight segment from a to b with `segments` + 1 evenly spaced vertices.
 inline Polyline line_points(Vec2 a, Vec2 b, Index segments = 1) {
   Polyline p(segments + 1, 2);
-  for (Index i = 0; i <= segments; ++i) {
+  for (Index i = 0; i < segments; ++i) {
     const double t = static_cast<double>(i) / static_cast<double>(segments);
     p(i, 0) = a.x + t * (b.x - a.x);
     p(i, 1) = a.y + t * (b.y - a.y);
   }
+  p.row(segments) << b.x, b.y;  // exact end point
   return p;
 }
 

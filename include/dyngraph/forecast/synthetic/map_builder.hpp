@@ -1,9 +1,11 @@
 #pragma once
 /// \file
 /// Builds a synthetic map from shared boundary lines, the way lanelet2 maps are made: a lane is a pair of lines
-/// (left, right, in the driving direction; a line may be used reversed by the lane on the other side of a
-/// two-way road), its centreline is the midpoint of its bounds, and lanes joined end to start share their end
-/// points bit for bit (`connect` snaps them). Coordinates are given in a local frame and shifted by `origin`
+/// (left, right, both in the driving direction), its centreline is the midpoint of its bounds, same-direction
+/// neighbours share the line between them, and lanes joined end to start share their end points bit for bit
+/// (`connect` snaps them). The two directions of a two-way road each have their own centre line over the same
+/// points (`reversed_line`): lanelet2 takes a lane's direction from its left bound, so one way cannot be the
+/// left bound of both. Coordinates are given in a local frame and shifted by `origin`
 /// when the map is built, so maps sit around INTERACTION-like offsets (about 1000 m) in the dataset frame.
 /// Not thread-safe while building; `build()` returns an independent RoadNetwork.
 
@@ -39,12 +41,17 @@ public:
     return static_cast<Index>(lines_.size()) - 1;
   }
 
-  /// Adds a lane bounded by two lines, both with the same number of vertices once oriented in the driving
-  /// direction (a reversed line is read back to front). Returns the lane index.
-  Index lane(Index left, Index right, LaneSpec spec, bool left_reversed = false, bool right_reversed = false) {
+  /// A new line over the points of `line` in reverse order, with the same mark (the other direction's bound).
+  Index reversed_line(Index line_index) {
+    return line(lines_[line_index].points.colwise().reverse().eval(), lines_[line_index].mark);
+  }
+
+  /// Adds a lane bounded by two lines in its driving direction with the same number of vertices. Returns the
+  /// lane index.
+  Index lane(Index left, Index right, LaneSpec spec) {
     if (lines_[left].points.rows() != lines_[right].points.rows())
       throw GraphError("MapBuilder '" + name_ + "': lane bounds with different vertex counts");
-    lanes_.push_back({{left, left_reversed}, {right, right_reversed}, spec, {}, {}, {}, {}});
+    lanes_.push_back({left, right, spec, {}, {}, {}, {}});
     return static_cast<Index>(lanes_.size()) - 1;
   }
 
@@ -61,21 +68,17 @@ public:
     lanes_[prev].successors.push_back(next);
     lanes_[next].predecessors.push_back(prev);
     for (int side = 0; side < 2; ++side) {
-      const Ref& a = side ? lanes_[prev].right : lanes_[prev].left;
-      const Ref& b = side ? lanes_[next].right : lanes_[next].left;
-      auto& pa = lines_[a.line].points;
-      auto& pb = lines_[b.line].points;
-      const Index ia = a.reversed ? 0 : pa.rows() - 1;  // last point of prev in driving direction
-      const Index ib = b.reversed ? pb.rows() - 1 : 0;  // first point of next
-      if (snap == Snap::Next) pb.row(ib) = pa.row(ia);
-      else pa.row(ia) = pb.row(ib);
+      auto& pa = lines_[side ? lanes_[prev].right : lanes_[prev].left].points;
+      auto& pb = lines_[side ? lanes_[next].right : lanes_[next].left].points;
+      if (snap == Snap::Next) pb.row(0) = pa.row(pa.rows() - 1);
+      else pa.row(pa.rows() - 1) = pb.row(0);
     }
   }
 
   /// Declares `left` and `right` side by side in the same direction; they must share the line between them.
   /// Lane changes across it are allowed when its mark is dashed.
   void neighbours(Index left, Index right) {
-    if (lanes_[left].right.line != lanes_[right].left.line)
+    if (lanes_[left].right != lanes_[right].left)
       throw GraphError("MapBuilder '" + name_ + "': neighbour lanes do not share their boundary line");
     lanes_[left].right_neighbor = right;
     lanes_[right].left_neighbor = left;
@@ -91,9 +94,8 @@ public:
     RoadNetwork net;
     net.map.name = name_;
     const Eigen::RowVector2d shift(origin_.x, origin_.y);
-    auto oriented = [&](const Ref& r) {
-      Polyline p = lines_[r.line].points;
-      if (r.reversed) p = p.colwise().reverse().eval();
+    auto placed = [&](Index line_index) {
+      Polyline p = lines_[line_index].points;
       p.rowwise() += shift;
       return p;
     };
@@ -102,18 +104,18 @@ public:
       Lane lane;
       lane.id = lane_id(static_cast<Index>(i));
       lane.type = LaneType::Vehicle;
-      lane.left = {oriented(d.left), lines_[d.left.line].mark, MarkColor::White, line_id(d.left.line)};
-      lane.right = {oriented(d.right), lines_[d.right.line].mark, MarkColor::White, line_id(d.right.line)};
+      lane.left = {placed(d.left), lines_[d.left].mark, MarkColor::White, line_id(d.left)};
+      lane.right = {placed(d.right), lines_[d.right].mark, MarkColor::White, line_id(d.right)};
       lane.centerline = 0.5 * (lane.left.points + lane.right.points);
       for (Index p : d.predecessors) lane.predecessors.push_back(lane_id(p));
       for (Index s : d.successors) lane.successors.push_back(lane_id(s));
       if (d.left_neighbor) {
         lane.left_neighbor = lane_id(*d.left_neighbor);
-        lane.can_change_left = lines_[d.left.line].mark == LaneMark::Dashed;
+        lane.can_change_left = lines_[d.left].mark == LaneMark::Dashed;
       }
       if (d.right_neighbor) {
         lane.right_neighbor = lane_id(*d.right_neighbor);
-        lane.can_change_right = lines_[d.right.line].mark == LaneMark::Dashed;
+        lane.can_change_right = lines_[d.right].mark == LaneMark::Dashed;
       }
       lane.is_intersection = d.spec.is_intersection;
       lane.speed_limit = d.spec.speed_limit;
@@ -145,16 +147,12 @@ public:
   static std::int64_t line_id(Index i) { return 5000 + i; }
 
 private:
-  struct Ref {
-    Index line;
-    bool reversed;
-  };
   struct LineDraft {
     Polyline points;
     LaneMark mark;
   };
   struct LaneDraft {
-    Ref left, right;
+    Index left, right;
     LaneSpec spec;
     std::vector<Index> predecessors, successors;
     std::optional<Index> left_neighbor, right_neighbor;

@@ -73,7 +73,7 @@ inline RoadNetwork intersection_map() {
     const Index border_in = b.line(rotate_points(line_points({-B - La, -W}, {-B, -W}, 7), th), LaneMark::RoadBorder);
     const Index border_out = b.line(rotate_points(line_points({-B, W}, {-B - La, W}, 7), th), LaneMark::RoadBorder);
     in[k] = b.lane(centre, border_in, arm);
-    out[k] = b.lane(centre, border_out, arm, true);
+    out[k] = b.lane(b.reversed_line(centre), border_out, arm);
   }
   for (int k = 0; k < 4; ++k) {
     const double th = k * kPi / 2;
@@ -123,7 +123,7 @@ inline RoadNetwork roundabout_map() {
     const Index border_in = b.line(rotate_points(line_points({Ra + La, W}, {Ra, W}, 7), phi), LaneMark::RoadBorder);
     const Index border_out = b.line(rotate_points(line_points({Ra, -W}, {Ra + La, -W}, 7), phi), LaneMark::RoadBorder);
     in[k] = b.lane(centre, border_in, arm);
-    out[k] = b.lane(centre, border_out, arm, true);
+    out[k] = b.lane(b.reversed_line(centre), border_out, arm);
     const Vec2 in_end{Ra * std::cos(phi) - W / 2 * std::sin(phi), Ra * std::sin(phi) + W / 2 * std::cos(phi)};
     const Vec2 join{Rc * std::cos(phi + delta), Rc * std::sin(phi + delta)};
     const Vec2 leave{Rc * std::cos(phi - delta), Rc * std::sin(phi - delta)};
@@ -227,7 +227,7 @@ inline RoadNetwork crosswalk_map() {
     const Index south = b.line(line_points({xs[k], -W}, {xs[k + 1], -W}, 12), LaneMark::RoadBorder);
     const Index north = b.line(line_points({xs[k + 1], W}, {xs[k], W}, 12), LaneMark::RoadBorder);
     east[k] = b.lane(centre, south, spec);
-    west[k] = b.lane(centre, north, spec, true);
+    west[k] = b.lane(b.reversed_line(centre), north, spec);
   }
   b.connect(east[0], east[1]);
   b.connect(west[1], west[0]);
