@@ -78,6 +78,8 @@ inline ChallengeCsv parse_challenge_csv(std::string_view text, const std::string
     Index egos = 0;
   };
   std::unordered_map<std::string, std::size_t> case_index;
+  constexpr std::size_t kNone = static_cast<std::size_t>(-1);
+  std::size_t current_case = kNone, current_agent = kNone;
   std::vector<CaseState> states;
   auto flag = [&](std::size_t col) {
     const std::int64_t v = parse_csv_int(r, col);
@@ -92,40 +94,50 @@ inline ChallengeCsv parse_challenge_csv(std::string_view text, const std::string
     if (row.frame_id < 1 || row.frame_id > max_frame)
       throw r.error(cols.frame_id, "frame " + std::to_string(row.frame_id) + " outside 1.." +
                                    std::to_string(max_frame) + (out.kind == ChallengeKind::Test ? " (test file)" : ""));
-    auto [it, inserted] = case_index.try_emplace(std::string(case_id), out.cases.size());
-    if (inserted) {
-      Scenario& sc = out.cases.emplace_back();
-      sc.id = std::string(case_id);
-      sc.location = location;
-      sc.split = split;
-      sc.first_frame = 1;
-      CaseState& cs = states.emplace_back();
-      cs.base_ms = row.timestamp_ms - kFrameMilliseconds * (row.frame_id - 1);
-      cs.first_line = r.line();
-      sc.first_timestamp_s = static_cast<double>(cs.base_ms) / 1000.0;
+    // Rows come grouped by case and track in practice: reuse the previous row's case and agent when they match,
+    // so the hash lookups (and their string keys) are paid once per track, not once per row.
+    if (current_case == kNone || out.cases[current_case].id != case_id) {
+      auto [it, inserted] = case_index.try_emplace(std::string(case_id), out.cases.size());
+      if (inserted) {
+        Scenario& sc = out.cases.emplace_back();
+        sc.id = std::string(case_id);
+        sc.location = location;
+        sc.split = split;
+        sc.first_frame = 1;
+        CaseState& cs = states.emplace_back();
+        cs.base_ms = row.timestamp_ms - kFrameMilliseconds * (row.frame_id - 1);
+        cs.first_line = r.line();
+        sc.first_timestamp_s = static_cast<double>(cs.base_ms) / 1000.0;
+      }
+      current_case = it->second;
+      current_agent = kNone;
     }
-    Scenario& sc = out.cases[it->second];
-    CaseState& cs = states[it->second];
+    Scenario& sc = out.cases[current_case];
+    CaseState& cs = states[current_case];
     const std::int64_t expected_ms = cs.base_ms + kFrameMilliseconds * (row.frame_id - 1);
     if (row.timestamp_ms != expected_ms)
       throw r.error(cols.timestamp_ms, "expected " + std::to_string(expected_ms) + " for frame " +
                                        std::to_string(row.frame_id) + " of case " + sc.id + " (10 Hz), found " +
                                        std::to_string(row.timestamp_ms));
-    auto [ait, new_agent] = cs.agents.try_emplace({row.type, std::string(row.track_id)}, sc.agents.size());
-    if (new_agent) {
-      Agent& a = sc.agents.emplace_back();
-      a.id = std::string(row.track_id);
-      a.type = row.type;
-      a.states.assign(static_cast<std::size_t>(split.total_steps()), AgentState{});
-      a.valid.assign(static_cast<std::size_t>(split.total_steps()), 0);
-      if (ego_col) {
-        a.roles.is_ego = flag(*ego_col);
-        a.roles.to_predict = flag(*predict_col);
-        if (a.roles.is_ego) ++cs.egos;
-        if (cs.egos > 1) throw r.error(*ego_col, "case " + sc.id + " has a second interesting agent");
+    if (current_agent == kNone || sc.agents[current_agent].id != row.track_id ||
+        sc.agents[current_agent].type != row.type) {
+      auto [ait, new_agent] = cs.agents.try_emplace({row.type, std::string(row.track_id)}, sc.agents.size());
+      if (new_agent) {
+        Agent& a = sc.agents.emplace_back();
+        a.id = std::string(row.track_id);
+        a.type = row.type;
+        a.states.assign(static_cast<std::size_t>(split.total_steps()), AgentState{});
+        a.valid.assign(static_cast<std::size_t>(split.total_steps()), 0);
+        if (ego_col) {
+          a.roles.is_ego = flag(*ego_col);
+          a.roles.to_predict = flag(*predict_col);
+          if (a.roles.is_ego) ++cs.egos;
+          if (cs.egos > 1) throw r.error(*ego_col, "case " + sc.id + " has a second interesting agent");
+        }
       }
+      current_agent = ait->second;
     }
-    Agent& a = sc.agents[ait->second];
+    Agent& a = sc.agents[current_agent];
     if (ego_col && (flag(*ego_col) != a.roles.is_ego || flag(*predict_col) != a.roles.to_predict))
       throw r.error(flag(*ego_col) != a.roles.is_ego ? *ego_col : *predict_col,
                     "changes within track '" + a.id + "' of case " + sc.id);
