@@ -20,8 +20,9 @@
 #include <limits>
 #include <string>
 #include <string_view>
-#include <type_traits>
 #include <optional>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "dyngraph/forecast/parquet/codec.hpp"
@@ -154,6 +155,7 @@ void read_chunk(std::string_view file_bytes, std::uint64_t data_end, const std::
   const std::uint64_t end = static_cast<std::uint64_t>(start) + static_cast<std::uint64_t>(m.total_compressed_size);
   const bool optional = col.repetition == Repetition::Optional;
 
+  out.reserve(out.size() + static_cast<std::size_t>(num_rows));  // num_rows is checked against the file's
   std::vector<T> dictionary, dense;
   bool have_dictionary = false;
   std::vector<std::uint32_t> levels, indices;
@@ -258,6 +260,7 @@ void read_chunk(std::string_view file_bytes, std::uint64_t data_end, const std::
                std::to_string(n - present));
 
     dense.clear();
+    dense.reserve(present);
     if (encoding == Encoding::Plain) {
       decode_plain(value_bytes, col.type, col.type_length, col.converted_type, present, dense, ctx);
     } else if (encoding == Encoding::PlainDictionary || encoding == Encoding::RleDictionary) {
@@ -280,10 +283,19 @@ void read_chunk(std::string_view file_bytes, std::uint64_t data_end, const std::
     }
 
     // Scatter the present values to their rows; null rows get the default value.
-    T null_value{};
-    if constexpr (std::is_same_v<T, double>) null_value = std::numeric_limits<double>::quiet_NaN();
-    std::size_t next = 0;
-    for (std::size_t i = 0; i < n; ++i) out.push_back(col.valid[valid_begin + i] ? dense[next++] : null_value);
+    if (present == n) {
+      out.insert(out.end(), std::make_move_iterator(dense.begin()), std::make_move_iterator(dense.end()));
+    } else {
+      T null_value{};
+      if constexpr (std::is_same_v<T, double>) null_value = std::numeric_limits<double>::quiet_NaN();
+      std::size_t next = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        if (col.valid[valid_begin + i])
+          out.push_back(std::move(dense[next++]));
+        else
+          out.push_back(null_value);
+      }
+    }
     rows_done += num_values;
   }
 }
