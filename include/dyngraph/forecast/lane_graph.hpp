@@ -331,7 +331,7 @@ inline CandidateLists lane_candidates(const LaneGraph& g, const bgl::RoadGraph& 
       const double c = std::cos(q.heading), s = std::sin(q.heading);
       const double min_cos = std::cos(options.max_heading_difference);
       for (Index i = 0; i < n; ++i) {
-        if (distance_to_lane_node(g, i, q.position) > options.start_radius) continue;
+        if (!(distance_to_lane_node(g, i, q.position) <= options.start_radius)) continue;  // NaN: no start
         if (!std::isnan(q.heading) && g.directions(i, 0) * c + g.directions(i, 1) * s < min_cos) continue;
         starts.indices.push_back(i);
       }

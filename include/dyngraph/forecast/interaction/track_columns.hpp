@@ -17,6 +17,8 @@ namespace dyngraph::forecast::interaction {
 
 /// INTERACTION records at 10 Hz: consecutive frames are 100 ms apart.
 inline constexpr std::int64_t kFrameMilliseconds = 100;
+/// Largest frame_id the readers accept (about 3,000 years at 10 Hz).
+inline constexpr std::int64_t kMaxFrame = 1'000'000'000'000;
 
 /// Positions of the state columns in one file's header.
 struct TrackColumns {
@@ -58,7 +60,8 @@ struct TrackRow {
   AgentState state;
 };
 
-/// Parses the current record of `r`. agent_type must be "car" or "pedestrian/bicycle"; x, y, vx, vy must be
+/// Parses the current record of `r`. frame_id must lie in [0, kMaxFrame] and timestamp_ms in
+/// [0, 100 kMaxFrame]; agent_type must be "car" or "pedestrian/bicycle"; x, y, vx, vy must be
 /// finite numbers; a car needs finite psi_rad, length and width (so the file needs those columns); for
 /// pedestrians/bicycles empty box fields give NaN. Throws InputError naming file, line and column.
 inline TrackRow parse_track_row(const CsvReader& r, const TrackColumns& c) {
@@ -67,6 +70,12 @@ inline TrackRow parse_track_row(const CsvReader& r, const TrackColumns& c) {
   if (row.track_id.empty()) throw r.error(c.track_id, "empty, expected a track id");
   row.frame_id = parse_csv_int(r, c.frame_id);
   row.timestamp_ms = parse_csv_int(r, c.timestamp_ms);
+  // Bounds far beyond any recording (centuries at 10 Hz) keep frame and time arithmetic free of overflow.
+  if (row.frame_id < 0 || row.frame_id > kMaxFrame)
+    throw r.error(c.frame_id, std::to_string(row.frame_id) + " outside 0.." + std::to_string(kMaxFrame));
+  if (row.timestamp_ms < 0 || row.timestamp_ms > kMaxFrame * kFrameMilliseconds)
+    throw r.error(c.timestamp_ms, std::to_string(row.timestamp_ms) + " outside 0.." +
+                                      std::to_string(kMaxFrame * kFrameMilliseconds));
   const std::string_view type = r.field(c.agent_type);
   if (type == "car") {
     row.type = AgentType::Car;
