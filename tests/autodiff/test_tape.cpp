@@ -12,6 +12,7 @@ RowMatrix<double> mat(Index r, Index c, std::initializer_list<double> v) {
   for (double x : v) m.data()[k++] = x;
   return m;
 }
+RowMatrix<double> M3() { return RowMatrix<double>::Identity(3, 3); }
 }  // namespace
 
 TEST_CASE("matmul value and gradients match a hand-computed case") {
@@ -48,6 +49,32 @@ TEST_CASE("backward adds into existing gradients, and parameter gradients land i
   }
   store.zero_grad();
   CHECK(w.grad == RowMatrix<double>::Zero(1, 2));
+}
+
+TEST_CASE("two losses on one tape: each backward adds its own gradient once") {
+  Tape<double> t;
+  auto x = t.input(mat(1, 1, {3}));
+  auto h = mul(x, x);             // shared intermediate
+  auto loss1 = scale(h, 2.0);     // d/dx = 4x = 12
+  t.backward(loss1);
+  CHECK(x.grad()(0, 0) == doctest::Approx(12.0));
+  auto loss2 = add(h, x);         // d/dx = 2x + 1 = 7, recorded after the first backward
+  t.backward(loss2);
+  CHECK(x.grad()(0, 0) == doctest::Approx(19.0));
+  CHECK(h.grad().size() == 0);    // intermediate gradients are consumed
+  t.backward(loss2);              // the same loss again adds again
+  CHECK(x.grad()(0, 0) == doctest::Approx(26.0));
+}
+
+TEST_CASE("reset reuses the value buffers of the previous recording") {
+  Tape<double> t;
+  const double* first = nullptr;
+  for (int i = 0; i < 2; ++i) {
+    t.reset();
+    auto y = matmul(t.input(M3()), t.input(M3()));
+    if (i == 0) first = y.value().data();
+    else CHECK(y.value().data() == first);
+  }
 }
 
 TEST_CASE("parameter gradients can stay on the tape for data-parallel reduction") {

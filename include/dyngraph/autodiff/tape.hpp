@@ -41,7 +41,8 @@ struct Var {
   bool valid() const noexcept { return tape != nullptr && id >= 0; }
   /// The node's value (rows x cols).
   const RowMatrix<Scalar>& value() const { return tape->value(id); }
-  /// The node's gradient; an empty matrix when no gradient has reached the node.
+  /// The node's gradient; an empty matrix when no gradient has reached the node. After backward only leaves
+  /// (inputs) keep theirs; parameter gradients are in Parameter::grad.
   const RowMatrix<Scalar>& grad() const { return tape->grad(id); }
   Index rows() const { return value().rows(); }
   Index cols() const { return value().cols(); }
@@ -184,8 +185,10 @@ public:
   // ---- backward
 
   /// Reverse sweep from `out`, seeded with d(out) += `cotangent` (same shape as out's value).
-  /// Accumulates into every reachable gradient; with default options adds parameter gradients into
-  /// Parameter::grad and clears them on the tape, so calling backward again adds again (no double counting).
+  /// Accumulates into the gradients of the leaves (inputs and parameters). Gradients of intermediate nodes
+  /// are consumed by the sweep (as in torch, only leaves keep a gradient), so several backward calls on one
+  /// tape, for the same or different outputs, each add exactly their own contribution. With default options
+  /// parameter gradients are then added into Parameter::grad and cleared on the tape.
   void backward(Var<Scalar> out, const Matrix& cotangent, BackwardOptions opt = {}) {
     check_var(out, "backward");
     const Matrix& v = value(out.id);
@@ -256,7 +259,10 @@ private:
   void sweep(Index from) {
     for (Index id = from; id >= 0; --id) {
       Node& n = nodes_[static_cast<std::size_t>(id)];
-      if (n.grad_live && n.backward) n.backward(*this);
+      if (!n.grad_live || !n.backward) continue;
+      n.backward(*this);
+      // Consumed: a later backward (another loss on the same tape) must not propagate it again.
+      n.grad_live = false;
     }
   }
 
