@@ -200,6 +200,11 @@ TEST_CASE("non-finite coordinates, bad radii and bad caps are clear errors") {
   const std::vector<Index> off{0, 0, 0};
   CHECK(message_of([&] { candidate_radius_edges(good, bad_y, off, {}, o); }) ==
         "candidate_radius_edges: dst_coords row 1: y is nan; expected finite coordinates in metres");
+  // Candidate sources are checked where they are used; a source no list references is never read.
+  const std::vector<Index> uses1{0, 1, 1}, uses0{0, 1, 2}, idx1{1}, idx0{0, 0};
+  CHECK(message_of([&] { candidate_radius_edges(bad_y, good, uses1, idx1, o); }) ==
+        "candidate_radius_edges: src_coords row 1: y is nan; expected finite coordinates in metres");
+  CHECK(message_of([&] { candidate_radius_edges(bad_y, good, uses0, idx0, o); }) == "<no InputError>");
   CHECK(message_of([&] { knn_edges(bad_y, {.k = 1}); }) ==
         "knn_edges: src_coords row 1: y is nan; expected finite coordinates in metres");
   CHECK(message_of([&] { knn_edges(good, {.k = -1}); }) == "knn_edges: k: is -1; expected k >= 0");

@@ -30,10 +30,10 @@ struct CandidateLists {
 
 namespace detail {
 
-/// Throws InputError unless (offsets, indices) are `num_lists` well-formed CSR lists whose entries lie in
-/// [0, num_items) and are unique within each list.
-inline void check_candidate_lists(std::string_view builder, std::span<const Index> offsets,
-                                  std::span<const Index> indices, Index num_lists, Index num_items) {
+/// Throws InputError unless `offsets` delimit `num_lists` CSR lists over `num_indices` entries: num_lists + 1
+/// offsets, starting at 0, non-decreasing, ending at num_indices. O(num_lists).
+inline void check_candidate_offsets(std::string_view builder, std::span<const Index> offsets, Index num_lists,
+                                    std::size_t num_indices) {
   if (static_cast<Index>(offsets.size()) != num_lists + 1) {
     argument_error(builder, "candidate_offsets",
                    "has " + std::to_string(offsets.size()) + " entries; expected " + std::to_string(num_lists + 1) +
@@ -47,12 +47,42 @@ inline void check_candidate_lists(std::string_view builder, std::span<const Inde
                          ", smaller than the previous offset; expected non-decreasing offsets");
     }
   }
-  if (offsets.back() != static_cast<Index>(indices.size())) {
+  if (offsets.back() != static_cast<Index>(num_indices)) {
     argument_error(builder, "candidate_offsets[" + std::to_string(num_lists) + "]",
                    "is " + std::to_string(offsets.back()) + "; expected the number of candidate indices, " +
-                       std::to_string(indices.size()));
+                       std::to_string(num_indices));
   }
-  // Sorted lists (the DFS output) prove uniqueness by strict increase; others are checked with a marker array.
+}
+
+/// The error for entry k of `indices` (in list `list`) lying outside [0, num_items).
+[[noreturn]] inline void candidate_index_error(std::string_view builder, Index k, Index value, Index list,
+                                               Index num_items) {
+  argument_error(builder, "candidate_indices[" + std::to_string(k) + "]",
+                 "is " + std::to_string(value) + " (list " + std::to_string(list) + "); expected a source index in [0, " +
+                     std::to_string(num_items) + ")");
+}
+
+/// Throws unless the in-range entries [first, last) of list `list` are unique. `last_seen` (num_items entries,
+/// never holding `list` on entry) marks each entry with the list it was last seen in.
+inline void check_unique_in_list(std::string_view builder, std::span<const Index> indices, Index first, Index last,
+                                 Index list, std::vector<Index>& last_seen) {
+  for (Index k = first; k < last; ++k) {
+    const Index s = indices[static_cast<std::size_t>(k)];
+    if (last_seen[static_cast<std::size_t>(s)] == list) {
+      argument_error(builder, "candidate_indices[" + std::to_string(k) + "]",
+                     "repeats source " + std::to_string(s) + " in list " + std::to_string(list) +
+                         "; expected each candidate at most once per list");
+    }
+    last_seen[static_cast<std::size_t>(s)] = list;
+  }
+}
+
+/// Throws InputError unless (offsets, indices) are `num_lists` well-formed CSR lists whose entries lie in
+/// [0, num_items) and are unique within each list. Sorted lists (the DFS output) prove uniqueness by strict
+/// increase; others are checked with a marker array.
+inline void check_candidate_lists(std::string_view builder, std::span<const Index> offsets,
+                                  std::span<const Index> indices, Index num_lists, Index num_items) {
+  check_candidate_offsets(builder, offsets, num_lists, indices.size());
   std::vector<Index> last_seen;
   for (Index i = 0; i < num_lists; ++i) {
     const Index first = offsets[static_cast<std::size_t>(i)];
@@ -60,24 +90,12 @@ inline void check_candidate_lists(std::string_view builder, std::span<const Inde
     bool increasing = true;
     for (Index k = first; k < last; ++k) {
       const Index s = indices[static_cast<std::size_t>(k)];
-      if (s < 0 || s >= num_items) {
-        argument_error(builder, "candidate_indices[" + std::to_string(k) + "]",
-                       "is " + std::to_string(s) + " (list " + std::to_string(i) + "); expected a source index in [0, " +
-                           std::to_string(num_items) + ")");
-      }
+      if (s < 0 || s >= num_items) candidate_index_error(builder, k, s, i, num_items);
       if (k > first && s <= indices[static_cast<std::size_t>(k) - 1]) increasing = false;
     }
     if (increasing) continue;
     if (last_seen.empty()) last_seen.assign(static_cast<std::size_t>(num_items), -1);
-    for (Index k = first; k < last; ++k) {
-      const Index s = indices[static_cast<std::size_t>(k)];
-      if (last_seen[static_cast<std::size_t>(s)] == i) {
-        argument_error(builder, "candidate_indices[" + std::to_string(k) + "]",
-                       "repeats source " + std::to_string(s) + " in list " + std::to_string(i) +
-                           "; expected each candidate at most once per list");
-      }
-      last_seen[static_cast<std::size_t>(s)] = i;
-    }
+    check_unique_in_list(builder, indices, first, last, i, last_seen);
   }
 }
 

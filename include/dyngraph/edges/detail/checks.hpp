@@ -18,15 +18,16 @@ namespace dyngraph::detail {
   throw InputError(std::string(builder), InputError::Location::none(), std::move(field), std::move(problem));
 }
 
-/// Throws unless every coordinate of `coords` is finite.
-inline void check_finite_coordinates(std::string_view builder, std::string_view field, const Coordinates& coords) {
-  const double* p = coords.data();
+/// Throws unless every coordinate of `coords` (rows numbered from `first_row` in messages) is finite.
+template <class Rows>
+void check_finite_coordinates(std::string_view builder, std::string_view field, const Rows& coords,
+                              Index first_row = 0) {
   const Index n = coords.rows();
   for (Index i = 0; i < n; ++i) {
     for (int c = 0; c < 2; ++c) {
-      const double v = p[2 * i + c];
+      const double v = coords(i, c);
       if (!std::isfinite(v)) {
-        argument_error(builder, std::string(field) + " row " + std::to_string(i),
+        argument_error(builder, std::string(field) + " row " + std::to_string(first_row + i),
                        std::string(c == 0 ? "x" : "y") + " is " + std::to_string(v) +
                            "; expected finite coordinates in metres");
       }
