@@ -5,9 +5,11 @@
 /// UnsupportedError naming the column and the codec.
 ///
 /// Decompression never allocates more than the page header's uncompressed size, and the output must have
-/// exactly that size. Thread safety: free functions without shared state.
+/// exactly that size; where the compressed data states its size (snappy, gzip trailer, zstd frame header),
+/// a mismatch is reported before allocating. Thread safety: free functions without shared state.
 
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <string_view>
 
@@ -65,6 +67,12 @@ inline void decompress(Codec codec, std::string_view src, std::size_t expected_s
       return;
     }
     case Codec::Gzip: {
+      // A gzip member ends with its size mod 2^32: check it before allocating (zlib streams have no size).
+      if (src.size() >= 18 && static_cast<unsigned char>(src[0]) == 0x1f && static_cast<unsigned char>(src[1]) == 0x8b) {
+        std::uint32_t isize;
+        std::memcpy(&isize, src.data() + src.size() - 4, 4);
+        if (isize != static_cast<std::uint32_t>(expected_size)) size_mismatch(isize);
+      }
       out.resize(expected_size);
       z_stream z{};
       if (inflateInit2(&z, 15 + 32) != Z_OK) ctx.fail("GZIP decompression failed: inflateInit2");
@@ -85,6 +93,9 @@ inline void decompress(Codec codec, std::string_view src, std::size_t expected_s
       return;
     }
     case Codec::Zstd: {
+      const unsigned long long claimed = ZSTD_getFrameContentSize(src.data(), src.size());
+      if (claimed == ZSTD_CONTENTSIZE_ERROR) ctx.fail("ZSTD decompression failed: not a zstd frame");
+      if (claimed != ZSTD_CONTENTSIZE_UNKNOWN && claimed != expected_size) size_mismatch(static_cast<std::size_t>(claimed));
       out.resize(expected_size);
       const std::size_t got = ZSTD_decompress(out.data(), expected_size, src.data(), src.size());
       if (ZSTD_isError(got)) ctx.fail(std::string("ZSTD decompression failed: ") + ZSTD_getErrorName(got));
