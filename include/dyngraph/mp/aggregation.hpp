@@ -5,8 +5,8 @@
 /// `aggregate_neighbors(y, edges, op)` is the fused kernel for messages that depend on the source node only
 /// (m_e = y[src(e)], e.g. y = linear(x_src)): it reads the source rows straight from y through the CSC
 /// arrays and never materialises the E x F per-edge matrix that gather_rows + scatter_*_rows would build.
-/// Forward and backward are plain loops over contiguous rows; memory is O(num_dst x F) (Max keeps one
-/// argmax index per output entry).
+/// Forward and backward are plain loops over contiguous rows; memory is O(num_dst x F) (Max finds its argmax
+/// again in backward instead of storing it).
 ///
 ///     Sum:  out(d) = sum over in-edges e of d of y(src(e))
 ///     Mean: out(d) = Sum / deg(d)                       (0 when deg(d) = 0)
@@ -16,6 +16,8 @@
 /// Shapes: y is num_src x F -> num_dst x F. Backward accumulates (+=) into y's gradient. The CSC offsets and
 /// sources are copied into the backward closure, so `edges` may die before backward.
 
+#include <algorithm>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -63,7 +65,6 @@ ad::Var<Scalar> aggregate_neighbors(ad::Var<Scalar> y, const RelationStore<Scala
   csc->src.assign(edges.src().begin(), edges.src().end());
   const Index nd = edges.num_dst(), c = y.cols();
   const Index out = t.push_op(nd, c, {y.id});
-  std::vector<Index> arg;
   {
     const Scalar* x = t.value(y.id).data();
     auto& om = t.value_mut(out);
@@ -71,25 +72,16 @@ ad::Var<Scalar> aggregate_neighbors(ad::Var<Scalar> y, const RelationStore<Scala
     Scalar* o = om.data();
     const Index* off = csc->offsets.data();
     const Index* src = csc->src.data();
-    if (op == Aggregation::Max) arg.assign(static_cast<std::size_t>(nd * c), -1);
     for (Index d = 0; d < nd; ++d) {
       Scalar* od = o + d * c;
       const Index b = off[d], e_end = off[d + 1];
       if (b == e_end) continue;
       if (op == Aggregation::Max) {
-        Index* ad = arg.data() + d * c;
         const Scalar* first = x + src[b] * c;
-        for (Index j = 0; j < c; ++j) {
-          od[j] = first[j];
-          ad[j] = src[b];
-        }
+        for (Index j = 0; j < c; ++j) od[j] = first[j];
         for (Index e = b + 1; e < e_end; ++e) {
           const Scalar* r = x + src[e] * c;
-          for (Index j = 0; j < c; ++j)
-            if (r[j] > od[j]) {
-              od[j] = r[j];
-              ad[j] = src[e];
-            }
+          for (Index j = 0; j < c; ++j) od[j] = r[j] > od[j] ? r[j] : od[j];
         }
         continue;
       }
@@ -104,16 +96,36 @@ ad::Var<Scalar> aggregate_neighbors(ad::Var<Scalar> y, const RelationStore<Scala
     }
   }
   if (t.requires_grad(out))
-    t.set_backward(out, [iy = y.id, out, csc, op, nd, c, arg = std::move(arg)](ad::Tape<Scalar>& tp) {
+    t.set_backward(out, [iy = y.id, out, csc, op, nd, c](ad::Tape<Scalar>& tp) {
       const Scalar* g = tp.grad(out).data();
       Scalar* gy = tp.grad_acc(iy).data();
-      if (op == Aggregation::Max) {
-        for (Index q = 0; q < nd * c; ++q)
-          if (arg[static_cast<std::size_t>(q)] >= 0) gy[arg[static_cast<std::size_t>(q)] * c + q % c] += g[q];
-        return;
-      }
       const Index* off = csc->offsets.data();
       const Index* src = csc->src.data();
+      if (op == Aggregation::Max) {
+        // The argmax is found again instead of stored: the first in-edge whose value equals the maximum.
+        const Scalar* x = tp.value(iy).data();
+        const Scalar* o = tp.value(out).data();
+        // First matching in-edge per column, found row by row (contiguous rows) with a branch-free select on
+        // 32-bit offsets within the destination's edge range (vectorisable beside 32-bit floats). Scanning
+        // backwards leaves the first match in CSC order; `deg` marks "no match".
+        std::vector<std::int32_t> first(static_cast<std::size_t>(c));
+        std::int32_t* f = first.data();
+        for (Index d = 0; d < nd; ++d) {
+          const Index b = off[d];
+          const auto deg = static_cast<std::int32_t>(off[d + 1] - b);
+          if (deg == 0) continue;
+          const Scalar* od = o + d * c;
+          const Scalar* gd = g + d * c;
+          std::fill(first.begin(), first.end(), deg);
+          for (std::int32_t k = deg - 1; k >= 0; --k) {
+            const Scalar* r = x + src[b + k] * c;
+            for (Index j = 0; j < c; ++j) f[j] = r[j] == od[j] ? k : f[j];
+          }
+          for (Index j = 0; j < c; ++j)
+            if (f[j] < deg) gy[src[b + f[j]] * c + j] += gd[j];
+        }
+        return;
+      }
       for (Index d = 0; d < nd; ++d) {
         const Index b = off[d], e_end = off[d + 1];
         if (b == e_end) continue;
