@@ -159,6 +159,17 @@ def main():
                lambda x, enc=enc: enc(x.view(B, L, E), src_key_padding_mask=kpm).reshape(B * L, E),
                {f"mask.{case}.key_padding": kpm.to(torch.int64)})
 
+    # Functional operations with torch semantics (no parameters).
+    none = nn.Module()
+    record("smooth_l1", none, {"beta": 0.5}, {"a": torch.randn(6, 3), "b": torch.randn(6, 3)},
+           lambda a, b: torch.nn.functional.smooth_l1_loss(a, b, reduction="none", beta=0.5))
+    targets = torch.tensor([2, 0, 4, 4, 1], dtype=torch.int64)
+    record("cross_entropy", none, {}, {"logits": torch.randn(5, 5) * 2},
+           lambda logits: torch.nn.functional.cross_entropy(logits, targets, reduction="none").unsqueeze(1),
+           {"index.cross_entropy.targets": targets})
+    record("gelu_log_softmax", none, {}, {"x": torch.randn(4, 7) * 2},
+           lambda x: torch.log_softmax(torch.nn.functional.gelu(x), dim=-1))
+
     metadata = {"cases": ",".join(cases), "torch": torch.__version__}
     for c, opt in cases.items():
         metadata[f"case.{c}"] = json.dumps(opt)

@@ -91,7 +91,8 @@ nlohmann::json options(const std::string& c) { return nlohmann::json::parse(orac
 
 TEST_CASE("the oracle file lists the cases this test knows") {
   CHECK(oracle().meta("cases") ==
-        "linear,linear_nobias,layer_norm,mlp,embedding,conv1d,mha_self,mha_cross,encoder_post,encoder_pre");
+        "linear,linear_nobias,layer_norm,mlp,embedding,conv1d,mha_self,mha_cross,encoder_post,encoder_pre,"
+        "smooth_l1,cross_entropy,gelu_log_softmax");
 }
 
 TEST_CASE("Linear matches torch.nn.Linear") {
@@ -180,4 +181,16 @@ TEST_CASE("TransformerEncoderLayer matches torch (post-norm ReLU, pre-norm GELU)
     compare_case(c, store, {"x"},
                  [&](Tape<float>& t, const auto& x) { return layer.forward(t, x[0], batch, {&kpm, nullptr}); });
   }
+}
+
+TEST_CASE("smooth L1, cross-entropy, GELU and log-softmax match torch.nn.functional") {
+  ParameterStore<float> none;
+  const float beta = options("smooth_l1")["beta"].get<float>();
+  compare_case("smooth_l1", none, {"a", "b"},
+               [&](Tape<float>&, const auto& x) { return ad::smooth_l1(x[0], x[1], beta); });
+  const auto targets = oracle().at("index.cross_entropy.targets").values<std::int64_t>();
+  compare_case("cross_entropy", none, {"logits"},
+               [&](Tape<float>&, const auto& x) { return ad::cross_entropy(x[0], targets); });
+  compare_case("gelu_log_softmax", none, {"x"},
+               [&](Tape<float>&, const auto& x) { return ad::log_softmax_rows(ad::gelu(x[0])); });
 }
