@@ -115,7 +115,7 @@ Var<Scalar> scaled_dot_product_attention(Var<Scalar> q, Var<Scalar> k, Var<Scala
       for (Index b = 0; b < B; ++b)
         for (Index h = 0; h < H; ++h) {
           const MapC P(probs.data() + (b * H + h) * L * S, L, S);
-          const auto Gb = G.block(b * L, h * dh, L, dh);
+          const Eigen::Block<const RowMatrix<Scalar>> Gb = G.block(b * L, h * dh, L, dh);
           if (gv) tp.grad_acc(iv).block(b * S, lay.v_col + h * dh, S, dh).noalias() += P.transpose() * Gb;
           if (!gq && !gk) continue;
           dP.noalias() = Gb * V.block(b * S, lay.v_col + h * dh, S, dh).transpose();
