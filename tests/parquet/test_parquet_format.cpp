@@ -288,3 +288,51 @@ TEST_CASE("writer: empty tables, all-null columns, and files on disk") {
     CHECK_THROWS_AS(pq::make_column("bad", pq::PhysicalType::Double, std::vector<std::int64_t>{1}), dyngraph::Error);
   }
 }
+
+TEST_CASE("writer conventions other than ours: RLE booleans, a dictionary page reached via data_page_offset") {
+  SUBCASE("a BOOLEAN page with RLE values (4-byte length + hybrid at width 1)") {
+    std::vector<bool> flags;
+    for (int i = 0; i < 20; ++i) flags.push_back(i % 3 == 0 || i >= 12);  // bit-packed group, then a run
+    pq::Table t;
+    t.num_rows = 20;
+    t.columns.push_back(pq::make_column("flag", pq::PhysicalType::Boolean, flags));
+    pq::WriteOptions opt;
+    opt.codec = pq::Codec::Uncompressed;
+    const std::string plain = pq::write_parquet_bytes(t, opt);
+    // Replace the PLAIN page by an RLE one and point the footer at it.
+    auto [h, len] = dyngraph::testing::page_header_at(plain, 4);
+    const std::vector<std::uint32_t> bits(flags.begin(), flags.end());
+    std::string rle;
+    pq::encode_rle_hybrid(bits.data(), bits.size(), 1, rle);
+    const auto rle_len = static_cast<std::uint32_t>(rle.size());
+    std::string body(reinterpret_cast<const char*>(&rle_len), 4);
+    body += rle;
+    h.data_page->encoding = pq::Encoding::Rle;
+    h.uncompressed_page_size = h.compressed_page_size = static_cast<std::int32_t>(body.size());
+    pq::ThriftWriter w;
+    pq::write_page_header(w, h);
+    const std::size_t old_chunk = len + 3;  // header + ceil(20 / 8) PLAIN bytes
+    const std::string rebuilt = "PAR1" + w.bytes() + body + plain.substr(4 + old_chunk);
+    const auto chunk = static_cast<std::int64_t>(w.bytes().size() + body.size());
+    const std::string file = dyngraph::testing::with_footer(rebuilt, [&](pq::FileMetaData& m) {
+      m.row_groups[0].columns[0].meta_data->total_compressed_size = chunk;
+      m.row_groups[0].columns[0].meta_data->total_uncompressed_size = chunk;
+    });
+    const pq::Table got = pq::read_parquet_bytes(file, "mem");
+    CHECK(got.bools("flag") == flags);
+  }
+  SUBCASE("dictionary_page_offset unset, data_page_offset at the dictionary page") {
+    const pq::Table want = sample_table(60, 4);
+    pq::WriteOptions opt;
+    opt.dictionary = true;
+    const std::string file = dyngraph::testing::with_footer(pq::write_parquet_bytes(want, opt), [](pq::FileMetaData& m) {
+      for (auto& g : m.row_groups)
+        for (auto& c : g.columns) {
+          c.meta_data->data_page_offset = *c.meta_data->dictionary_page_offset;
+          c.meta_data->dictionary_page_offset.reset();
+        }
+    });
+    const pq::Table got = pq::read_parquet_bytes(file, "mem");
+    for (std::size_t c = 0; c < want.columns.size(); ++c) check_same_column(got.columns[c], want.columns[c]);
+  }
+}

@@ -5,7 +5,7 @@
 /// Supported: REQUIRED and OPTIONAL leaf columns under the root (nested or repeated columns throw
 /// UnsupportedError naming the column); physical types BOOLEAN, INT32, INT64, FLOAT, DOUBLE, BYTE_ARRAY and
 /// FIXED_LEN_BYTE_ARRAY (INT96 is unsupported); any number of row groups; data pages v1 and v2 and dictionary
-/// pages; PLAIN, PLAIN_DICTIONARY and RLE_DICTIONARY values; RLE definition levels; codecs UNCOMPRESSED,
+/// pages; PLAIN, PLAIN_DICTIONARY and RLE_DICTIONARY values (and RLE booleans); RLE definition levels; codecs UNCOMPRESSED,
 /// SNAPPY, GZIP and ZSTD. Anything else throws UnsupportedError naming the column and the codec or encoding.
 ///
 /// Every offset and length in the file is checked before use: a truncated or corrupt file throws InputError
@@ -277,6 +277,17 @@ void read_chunk(std::string_view file_bytes, std::uint64_t data_end, const std::
                      std::to_string(dictionary.size()) + " entries)");
           dense.push_back(dictionary[indices[i]]);
         }
+      }
+    } else if (encoding == Encoding::Rle && col.type == PhysicalType::Boolean) {
+      // RLE booleans (v2 writers): a 4-byte length, then the hybrid encoding at bit width 1.
+      if constexpr (std::is_same_v<T, bool>) {
+        if (value_bytes.size() < 4) ctx.fail("RLE boolean data too short for its length prefix");
+        const std::uint32_t len = load_u32(value_bytes.data());
+        if (len > value_bytes.size() - 4)
+          ctx.fail("RLE boolean data of " + std::to_string(len) + " bytes runs past the page end");
+        indices.resize(present);
+        decode_rle_hybrid(value_bytes.substr(4, len), 1, present, indices.data(), ctx, "RLE booleans");
+        for (std::size_t i = 0; i < present; ++i) dense.push_back(indices[i] != 0);
       }
     } else {
       ctx.unsupported("value encoding " + to_string(encoding) + " is not supported");
