@@ -15,3 +15,9 @@ if(DYNGRAPH_BUILD_EXAMPLES)
     COMMAND dyngraph_demo --seed 3 --out ${CMAKE_CURRENT_BINARY_DIR}/dyngraph_demo_data)
   set_tests_properties(example_dyngraph_demo PROPERTIES PASS_REGULAR_EXPRESSION "batch +3 snapshots -> one graph")
 endif()
+if(DYNGRAPH_BUILD_EXAMPLES)
+  # Hand-derived in the comments of examples/edges_tour.cpp.
+  add_test(NAME example_edges_tour COMMAND edges_tour)
+  set_tests_properties(example_edges_tour PROPERTIES PASS_REGULAR_EXPRESSION
+    "within 12 m: 0->0 1->0 2->1 3->1 \\(dropped 0\\)\nclosest one: 0->0 2->1 \\(dropped 2\\)\ncandidates within 12 m: 1->0 \\(dropped 0\\)\nBFS from lane 1: 1 2 3\nreachable within 25 m: 0 \\(0 m\\) 1 \\(10 m\\) 2 \\(20 m\\)")
+endif()
