@@ -191,20 +191,49 @@ TEST_CASE("an unknown footer field (long-form id) is skipped") {
   dyngraph::testing::check_same_column(got.columns[1], want.columns[1]);
 }
 
+namespace {
+
+/// Reads `bytes`: it must parse to consistent columns or throw InputError. Counts the outcomes.
+void parse_or_reject(const std::string& bytes, int& parsed, int& rejected) {
+  try {
+    const pq::Table t = pq::read_parquet_bytes(bytes, "fuzz.parquet");
+    for (const pq::Column& c : t.columns) REQUIRE(c.size() == t.num_rows);
+    ++parsed;
+  } catch (const InputError& e) {
+    CHECK(e.file() == "fuzz.parquet");
+    ++rejected;
+  }
+}
+
+}  // namespace
+
+TEST_CASE("byte flips of dictionary-encoded v2 files with every codec parse or throw InputError") {
+  std::mt19937 rng(77);
+  for (pq::Codec codec : {pq::Codec::Uncompressed, pq::Codec::Snappy, pq::Codec::Gzip, pq::Codec::Zstd}) {
+    CAPTURE(pq::to_string(codec));
+    pq::WriteOptions opt;
+    opt.codec = codec;
+    opt.dictionary = true;
+    opt.page_version = pq::PageVersion::V2;
+    opt.page_rows = 13;
+    const std::string good = pq::write_parquet_bytes(small_table(), opt);
+    int parsed = 0, rejected = 0;
+    for (int i = 0; i < 400; ++i) {
+      std::string b = good;
+      const std::size_t at = rng() % b.size();
+      b[at] = static_cast<char>(b[at] ^ (1 + rng() % 255));
+      parse_or_reject(b, parsed, rejected);
+    }
+    for (int i = 0; i < 50; ++i) parse_or_reject(good.substr(0, rng() % good.size()), parsed, rejected);
+    CHECK(rejected > 50);
+  }
+}
+
 TEST_CASE("random truncations and byte flips of the real file parse or throw InputError, nothing else") {
   const std::string good = dyngraph::testing::read_bytes(dyngraph::testing::av2_scenario_parquet());
   std::mt19937 rng(20261214);
   int parsed = 0, rejected = 0;
-  auto attempt = [&](const std::string& bytes) {
-    try {
-      const pq::Table t = pq::read_parquet_bytes(bytes, "fuzz.parquet");
-      for (const pq::Column& c : t.columns) REQUIRE(c.size() == t.num_rows);
-      ++parsed;
-    } catch (const InputError& e) {
-      CHECK(e.file() == "fuzz.parquet");
-      ++rejected;
-    }
-  };
+  auto attempt = [&](const std::string& bytes) { parse_or_reject(bytes, parsed, rejected); };
   for (int i = 0; i < 200; ++i) attempt(good.substr(0, rng() % good.size()));
   for (int i = 0; i < 1500; ++i) {
     std::string b = good;
