@@ -284,3 +284,13 @@ TEST_CASE("BGL traversals on random views equal brute-force reachability and com
     CHECK(ins == sorted_all);
   }
 }
+
+TEST_CASE("views work on a Snapshot as on its graph") {
+  const Snapshot<Traffic, double> snap(small_graph(), 2, TimeInterval{20, 29});
+  const auto view = bgl::relation_view<LaneNext>(snap);
+  CHECK(&view.graph() == &snap);
+  CHECK(bfs_order(view, 1) == std::vector<Index>{1, 2, 0});
+  int count = 0;
+  components(bgl::flat_view<Direction::undirected>(snap), count);
+  CHECK(count == 4);
+}
