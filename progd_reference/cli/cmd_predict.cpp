@@ -9,7 +9,6 @@
 #include "cli/command.hpp"
 #include "dyngraph/forecast/baselines.hpp"
 #include "dyngraph/forecast/submission.hpp"
-#include "dyngraph/forecast/submission/interaction_evaluation.hpp"
 
 namespace {
 
@@ -30,17 +29,31 @@ std::unique_ptr<Predictor> make_predictor(const progd::cli::Args& args) {
 }
 
 int run(const std::vector<std::string>& argv) {
-  progd::cli::Args args("progd predict --model cv|kinematic --data GT --out DIR [--modes K]",
-                        "Predicts every case of the data with a baseline and writes one INTERACTION submission CSV per\n"
-                        "scenario (DIR/<Scenario>_sub.csv). GT is a challenge CSV (train/val with 40 frames or test with\n"
-                        "10) or a directory of them; only the observed frames are used.");
+  progd::cli::Args args("progd predict --model cv|kinematic --data GT --out DIR [--format interaction|av2] [--modes K]",
+                        "Predicts every case of the data with a baseline; only the observed steps are used.\n"
+                        "interaction: GT is a challenge CSV (train/val or test) or a directory of them; writes one\n"
+                        "submission CSV per scenario, DIR/<Scenario>_sub.csv.\n"
+                        "av2: GT is a scenario parquet, a scenario directory or a directory of them; writes\n"
+                        "DIR/av2_predictions.json (format in docs/metrics.md).");
   args.option("model", "cv (constant velocity, 1 mode) or kinematic (joint speed/yaw-rate hypotheses)")
-      .option("data", "challenge CSV file or directory")
-      .option("out", "output directory for the submission files")
+      .option("data", "ground-truth file or directory")
+      .option("out", "output directory")
+      .option("format", "interaction or av2", "interaction")
       .option("modes", "number of kinematic modes, 1..6", "6");
   if (!args.parse(argv)) return 0;
   const std::unique_ptr<Predictor> model = make_predictor(args);
   const std::filesystem::path out = args.get("out");
+  const std::string format = args.get("format");
+  if (format == "av2") {
+    const std::vector<Scenario> scenarios = read_av2_scenarios(args.get("data"));
+    std::vector<Prediction> predictions;
+    for (const Scenario& s : scenarios) predictions.push_back(model->predict(s));
+    write_av2_predictions(out / "av2_predictions.json", scenarios, predictions);
+    std::cout << (out / "av2_predictions.json").string() << ": " << scenarios.size() << " scenarios (" << model->name()
+              << ")\n";
+    return 0;
+  }
+  if (format != "interaction") throw progd::cli::UsageError("unknown --format '" + format + "', expected interaction or av2");
   const CasesByLocation data = read_challenge_cases(args.get("data"));
   std::size_t total = 0;
   for (const auto& [location, cases] : data) {

@@ -127,3 +127,34 @@ TEST_CASE("progd metrics fails with a clear message on a missing case and on bad
   r = progd("predict --model lstm --data a --out b", dir.path() / "log4");
   CHECK(r.output.find("unknown --model 'lstm'") != std::string::npos);
 }
+
+TEST_CASE("progd predict -> metrics on the real AV2 scenario") {
+  const std::filesystem::path av2 = dyngraph::testing::data_dir() / "av2" / "forecasting_scenarios";
+  dyngraph::testing::ScratchDir dir("progd-cli-av2");
+  nlohmann::json result[2];
+  const char* models[2] = {"cv", "kinematic"};
+  for (int m = 0; m < 2; ++m) {
+    const auto out = dir.path() / models[m];
+    Run r = progd("predict --format av2 --model " + std::string(models[m]) + " --data \"" + av2.string() + "\" --out \"" +
+                      out.string() + "\"",
+                  dir.path() / "log");
+    REQUIRE_MESSAGE(r.status == 0, r.output);
+    r = progd("metrics --format av2 --gt \"" + av2.string() + "\" --pred \"" + (out / "av2_predictions.json").string() +
+                  "\" --json \"" + (out / "m.json").string() + "\"",
+              dir.path() / "log2");
+    REQUIRE_MESSAGE(r.status == 0, r.output);
+    result[m] = read_json(out / "m.json");
+  }
+  const auto& cv = result[0]["summary"];
+  const auto& kin = result[1]["summary"];
+  CHECK(cv["num_scored"] == 2);  // the focal and the scored track
+  // One CV world: K = 1 and K agree, and Brier adds nothing (p = 1).
+  CHECK(cv["minJFDE"].get<double>() == cv["minJFDE_k1"].get<double>());
+  CHECK(cv["brier_minJFDE"].get<double>() == doctest::Approx(cv["minJFDE"].get<double>()));
+  // The kinematic top world is mode 0 (constant velocity along the heading): K = 1 matches CV to the
+  // integration error; 6 worlds cannot do worse; Brier adds (1 - p_best)^2 with p <= 0.3.
+  CHECK(kin["minJFDE_k1"].get<double>() == doctest::Approx(cv["minJFDE"].get<double>()).epsilon(1e-6));
+  CHECK(kin["minJFDE"].get<double>() <= kin["minJFDE_k1"].get<double>());
+  CHECK(kin["brier_minJFDE"].get<double>() >= kin["minJFDE"].get<double>() + 0.49 - 1e-12);
+  CHECK(result[1]["cases"][0]["world_fde"].size() == 6);
+}

@@ -33,8 +33,21 @@ struct ScenarioFigureOptions {
   std::string title;        ///< default: "<location> case <id>"
 };
 
-/// Footprint used for agents without a box (INTERACTION pedestrians/bicycles), metres (FJMP's average).
-inline constexpr double kDefaultFootprint = 0.7;
+/// Footprint (length, width; metres) drawn for agents without a box: FJMP's AV2 averages by type (vehicle 4 x 2,
+/// bus 12 x 2.5, motorcyclist and cyclist 2 x 0.7) and 0.7 x 0.7 for everything else.
+struct Footprint {
+  double length, width;
+};
+inline Footprint default_footprint(AgentType t) {
+  switch (t) {
+    case AgentType::Car:
+    case AgentType::Vehicle: return {4.0, 2.0};
+    case AgentType::Bus: return {12.0, 2.5};
+    case AgentType::Motorcyclist:
+    case AgentType::Cyclist: return {2.0, 0.7};
+    default: return {0.7, 0.7};
+  }
+}
 
 namespace detail {
 
@@ -60,11 +73,13 @@ inline void draw_lanes(SvgPanel& panel, const LaneMap& map, const WorldBox& view
   }
 }
 
-/// The 4 corners of an agent's box at `step` (a kDefaultFootprint square along its velocity without a box).
-inline Coordinates box_corners(const AgentState& s) {
-  const bool boxed = s.length > 0 && s.width > 0 && std::isfinite(s.yaw);
-  const double l = boxed ? s.length : kDefaultFootprint, w = boxed ? s.width : kDefaultFootprint;
-  const double yaw = boxed ? s.yaw : std::atan2(s.vy, s.vx);
+/// The 4 corners of an agent's box in state `s`: its own box, else default_footprint(type) along its yaw (or
+/// its velocity when it has no yaw).
+inline Coordinates box_corners(const AgentState& s, AgentType type) {
+  const bool boxed = s.length > 0 && s.width > 0;
+  const Footprint f = default_footprint(type);
+  const double l = boxed ? s.length : f.length, w = boxed ? s.width : f.width;
+  const double yaw = std::isfinite(s.yaw) ? s.yaw : std::atan2(s.vy, s.vx);
   const double c = std::cos(yaw), sn = std::sin(yaw);
   Coordinates out(4, 2);
   const double corners[4][2] = {{l / 2, w / 2}, {-l / 2, w / 2}, {-l / 2, -w / 2}, {l / 2, -w / 2}};
@@ -123,7 +138,7 @@ inline SvgFigure scenario_figure(const Scenario& scenario, const Prediction* pre
 
   for (const Agent& agent : scenario.agents) {
     if (agent.is_valid(present))
-      panel.polygon(detail::box_corners(agent.at(present)), kAgentBoxColor, {"#606060", 0.8}, "agent-box", 0.85);
+      panel.polygon(detail::box_corners(agent.at(present), agent.type), kAgentBoxColor, {"#606060", 0.8}, "agent-box", 0.85);
     const Coordinates history = detail::valid_positions(agent, 0, present);
     panel.polyline(history, {kHistoryColor, 2.2}, "history");
   }
@@ -152,6 +167,8 @@ inline SvgFigure scenario_figure(const Scenario& scenario, const Prediction* pre
   const std::string title =
       options.title.empty() ? (scenario.location.empty() ? "" : scenario.location + " ") + "case " + scenario.id
                             : options.title;
+  const double legend_width = std::max({230.0, 20 + 8.5 * static_cast<double>(title.size()), 12 + 110.0 * static_cast<double>(modes)});
+  panel.overlay_rect(4, 4, legend_width, modes > 0 ? 62 : 44, "#ffffff", 0.85);
   panel.overlay_label(12, 22, title, 15);
   panel.overlay_label(12, 42, "history", 12, kHistoryColor);
   panel.overlay_label(72, 42, "ground truth", 12, kGroundTruthColor);

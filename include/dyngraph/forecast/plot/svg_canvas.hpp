@@ -155,6 +155,13 @@ public:
     std::swap(body_, overlay_);
   }
 
+  /// A filled rectangle above the clip (legend backgrounds), in pixels from the panel's top-left corner.
+  void overlay_rect(double dx_px, double dy_px, double w_px, double h_px, std::string_view fill, double opacity = 1.0) {
+    overlay_ += "<rect class=\"legend\" x=\"" + number(x_ + dx_px) + "\" y=\"" + number(y_ + dy_px) + "\" width=\"" +
+                number(w_px) + "\" height=\"" + number(h_px) + "\" fill=\"" + std::string(fill) + "\" fill-opacity=\"" +
+                number(opacity) + "\"/>\n";
+  }
+
   static std::string number(double v) {
     char buf[32];
     std::snprintf(buf, sizeof buf, "%.2f", v);
