@@ -8,6 +8,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include "dyngraph/util/error.hpp"
 #include "dyngraph/util/types.hpp"
