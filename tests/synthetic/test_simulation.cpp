@@ -79,7 +79,7 @@ TEST_CASE("ground truth has no collisions under the INTERACTION circle model, ov
     const RoadNetwork net = make_map(kind);
     CaseOptions o = default_case_options(kind);
     o.cases_per_run = 15;
-    for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    for (std::uint64_t seed = 1; seed <= 16; ++seed) {
       CAPTURE(seed);
       const auto cases = generate_cases(net, nullptr, seed, 30, o);
       REQUIRE(cases.size() == 30);

@@ -263,11 +263,14 @@ private:
     return t_acc + (dist - d_acc) / vmax;
   }
 
+  /// Why a vehicle waits before a conflict zone.
+  enum class Wait { No, Priority, Occupied };
+
   /// Whether vehicle `a` must wait before conflict `c` of `lane`, whose core spans [z0, z1] along its route.
   /// Vehicles heading for the other lane (on it or up to two lanes before it) are checked: one occupying the
-  /// core of a crossing blocks whatever its rank; one with priority blocks if it reaches the core before `a`
-  /// has cleared it plus the driver's critical gap. Equal ranks: first to arrive goes.
-  bool must_yield(const Vehicle& a, Index self, Index lane, const Conflict& c, double z0, double z1) const {
+  /// core of a crossing blocks whatever its rank (Occupied); one with priority blocks if it reaches the core
+  /// before `a` has cleared it plus the driver's critical gap (Priority). Equal ranks: first to arrive goes.
+  Wait must_yield(const Vehicle& a, Index self, Index lane, const Conflict& c, double z0, double z1) const {
     const double S = route_s(a);
     const double front = S + a.p.length / 2;
     const double v0 = desired_speed(a);
@@ -277,6 +280,7 @@ private:
     const double t_clear_i = travel_time(clear_dist, a.v, a.p.max_accel, v0);
     const int prio_i = net_.lanes[lane].priority();
     const int prio_b = net_.lanes[c.other].priority();
+    Wait wait = Wait::No;
     auto check = [&](Index feeder) {
       for (const Occupant& o : on_lane_[feeder]) {
         if (o.vehicle == self) continue;
@@ -291,26 +295,25 @@ private:
         const double dist_b = zb0 - (Sb + b.p.length / 2);
         if (dist_b > cfg_.lookahead) continue;
         const bool in_core = dist_b < 1.0;
-        if (in_core && c.kind == ConflictKind::Cross) return true;  // occupied: wait whatever the rank
+        if (in_core && c.kind == ConflictKind::Cross) {
+          wait = Wait::Occupied;  // whatever the rank
+          return;
+        }
         bool priority = prio_b > prio_i;
         if (prio_b == prio_i) {
           const double t_in_b = dist_b / std::max(b.v, 0.5);
           priority = t_in_b < t_in_i || (t_in_b == t_in_i && o.vehicle < self);
         }
-        if (!priority) continue;
-        if (in_core) return true;
-        if (dist_b / std::max(b.v, 1.0) < t_clear_i + a.p.critical_gap) return true;
+        if (priority && (in_core || dist_b / std::max(b.v, 1.0) < t_clear_i + a.p.critical_gap)) wait = Wait::Priority;
       }
-      return false;
     };
-    if (check(c.other)) return true;
+    check(c.other);
     for (auto p1 : net_.map.lanes[static_cast<std::size_t>(c.other)].predecessors) {
       const Index l1 = *net_.map.index_of(p1);
-      if (check(l1)) return true;
-      for (auto p2 : net_.map.lanes[static_cast<std::size_t>(l1)].predecessors)
-        if (check(*net_.map.index_of(p2))) return true;
+      check(l1);
+      for (auto p2 : net_.map.lanes[static_cast<std::size_t>(l1)].predecessors) check(*net_.map.index_of(p2));
     }
-    return false;
+    return wait;
   }
 
   /// Whether a walker on the crossing has not yet passed the lane of this zone (by half a lane plus 1 m).
@@ -359,14 +362,17 @@ private:
       for (const Conflict& c : net_.conflicts[lane]) {
         if (c.kind == ConflictKind::Diverge) continue;
         const double z0 = r.offsets[m] + c.core_from, z1 = r.offsets[m] + c.core_to;
-        const double stop = z0 - kStopClearance;
-        if (front > stop || stop - front > cfg_.lookahead) continue;  // committed, or far
+        if (front > z0 || z0 - front > cfg_.lookahead) continue;  // in the core, or far
+        // Past the stop point a driver is committed to go before priority traffic, but still stops short of a
+        // crossing core that another vehicle occupies.
+        const bool before_stop = front <= z0 - kStopClearance;
+        const double stop = before_stop ? z0 - kStopClearance : z0;
+        const Wait wait = must_yield(a, self, lane, c, z0, z1);
+        if (wait == Wait::No) continue;
         const double needed = a.v * a.v / (2 * std::max(stop - front - 0.5, 0.05));
-        if (needed > 0.75 * kMaxBraking) continue;  // cannot stop any more: go
-        if (must_yield(a, self, lane, c, z0, z1)) {
-          stop_at(stop);
-          yielding = true;
-        }
+        if (wait == Wait::Priority && (!before_stop || needed > 0.75 * kMaxBraking)) continue;  // committed: go
+        stop_at(stop);
+        yielding = true;
       }
       for (const CrosswalkZone& z : net_.crosswalk_zones[lane]) {
         const double z0 = r.offsets[m] + z.from;
