@@ -179,6 +179,9 @@ TEST_CASE("challenge train/val CSV: one Scenario per case_id, steps from frame_i
   CHECK(location_from_challenge_file_name("dir/DR_USA_Intersection_EP0_val.csv") == "DR_USA_Intersection_EP0");
   CHECK(location_from_challenge_file_name("DR_CHN_Merging_ZS0_obs_12.csv") == "DR_CHN_Merging_ZS0");
   CHECK(location_from_challenge_file_name("other.csv") == "other");
+  CHECK(location_from_challenge_file_name("DR_X_train_7.csv") == "DR_X");
+  CHECK(location_from_challenge_file_name("Name_2019.csv") == "Name_2019");
+  CHECK(location_from_challenge_file_name("DR_X_val.txt") == "DR_X_val");
 }
 
 TEST_CASE("challenge test CSV: roles, and only the 10 observed steps valid") {

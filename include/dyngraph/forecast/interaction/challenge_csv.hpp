@@ -15,7 +15,6 @@
 #include <filesystem>
 #include <map>
 #include <optional>
-#include <regex>
 #include <span>
 #include <string>
 #include <string_view>
@@ -44,10 +43,18 @@ struct ChallengeCsv {
 /// The scenario name of a challenge file name: `DR_USA_Intersection_EP0_val.csv` -> `DR_USA_Intersection_EP0`;
 /// also FJMP's per-case names (`<Scenario>_train_12.csv`, `<Scenario>_obs_3.csv`). Other names give their stem.
 inline std::string location_from_challenge_file_name(const std::filesystem::path& path) {
-  static const std::regex pattern(R"(^(.+)_(train|val|obs)(_\d+)?\.csv$)");
-  const std::string name = path.filename().string();
-  std::smatch m;
-  if (std::regex_match(name, m, pattern)) return m[1].str();
+  std::string_view name;
+  const std::string file = path.filename().string();
+  name = file;
+  if (name.size() < 4 || name.substr(name.size() - 4) != ".csv") return path.stem().string();
+  name.remove_suffix(4);
+  // An optional "_<digits>" case suffix, then "_train", "_val" or "_obs".
+  if (const auto us = name.rfind('_'); us != std::string_view::npos && us + 1 < name.size() &&
+                                        name.substr(us + 1).find_first_not_of("0123456789") == std::string_view::npos)
+    name = name.substr(0, us);
+  for (std::string_view split : {"_train", "_val", "_obs"})
+    if (name.size() > split.size() && name.substr(name.size() - split.size()) == split)
+      return std::string(name.substr(0, name.size() - split.size()));
   return path.stem().string();
 }
 
