@@ -21,6 +21,21 @@ function(dyngraph_test_suite module)
   add_test(NAME ${module} COMMAND test_${module})
 endfunction()
 
+# Misuse must fail to compile with a readable message.
+# dyngraph_expect_compile_errors(NAME SOURCE "DEFINE|message" ...): SOURCE compiles with -DCONTROL and fails with
+# each DEFINE, printing its message. Other suites reuse it.
+get_target_property(_eigen_includes Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+function(dyngraph_expect_compile_errors name source)
+  list(JOIN ARGN "##" cases)  # a list separator that survives add_test
+  add_test(NAME ${name}
+    COMMAND ${CMAKE_COMMAND}
+      -DCXX=${CMAKE_CXX_COMPILER}
+      -DSOURCE=${source}
+      "-DINCLUDES=${PROJECT_SOURCE_DIR}/include;${_eigen_includes}"
+      "-DCASES=${cases}"
+      -P ${PROJECT_SOURCE_DIR}/tests/core/compile_fail/expect_compile_errors.cmake)
+endfunction()
+
 file(GLOB module_dirs LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/*)
 list(SORT module_dirs)

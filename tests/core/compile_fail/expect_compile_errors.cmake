@@ -1,4 +1,5 @@
-# cmake -P script: the CONTROL build of SOURCE must compile; each misuse must fail with its message.
+# cmake -P script: the CONTROL build of SOURCE must compile; each case of CASES ("DEFINE|expected message",
+# separated by "##") must fail to compile with its message in the compiler output.
 set(flags -std=c++20 -fsyntax-only)
 foreach(dir IN LISTS INCLUDES)
   list(APPEND flags -I${dir})
@@ -12,9 +13,8 @@ compile(CONTROL rc log)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "the control case does not compile, so the test would prove nothing:\n${log}")
 endif()
-foreach(case_and_message
-    "WRONG_NODE_TYPE|this node type is not part of the graph's schema"
-    "WRONG_RELATION|this relation is not part of the graph's schema")
+string(REPLACE "##" ";" CASES "${CASES}")
+foreach(case_and_message IN LISTS CASES)
   string(REPLACE "|" ";" parts "${case_and_message}")
   list(GET parts 0 case)
   list(GET parts 1 expected)
