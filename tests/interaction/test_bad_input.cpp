@@ -1,26 +1,16 @@
 // Malformed INTERACTION CSV input: every case must raise an InputError naming the file, the line and the field.
 #include <doctest/doctest.h>
 
-#include <functional>
 #include <string>
 #include <vector>
 
 #include "dyngraph/forecast/interaction.hpp"
-#include "dyngraph/util/atomic_file.hpp"
-#include "test_support.hpp"
+#include "bad_input_corpus.hpp"
 
 using namespace dyngraph::forecast;
 using namespace dyngraph::forecast::interaction;
 
 namespace {
-struct BadFile {
-  std::string name;
-  std::string text;
-  std::uint64_t line;
-  std::string field;
-  std::string problem;  // a fragment of the message
-};
-
 const std::string kVehHeader = "track_id,frame_id,timestamp_ms,agent_type,x,y,vx,vy,psi_rad,length,width\n";
 const std::string kChHeader = "case_id,track_id,frame_id,timestamp_ms,agent_type,x,y,vx,vy,psi_rad,length,width\n";
 const std::string kObsHeader =
@@ -28,31 +18,10 @@ const std::string kObsHeader =
     "track_to_predict\n";
 const std::string kRow1 = "1,1,100,car,1,2,3,4,0,4,1.8\n";
 
-void run_corpus(const std::vector<BadFile>& corpus, const std::function<void(const std::filesystem::path&)>& read) {
-  dyngraph::testing::ScratchDir dir("interaction-bad");
-  for (const BadFile& bad : corpus) {
-    CAPTURE(bad.name);
-    const auto path = dir.path() / bad.name;
-    dyngraph::write_file_atomically(path, bad.text);
-    try {
-      read(path);
-      FAIL("no error for " << bad.name);
-    } catch (const dyngraph::InputError& e) {
-      const std::string what = e.what();
-      CAPTURE(what);
-      CHECK(e.file() == path.string());
-      REQUIRE(e.line().has_value());
-      CHECK(*e.line() == bad.line);
-      CHECK(e.field() == bad.field);
-      CHECK(what.find(bad.problem) != std::string::npos);
-      CHECK(what.find(path.string() + ":" + std::to_string(bad.line) + ": " + bad.field) == 0);
-    }
-  }
-}
 }  // namespace
 
 TEST_CASE("malformed track files") {
-  const std::vector<BadFile> corpus = {
+  const std::vector<dyngraph::testing::BadFile> corpus = {
       {"empty.csv", "", 1, "header", "empty file"},
       {"missing_column.csv", "track_id,frame_id,timestamp_ms,agent_type,x,y,vx\n1,1,100,car,1,2,3\n", 1, "vy",
        "missing column"},
@@ -82,11 +51,11 @@ TEST_CASE("malformed track files") {
       {"stray_quote.csv", kVehHeader + "1\"x,1,100,car,1,2,3,4,0,4,1.8\n", 2, "record", "quote inside"},
       {"empty_id.csv", kVehHeader + ",1,100,car,1,2,3,4,0,4,1.8\n", 2, "track_id", "empty"},
   };
-  run_corpus(corpus, [](const std::filesystem::path& p) { read_track_file(p); });
+  dyngraph::testing::check_bad_files(corpus, [](const std::filesystem::path& p) { read_track_file(p); });
 }
 
 TEST_CASE("malformed challenge CSVs") {
-  const std::vector<BadFile> corpus = {
+  const std::vector<dyngraph::testing::BadFile> corpus = {
       {"X_train.csv", "track_id,frame_id\n", 1, "case_id", "missing column"},
       {"no_psi_train.csv", "case_id,track_id,frame_id,timestamp_ms,agent_type,x,y,vx,vy\n", 1, "psi_rad",
        "missing column"},
@@ -110,7 +79,7 @@ TEST_CASE("malformed challenge CSVs") {
                              "interesting_agent\n",
        1, "track_to_predict", "missing column"},
   };
-  run_corpus(corpus, [](const std::filesystem::path& p) { read_challenge_csv(p); });
+  dyngraph::testing::check_bad_files(corpus, [](const std::filesystem::path& p) { read_challenge_csv(p); });
 }
 
 TEST_CASE("a file that does not exist is a dyngraph::Error naming the path") {

@@ -6,6 +6,7 @@
 
 #include "dyngraph/forecast/interaction.hpp"
 #include "dyngraph/util/atomic_file.hpp"
+#include "bad_input_corpus.hpp"
 #include "test_support.hpp"
 
 using namespace dyngraph::forecast;
@@ -293,11 +294,6 @@ TEST_CASE("lanelet2 round trips: read -> write -> read equal, write -> read -> w
 }
 
 TEST_CASE("malformed lanelet2 maps: file, line and element named") {
-  struct Bad {
-    std::string name, xml;
-    std::uint64_t line;
-    std::string field, problem;
-  };
   const std::string head = "<?xml version=\"1.0\"?>\n<osm version=\"0.6\">\n";
   const std::string nodes = "  <node id=\"1\" lat=\"0.0001\" lon=\"0.0001\" />\n"   // line 3
                             "  <node id=\"2\" lat=\"0.0001\" lon=\"0.0002\" />\n"   // line 4
@@ -310,7 +306,7 @@ TEST_CASE("malformed lanelet2 maps: file, line and element named") {
   };
   const std::string left = "    <member type=\"way\" ref=\"11\" role=\"left\" />\n";
   const std::string right = "    <member type=\"way\" ref=\"10\" role=\"right\" />\n";
-  const std::vector<Bad> corpus = {
+  const std::vector<dyngraph::testing::BadFile> corpus = {
       {"not_xml.osm", "<osm><node id=\"1\"", 1, "xml", ""},
       {"root.osm", "<?xml version=\"1.0\"?>\n<map />\n", 1, "osm", "root element"},
       {"lat.osm", head + "  <node id=\"1\" lat=\"abc\" lon=\"0\" />\n</osm>\n", 3, "node 1 lat", "'abc'"},
@@ -345,22 +341,5 @@ TEST_CASE("malformed lanelet2 maps: file, line and element named") {
                                    ways.substr(ways.find("  <way id=\"11\"")) + lanelet(left + right) + "</osm>\n",
        9, "relation 20 right", "fewer than 2 distinct points"},
   };
-  dyngraph::testing::ScratchDir dir("lanelet2-bad");
-  for (const Bad& bad : corpus) {
-    CAPTURE(bad.name);
-    const auto path = dir.path() / bad.name;
-    dyngraph::write_file_atomically(path, bad.xml);
-    try {
-      read_lanelet2_osm(path);
-      FAIL("no error for " << bad.name);
-    } catch (const dyngraph::InputError& e) {
-      const std::string what = e.what();
-      CAPTURE(what);
-      CHECK(e.file() == path.string());
-      REQUIRE(e.line().has_value());
-      CHECK(*e.line() == bad.line);
-      CHECK(e.field() == bad.field);
-      CHECK(what.find(bad.problem) != std::string::npos);
-    }
-  }
+  dyngraph::testing::check_bad_files(corpus, [](const std::filesystem::path& p) { read_lanelet2_osm(p); });
 }
