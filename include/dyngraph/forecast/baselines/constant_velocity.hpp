@@ -2,6 +2,7 @@
 /// \file
 /// Constant-velocity baseline: one mode (probability 1), each agent continues its present velocity,
 /// p(t) = p_present + v * dt * (t + 1 + present - last_seen_step). Yaw: the heading of present_motion().
+/// Stateless; predict() is thread safe and assigns a fresh Prediction (N agents x 1 mode x T steps, metres).
 
 #include <string>
 

@@ -4,7 +4,8 @@
 /// agent follows hypothesis k from its present motion (a unicycle: speed(tau) = max(0, v0 + a tau), heading(tau)
 /// = heading0 + omega tau), so the modes are joint scenarios ("everyone brakes", "everyone bears left", ...).
 /// Mode 0 is (0, 0): constant velocity along the present heading, the most probable. The spread gives minJFDE@6 a meaningful floor below
-/// the constant-velocity error.
+/// the constant-velocity error. predict() is const and thread safe; it assigns a fresh Prediction (K modes x N
+/// agents x T steps, metres, yaw in radians wrapped to [-pi, pi]).
 
 #include <algorithm>
 #include <cmath>

@@ -6,7 +6,7 @@
 /// prediction with snapshots_from_prediction(). All panels share one view, so motion between snapshots shows.
 ///
 /// Element classes: `agent-node`, `lane-node`, `agent-agent-edge`, `lane-agent-edge` (one per node or edge),
-/// plus the map's `lane-centerline` / `lane-bound`.
+/// plus the map's `lane-centerline` / `lane-bound`. Pure functions (thread safe); figures own their text.
 
 #include <array>
 #include <cmath>

@@ -8,7 +8,8 @@
 /// observed at the present step), `history` (agents with >= 2 observed points), `ground-truth` (focus agents
 /// with future ground truth), `prediction mode-k` and `endpoint mode-k` (one each per drawn mode and predicted
 /// agent). Focus agents are the prediction's agents, or default_prediction_targets() without a prediction; the
-/// view frames them (present, history, future, predictions) plus a margin.
+/// view frames them (present, history, future, predictions) plus a margin. The returned figure owns its text and
+/// keeps no reference to the scenario; drawing is a pure function (thread safe).
 
 #include <algorithm>
 #include <cmath>

@@ -3,6 +3,7 @@
 /// Scoring Argoverse 2 predictions (JSON, av2_predictions.hpp) against scenario files, as
 /// `progd metrics --format av2` does. Ground truth: a `scenario_<id>.parquet` file, a scenario directory
 /// (`<id>/scenario_<id>.parquet` + `log_map_archive_<id>.json`), or a directory of scenario directories.
+/// Pure functions over the files (thread safe if nobody writes the files meanwhile).
 
 #include <algorithm>
 #include <filesystem>

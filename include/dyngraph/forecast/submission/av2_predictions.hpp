@@ -8,7 +8,7 @@
 ///                     "tracks": [{"track_id": "...", "x": [[T values] x K], "y": [[T values] x K]}]}]}
 ///
 /// One probability vector per scenario, shared by its tracks (worlds); every track has K trajectories of T
-/// steps (60 for AV2). Metres in the city frame.
+/// steps (60 for AV2). Metres in the city frame. Pure functions (thread safe); results own their data.
 
 #include <nlohmann/json.hpp>
 

@@ -3,6 +3,7 @@
 /// Scoring INTERACTION submission files against challenge CSVs, as `progd metrics --format interaction` does:
 /// ground truth from one challenge CSV or a directory of them (`<Scenario>_val.csv`, full 40 frames), predictions
 /// from one submission CSV or a directory of them (`<Scenario>_sub.csv`), matched by scenario name and case id.
+/// Pure functions over the files (thread safe if nobody writes the files meanwhile).
 
 #include <algorithm>
 #include <filesystem>

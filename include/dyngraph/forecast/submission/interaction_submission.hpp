@@ -5,7 +5,8 @@
 /// xK, yK, psi_radK (K <= 6, mode 1 the most confident), one row per (case, track, future frame).
 /// The reader finds columns by header name (any order, extra columns such as agent_type ignored) and accepts
 /// rows in any order; the writer emits the column order above, cases in the given order, agents in prediction
-/// order, frames ascending. Metres, radians; timestamps in milliseconds.
+/// order, frames ascending. Metres, radians; timestamps in milliseconds. Pure functions (thread safe); results
+/// own their data.
 
 #include <cmath>
 #include <cstdint>
