@@ -17,6 +17,7 @@
 #include "dyngraph/forecast/csv.hpp"
 #include "dyngraph/forecast/interaction/challenge_csv.hpp"
 #include "dyngraph/forecast/interaction/lanelet2_map.hpp"
+#include "dyngraph/util/error.hpp"
 
 namespace {
 
@@ -157,6 +158,37 @@ void print_cases(std::ostream& os, const std::vector<Scenario>& cases, bool test
   totals.agents += agents;
 }
 
+std::vector<std::string> header_fields(const std::string& text) {
+  std::vector<std::string> fields;
+  std::string field;
+  for (char ch : text.substr(0, text.find('\n'))) {
+    if (ch == ',') {
+      fields.push_back(field);
+      field.clear();
+    } else if (ch != '\r') {
+      field += ch;
+    }
+  }
+  fields.push_back(field);
+  return fields;
+}
+
+/// INTERACTION submission files (`<Scenario>_sub.csv`) have x1, y1, psi_rad1, ... columns.
+bool is_submission_header(const std::string& text) {
+  const auto f = header_fields(text);
+  return std::find(f.begin(), f.end(), "x1") != f.end() && std::find(f.begin(), f.end(), "y1") != f.end();
+}
+
+void print_submission(std::ostream& os, const fs::path& shown, const std::string& text) {
+  const auto f = header_fields(text);
+  Index modes = 0;
+  while (std::find(f.begin(), f.end(), "x" + std::to_string(modes + 1)) != f.end()) ++modes;
+  Index rows = 0;
+  for (std::size_t i = text.find('\n'); i != std::string::npos && i + 1 < text.size(); i = text.find('\n', i + 1))
+    ++rows;
+  os << shown.string() << ": INTERACTION submission CSV\n  " << rows << " rows, " << modes << " modes\n";
+}
+
 /// Summarises one file; returns false for files it does not know.
 bool inspect_file(std::ostream& os, const fs::path& path, const fs::path& shown, Totals& totals) {
   const std::string ext = path.extension().string();
@@ -165,10 +197,16 @@ bool inspect_file(std::ostream& os, const fs::path& path, const fs::path& shown,
     os << shown.string() << ": lanelet2 map\n";
     print_map(os, interaction::read_lanelet2_osm(path), totals);
   } else if (ext == ".csv") {
-    const interaction::ChallengeCsv csv = interaction::read_challenge_csv(path);
-    const bool test = csv.kind == interaction::ChallengeKind::Test;
-    os << shown.string() << ": INTERACTION challenge CSV (" << (test ? "test, observed only" : "train/val") << ")\n";
-    print_cases(os, csv.cases, test, totals);
+    const std::string text = read_text_file(path);
+    if (is_submission_header(text)) {
+      print_submission(os, shown, text);
+    } else {
+      const interaction::ChallengeCsv csv =
+          interaction::parse_challenge_csv(text, path.string(), interaction::location_from_challenge_file_name(path));
+      const bool test = csv.kind == interaction::ChallengeKind::Test;
+      os << shown.string() << ": INTERACTION challenge CSV (" << (test ? "test, observed only" : "train/val") << ")\n";
+      print_cases(os, csv.cases, test, totals);
+    }
   } else if (ext == ".parquet") {
     os << shown.string() << ": Argoverse 2 scenario\n";
     const Scenario sc = av2::read_scenario(path);
@@ -201,8 +239,9 @@ int run(const std::vector<std::string>& argv) {
   progd::cli::Args args("progd inspect --path PATH",
                         "Prints a readable summary of PATH: a data set directory (every .osm, challenge .csv, AV2\n"
                         ".parquet and log_map_archive_*.json below it, then totals), a lanelet2 map (.osm), an\n"
-                        "INTERACTION challenge CSV, an Argoverse 2 scenario parquet or static map JSON: counts, lane\n"
-                        "lengths and marks, agent types, steps, roles.");
+                        "INTERACTION challenge CSV (or submission CSV), an Argoverse 2 scenario parquet or static map\n"
+                        "JSON: counts, lane lengths and marks, agent types, steps, roles. In a directory, a file that\n"
+                        "cannot be read is reported and skipped.");
   args.option("path", "file or directory to summarise");
   std::vector<std::string> rest = argv;
   if (!rest.empty() && rest[0].rfind("--", 0) != 0) rest.insert(rest.begin(), "--path");  // `progd inspect PATH`
@@ -220,7 +259,16 @@ int run(const std::vector<std::string>& argv) {
   for (const auto& e : fs::recursive_directory_iterator(path))
     if (e.is_regular_file()) files.push_back(e.path());
   std::sort(files.begin(), files.end());
-  for (const fs::path& f : files) inspect_file(std::cout, f, fs::relative(f, path), totals);
+  Index unreadable = 0;
+  for (const fs::path& f : files) {
+    try {
+      inspect_file(std::cout, f, fs::relative(f, path), totals);
+    } catch (const dyngraph::Error& e) {  // one bad file does not hide the rest of the directory
+      std::cout << fs::relative(f, path).string() << ": cannot read: " << e.what() << "\n";
+      ++unreadable;
+    }
+  }
+  if (unreadable > 0) std::cout << "unreadable: " << unreadable << " files\n";
   std::cout << "total: " << totals.files << " files, " << totals.maps << " maps (" << totals.lanes << " lanes), "
             << totals.cases << " cases, " << totals.agents << " agents\n";
   return 0;

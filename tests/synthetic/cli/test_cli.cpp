@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <sys/wait.h>
 
@@ -64,6 +65,19 @@ TEST_CASE("progd generate writes the cases asked for and progd inspect counts th
   CHECK(contains(all.output, "test_multi-agent/SYN_Crosswalk_obs.csv: INTERACTION challenge CSV (test, observed only)\n  2 cases"));
   CHECK(contains(all.output, "egos 2"));  // one interesting agent per test case
   CHECK(contains(all.output, "steps per case: 40 at 10 Hz (10 observed + 30 future)"));
+
+  // A file that is not a challenge CSV is reported with the reader's error and skipped; the rest still counts.
+  {
+    std::ofstream bad(dir.path() / "notes.csv");
+    bad << "a,b\n1,2\n";
+  }
+  const Result mixed = progd("inspect '" + out + "'");
+  INFO(mixed.output);
+  CHECK(mixed.status == 0);
+  CHECK(contains(mixed.output, "notes.csv: cannot read: "));
+  CHECK(contains(mixed.output, "missing column"));
+  CHECK(contains(mixed.output, "unreadable: 1 files"));
+  CHECK(contains(mixed.output, "total: 9 files, 2 maps (24 lanes), 37 cases"));
 
   const Result map = progd("inspect --path '" + out + "/maps/SYN_Crosswalk.osm'");
   INFO(map.output);
