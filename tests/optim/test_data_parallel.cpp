@@ -146,5 +146,7 @@ TEST_CASE("DataParallel accumulates into existing gradients and rethrows a sampl
                        "sample 3 is broken", Error);
   CHECK(bitwise_equal(grads_of(store), before));
   CHECK(dp.run(store, 0, f) == 0.0);
+  ad::ParameterStore<float> other;
+  CHECK_THROWS_WITH_AS(dp.run(other, 4, f), doctest::Contains("that is not in the store passed to run()"), Error);
   CHECK_THROWS_AS(parallel::DataParallel<float>(0), Error);
 }

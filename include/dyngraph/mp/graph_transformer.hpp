@@ -15,7 +15,8 @@
 /// features (W_k, W_v are shared). A destination without in-edges (and no self-loop) attends to nothing: its
 /// attention output is b_o. Parameters under `prefix`: query, key, value, key_position, value_position,
 /// key_type, value_type, out, norm1, norm2, ff.
-/// Thread safety: forward only reads the parameters.
+/// Lifetimes: the store must outlive the layer, and the layer the tapes it records on (the tape reads two
+/// constant head-mixing matrices of the layer in place). Thread safety: forward only reads the parameters.
 
 #include <cmath>
 #include <string>

@@ -6,7 +6,9 @@
 ///
 /// Semantics follow torch.optim: `step(store)` updates every parameter of the store that holds a gradient
 /// (Parameter::has_grad) from its current gradient, and skips the others (their state is not touched, as
-/// torch skips parameters whose .grad is None). It never zeroes gradients; call store.zero_grad().
+/// torch skips parameters whose .grad is None). It never zeroes gradients; call store.zero_grad(), which
+/// keeps zero-filled gradients: those count as gradients (torch 1.x's zero_grad(set_to_none=False)), so
+/// momentum keeps moving such parameters.
 ///
 /// Thread safety: an optimizer is single-threaded; step() writes parameter values and needs exclusive access
 /// to the store.

@@ -69,6 +69,9 @@ public:
           w.loss += static_cast<double>(loss.value()(0, 0));
           w.tape.backward(loss, cotangent, ad::BackwardOptions{.flush_parameter_grads = false});
           for (const auto& [param, grad] : w.tape.parameter_grads()) {
+            if (param->index >= store.size() || &store[param->index] != param)
+              throw Error("DataParallel: the sample function used parameter '" + param->name +
+                          "' that is not in the store passed to run()");
             const auto i = static_cast<std::size_t>(param->index);
             RowMatrix<Scalar>& acc = w.grads[i];
             if (!w.live[i]) acc.setZero(grad->rows(), grad->cols());  // keeps the buffer of the last run
