@@ -412,13 +412,16 @@ private:
       const Index f = follower(self, tr, tk, pr.s, a.p.length, gap_back);
       const double v0 = desired_speed(a);
       const double a_new = idm_acceleration(a.p, a.v, v0, gap_front, lead_v);
-      if (gap_front < 2.0 || a_new < -3.0) continue;
+      // A driver waiting at the end of an on-ramp accepts a new follower braking harder and a shorter gap.
+      const bool forcing = r.dead_end && a.stopped > 5.0;
+      const double b_safe = forcing ? 5.0 : 3.0;
+      if (gap_front < 2.0 || a_new < -b_safe) continue;
       double follower_gain = 0;
       if (f >= 0) {
         const Vehicle& b = vehicles_[static_cast<std::size_t>(f)];
-        if (gap_back < 2.0 + 0.5 * b.v) continue;
+        if (gap_back < (forcing ? 1.0 + 0.3 * b.v : 2.0 + 0.5 * b.v)) continue;
         const double b_new = idm_acceleration(b.p, b.v, desired_speed(b), gap_back, a.v);
-        if (b_new < -3.0) continue;
+        if (b_new < -b_safe) continue;
         follower_gain = b_new - b.accel;
       }
       double incentive = a_new - a.accel + a.p.politeness * follower_gain;
