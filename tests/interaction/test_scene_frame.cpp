@@ -8,6 +8,7 @@
 
 using namespace dyngraph::forecast;
 using dyngraph::Index;
+using dyngraph::wrap_angle;
 constexpr double kPi = std::numbers::pi;
 
 namespace {

@@ -20,17 +20,10 @@
 
 #include "dyngraph/forecast/lane_map.hpp"
 #include "dyngraph/forecast/scenario.hpp"
+#include "dyngraph/util/angle.hpp"
 #include "dyngraph/util/error.hpp"
 
 namespace dyngraph::forecast {
-
-/// `a` wrapped to (-pi, pi]. NaN stays NaN.
-inline double wrap_angle(double a) {
-  if (!std::isfinite(a)) return a;
-  double w = std::remainder(a, 2 * std::numbers::pi);  // [-pi, pi]
-  if (w <= -std::numbers::pi) w += 2 * std::numbers::pi;
-  return w;
-}
 
 /// p' = R(theta) (p - origin).
 struct SceneFrame {

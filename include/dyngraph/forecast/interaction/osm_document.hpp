@@ -19,6 +19,7 @@
 #include <pugixml.hpp>
 
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/xml.hpp"
 
 namespace dyngraph::forecast::interaction {
 
@@ -147,17 +148,6 @@ inline OsmTags parse_osm_tags(const pugi::xml_node& el, const std::string& file,
   return tags;
 }
 
-inline void append_xml_escaped(std::string& out, std::string_view s) {
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-}
 
 inline void append_osm_tags(std::string& out, const OsmTags& tags) {
   for (const auto& [k, v] : tags) {
@@ -278,7 +268,7 @@ inline std::string format_osm(const OsmDocument& doc, int decimals = 12) {
     out += "  <relation id=\"" + std::to_string(r.id) + "\" visible=\"true\" version=\"1\">\n";
     for (const OsmMember& m : r.members) {
       out += "    <member type=\"" + m.type + "\" ref=\"" + std::to_string(m.ref) + "\" role=\"";
-      detail::append_xml_escaped(out, m.role);
+      append_xml_escaped(out, m.role);
       out += "\" />\n";
     }
     detail::append_osm_tags(out, r.tags);

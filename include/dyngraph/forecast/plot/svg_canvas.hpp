@@ -15,6 +15,7 @@
 #include <string_view>
 #include "dyngraph/util/atomic_file.hpp"
 #include "dyngraph/util/types.hpp"
+#include "dyngraph/util/xml.hpp"
 
 namespace dyngraph::forecast::plot {
 
@@ -169,15 +170,7 @@ public:
   }
   static std::string escape(std::string_view s) {
     std::string out;
-    for (char c : s) {
-      switch (c) {
-        case '&': out += "&amp;"; break;
-        case '<': out += "&lt;"; break;
-        case '>': out += "&gt;"; break;
-        case '"': out += "&quot;"; break;
-        default: out += c;
-      }
-    }
+    append_xml_escaped(out, s);
     return out;
   }
 

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "dyngraph/forecast/lane_map.hpp"
+#include "dyngraph/util/angle.hpp"
 #include "dyngraph/util/error.hpp"
 
 namespace dyngraph::forecast::synthetic {
@@ -20,13 +21,6 @@ namespace dyngraph::forecast::synthetic {
 struct Vec2 {
   double x = 0, y = 0;
 };
-
-/// Wraps an angle to (-pi, pi].
-inline double wrap_angle(double a) {
-  while (a > std::numbers::pi) a -= 2 * std::numbers::pi;
-  while (a <= -std::numbers::pi) a += 2 * std::numbers::pi;
-  return a;
-}
 
 /// A straight segment from a to b with `segments` + 1 evenly spaced vertices.
 inline Polyline line_points(Vec2 a, Vec2 b, Index segments = 1) {
