@@ -1,7 +1,12 @@
-# A separate project that uses an installed dyngraph, exactly as a user's project would.
-#   cmake -S examples/consumer -B build-consumer -DCMAKE_PREFIX_PATH=/where/dyngraph/is/installed
+# A separate project that uses dyngraph exactly as a user's project would, in either of two ways:
+#   installed:        cmake -S examples/consumer -B build-consumer -DCMAKE_PREFIX_PATH=/where/dyngraph/is/installed
+#   as a subproject:  cmake -S examples/consumer -B build-consumer -DDYNGRAPH_SOURCE_DIR=/path/to/dyngraph
 cmake_minimum_required(VERSION 3.22)
 project(dyngraph_consumer LANGUAGES CXX)
-find_package(dyngraph 0.1 CONFIG REQUIRED)
+if(DYNGRAPH_SOURCE_DIR)
+  add_subdirectory(${DYNGRAPH_SOURCE_DIR} dyngraph)
+else()
+  find_package(dyngraph 0.1 CONFIG REQUIRED)
+endif()
 add_executable(consumer main.cpp)
 target_link_libraries(consumer PRIVATE dyngraph::dyngraph)

@@ -1,5 +1,6 @@
 # cmake -P script: install the build tree into WORK_DIR/prefix, configure + build examples/consumer against
-# it in WORK_DIR/consumer, run the consumer, and fail on any step that fails.
+# it in WORK_DIR/consumer (find_package), then again with dyngraph as a subdirectory (add_subdirectory) in
+# WORK_DIR/subproject; run both consumers, and fail on any step that fails.
 file(REMOVE_RECURSE ${WORK_DIR})
 function(run_step what)
   execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
@@ -19,4 +20,16 @@ run_step("run consumer" ${WORK_DIR}/consumer/consumer)
 if(NOT step_output MATCHES "consumer ok")
   message(FATAL_ERROR "consumer ran but did not report success:\n${step_output}")
 endif()
-message(STATUS "${step_output}")
+message(STATUS "find_package: ${step_output}")
+
+run_step("configure consumer with add_subdirectory" ${CMAKE_COMMAND} -S ${SOURCE_DIR}/examples/consumer
+  -B ${WORK_DIR}/subproject -G ${GENERATOR} -DDYNGRAPH_SOURCE_DIR=${SOURCE_DIR} -DCMAKE_BUILD_TYPE=Release)
+if(EXISTS ${WORK_DIR}/subproject/dyngraph/tests)
+  message(FATAL_ERROR "as a subproject, dyngraph must not build its tests")
+endif()
+run_step("build consumer with add_subdirectory" ${CMAKE_COMMAND} --build ${WORK_DIR}/subproject)
+run_step("run consumer built with add_subdirectory" ${WORK_DIR}/subproject/consumer)
+if(NOT step_output MATCHES "consumer ok")
+  message(FATAL_ERROR "consumer (add_subdirectory) ran but did not report success:\n${step_output}")
+endif()
+message(STATUS "add_subdirectory: ${step_output}")
