@@ -128,6 +128,31 @@ TEST_CASE("pedestrian track files: 8 columns by name, string ids, NaN boxes") {
   CHECK(tracks[1].states[0].x == -3.0);
 }
 
+TEST_CASE("raw track files round-trip: the real file is written back byte for byte") {
+  const auto path = data_dir() / "interaction/recorded_trackfiles/.TestScenarioForScripts/vehicle_tracks_000.csv";
+  const std::string original = read_text_file(path);
+  const auto tracks = parse_track_file(original, path.string());
+  CHECK(format_track_file(tracks, TrackFileKind::Vehicle) == original);
+
+  const std::string pedestrians =
+      "track_id,frame_id,timestamp_ms,agent_type,x,y,vx,vy\n"
+      "P1,5,500,pedestrian/bicycle,1.5,2.25,0.5,-0.25\n"
+      "P1,6,600,pedestrian/bicycle,2,2,0.5,-0.25\n"
+      "P2,1,100,pedestrian/bicycle,-3,4,0,0\n";
+  const auto walkers = parse_track_file(pedestrians, "pedestrian_tracks_000.csv");
+  CHECK(format_track_file(walkers, TrackFileKind::Pedestrian) == pedestrians);
+
+  ScratchDir dir("track-writer");
+  write_track_file(dir.path() / "vehicle_tracks_001.csv", tracks, TrackFileKind::Vehicle);
+  const auto back = read_track_file(dir.path() / "vehicle_tracks_001.csv");
+  REQUIRE(back.size() == 2);
+  CHECK(back[1].first_frame == 31);
+  CHECK(back[1].states.back().x == 31.0);
+  // A car cannot go into a pedestrian file, nor a pedestrian without a box into a vehicle file.
+  CHECK_THROWS_AS(format_track_file(tracks, TrackFileKind::Pedestrian), dyngraph::Error);
+  CHECK_THROWS_AS(format_track_file(walkers, TrackFileKind::Vehicle), dyngraph::Error);
+}
+
 namespace {
 // Two train cases; columns in a shuffled order; a pedestrian with empty box fields; case 2's rows interleave.
 const std::string kTrain =

@@ -3,9 +3,11 @@
 /// Raw INTERACTION recordings: `recorded_trackfiles/<Scenario>/vehicle_tracks_NNN.csv` (11 columns, with
 /// psi_rad, length, width) and `pedestrian_tracks_NNN.csv` (the first 8 columns). Columns are found by header
 /// name. Every track is one block of rows with contiguous frames (10 Hz, timestamp_ms = first + 100 per frame).
-/// cut_into_cases() turns a recording into 4 s cases (Scenarios) like the challenge CSVs.
+/// cut_into_cases() turns a recording into 4 s cases (Scenarios) like the challenge CSVs; format_track_file() and
+/// write_track_file() write either layout back.
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <span>
@@ -17,6 +19,7 @@
 #include "dyngraph/forecast/csv.hpp"
 #include "dyngraph/forecast/interaction/track_columns.hpp"
 #include "dyngraph/forecast/scenario.hpp"
+#include "dyngraph/util/atomic_file.hpp"
 
 namespace dyngraph::forecast::interaction {
 
@@ -80,6 +83,55 @@ inline std::vector<RecordedTrack> parse_track_file(std::string_view text, const 
 /// Reads a track file from disk (see parse_track_file).
 inline std::vector<RecordedTrack> read_track_file(const std::filesystem::path& path) {
   return parse_track_file(read_text_file(path), path.string());
+}
+
+/// The two raw layouts: vehicle_tracks (11 columns, with psi_rad, length, width) and pedestrian_tracks (8).
+enum class TrackFileKind { Vehicle, Pedestrian };
+
+/// Formats tracks as a raw track file in the given layout: the header in the official column order, then each
+/// track's rows as one block, frames first_frame, first_frame + 1, ... at first_timestamp_ms + 100 ms per frame.
+/// Numbers are written in the shortest form that parses back exactly (the official files use the same form).
+/// Throws dyngraph::Error for a non-finite position or velocity, a Vehicle-layout track without a finite box,
+/// or a Pedestrian-layout track whose type is not pedestrian/bicycle.
+inline std::string format_track_file(std::span<const RecordedTrack> tracks, TrackFileKind kind) {
+  std::string out = "track_id,frame_id,timestamp_ms,agent_type,x,y,vx,vy";
+  out += kind == TrackFileKind::Vehicle ? ",psi_rad,length,width\n" : "\n";
+  for (const RecordedTrack& t : tracks) {
+    if (kind == TrackFileKind::Pedestrian && t.type != AgentType::PedestrianOrBicycle)
+      throw Error("track file writer: track " + t.id + " has type '" + std::string(to_string(t.type)) +
+                  "', but a pedestrian_tracks file holds only pedestrian/bicycle tracks");
+    for (std::size_t k = 0; k < t.states.size(); ++k) {
+      const AgentState& s = t.states[k];
+      const auto frame = t.first_frame + static_cast<std::int64_t>(k);
+      const bool finite_motion = std::isfinite(s.x) && std::isfinite(s.y) && std::isfinite(s.vx) && std::isfinite(s.vy);
+      const bool finite_box = std::isfinite(s.yaw) && std::isfinite(s.length) && std::isfinite(s.width);
+      if (!finite_motion || (kind == TrackFileKind::Vehicle && !finite_box))
+        throw Error("track file writer: track " + t.id + " has a non-finite state at frame " + std::to_string(frame));
+      append_csv_field(out, t.id);
+      out += ',';
+      append_csv_int(out, frame);
+      out += ',';
+      append_csv_int(out, t.first_timestamp_ms + kFrameMilliseconds * static_cast<std::int64_t>(k));
+      out += ',';
+      out += to_string(t.type);
+      if (kind == TrackFileKind::Vehicle) {
+        append_state_fields(out, s);
+      } else {
+        for (double v : {s.x, s.y, s.vx, s.vy}) {
+          out += ',';
+          append_csv_double(out, v);
+        }
+      }
+      out += '\n';
+    }
+  }
+  return out;
+}
+
+/// Writes tracks as a raw track file with write_file_atomically (see format_track_file).
+inline void write_track_file(const std::filesystem::path& path, std::span<const RecordedTrack> tracks,
+                             TrackFileKind kind) {
+  write_file_atomically(path, format_track_file(tracks, kind));
 }
 
 /// How to cut a recording into cases.
