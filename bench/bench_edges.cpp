@@ -6,8 +6,6 @@
 // brute-force radius test it replaces. Arguments: agents, lane nodes.
 #include <benchmark/benchmark.h>
 
-#include <malloc.h>
-
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -20,6 +18,7 @@
 
 #include "dyngraph/bgl/road_graph.hpp"
 #include "dyngraph/edges.hpp"
+#include "dyngraph/parallel/allocator.hpp"
 
 using namespace dyngraph;
 
@@ -28,11 +27,7 @@ namespace {
 // Keep freed blocks in the heap between iterations (glibc would otherwise hand blocks above its adaptive mmap
 // threshold back to the kernel, and every iteration would pay first-touch page faults for its output: up to 7x
 // on this VM, depending on which benchmark ran before). Timings then measure the builders, not the allocator.
-[[maybe_unused]] const bool allocator_tuned = [] {
-  mallopt(M_MMAP_THRESHOLD, 32 << 20);
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);
-  return true;
-}();
+[[maybe_unused]] const bool allocator_tuned = dyngraph::parallel::keep_freed_memory_in_process();
 
 constexpr double kRadius = 20.0;       // metres, agent <- lane context radius (L2)
 constexpr double kLaneAgentL1 = 15.0;  // metres, ProgD's lane->agent L1 threshold

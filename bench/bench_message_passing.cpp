@@ -131,8 +131,14 @@ struct Close {
 using DotClose = Relation<Dot, Close, Dot>;
 using Dots = Schema<NodeTypes<Dot>, Relations<DotClose>>;
 
+// Arguments: threads, and whether keep_freed_memory_in_process() is in force (it is process-wide and cannot be
+// undone, so the default-allocator rows must run first: registration order below).
 void BM_DataParallelStep(benchmark::State& state) {
   const int threads = static_cast<int>(state.range(0));
+  if (state.range(1) == 1 && !parallel::keep_freed_memory_in_process()) {
+    state.SkipWithError("keep_freed_memory_in_process is not available on this C library");
+    return;
+  }
   std::mt19937_64 rng(2);
   std::uniform_real_distribution<double> u(0.0, 10.0);
   std::vector<HeteroGraph<Dots, float>> graphs(16);
@@ -158,8 +164,15 @@ void BM_DataParallelStep(benchmark::State& state) {
     });
     benchmark::DoNotOptimize(loss);
   }
-  state.SetLabel(std::to_string(threads) + " threads, 16 graphs of 128 nodes");
+  state.SetLabel(std::to_string(threads) + " threads, 16 graphs of 128 nodes, " +
+                 (state.range(1) ? "freed memory kept" : "default allocator"));
 }
-BENCHMARK(BM_DataParallelStep)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DataParallelStep)
+    ->Args({1, 0})
+    ->Args({2, 0})
+    ->Args({1, 1})
+    ->Args({2, 1})
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace

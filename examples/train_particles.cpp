@@ -115,6 +115,7 @@ double validation_loss(const mp::HeteroConv<Particles, float>& model, const std:
 }  // namespace
 
 int main(int argc, char** argv) {
+  parallel::keep_freed_memory_in_process();  // training re-allocates the same temporaries every step
   int steps = 1500, threads = parallel::hardware_threads();
   double check_ratio = 0;
   std::filesystem::path checkpoint;
