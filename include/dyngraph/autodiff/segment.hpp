@@ -31,6 +31,26 @@ inline void check_segment_args(Index rows, std::span<const Index> segment, Index
   check_indices(segment, num_segments, op, "segment");
 }
 
+/// dst row k += src row index[k], for every k (row-major rows of width c). Accumulates.
+template <class Scalar>
+void add_gathered_rows(const Scalar* src, std::span<const Index> index, Scalar* dst, Index c) {
+  for (std::size_t k = 0; k < index.size(); ++k) {
+    const Scalar* from = src + index[k] * c;
+    Scalar* to = dst + static_cast<Index>(k) * c;
+    for (Index j = 0; j < c; ++j) to[j] += from[j];
+  }
+}
+
+/// dst row index[k] += src row k, for every k (row-major rows of width c). Accumulates.
+template <class Scalar>
+void add_scattered_rows(const Scalar* src, std::span<const Index> index, Scalar* dst, Index c) {
+  for (std::size_t k = 0; k < index.size(); ++k) {
+    const Scalar* from = src + static_cast<Index>(k) * c;
+    Scalar* to = dst + index[k] * c;
+    for (Index j = 0; j < c; ++j) to[j] += from[j];
+  }
+}
+
 }  // namespace detail
 
 /// out(k, :) = a(index[k], :): a is n x c -> index.size() x c. Backward scatter-adds into a's rows.
@@ -51,13 +71,7 @@ Var<Scalar> gather_rows(Var<Scalar> a, std::span<const Index> index) {
   }
   if (t.requires_grad(out))
     t.set_backward(out, [ia = a.id, out, idx = std::vector<Index>(index.begin(), index.end()), c](Tape<Scalar>& tp) {
-      const Scalar* g = tp.grad(out).data();
-      Scalar* ga = tp.grad_acc(ia).data();
-      for (std::size_t k = 0; k < idx.size(); ++k) {
-        Scalar* dst = ga + idx[k] * c;
-        const Scalar* gk = g + static_cast<Index>(k) * c;
-        for (Index j = 0; j < c; ++j) dst[j] += gk[j];
-      }
+      detail::add_scattered_rows(tp.grad(out).data(), std::span<const Index>(idx), tp.grad_acc(ia).data(), c);
     });
   return t.var(out);
 }
@@ -68,28 +82,17 @@ Var<Scalar> scatter_add_rows(Var<Scalar> src, std::span<const Index> segment, In
   Tape<Scalar>& t = *src.tape;
   t.check_var(src, "scatter_add_rows");
   detail::check_segment_args(src.rows(), segment, num_segments, "scatter_add_rows");
-  const Index e = src.rows(), c = src.cols();
+  const Index c = src.cols();
   const Index out = t.push_op(num_segments, c, {src.id});
   {
-    const Scalar* x = t.value(src.id).data();
     auto& ym = t.value_mut(out);
     ym.setZero();
-    Scalar* y = ym.data();
-    for (Index k = 0; k < e; ++k) {
-      Scalar* dst = y + segment[static_cast<std::size_t>(k)] * c;
-      for (Index j = 0; j < c; ++j) dst[j] += x[k * c + j];
-    }
+    detail::add_scattered_rows(t.value(src.id).data(), segment, ym.data(), c);
   }
   if (t.requires_grad(out))
     t.set_backward(out, [ia = src.id, out, seg = std::vector<Index>(segment.begin(), segment.end()), c](
                             Tape<Scalar>& tp) {
-      const Scalar* g = tp.grad(out).data();
-      Scalar* ga = tp.grad_acc(ia).data();
-      for (std::size_t k = 0; k < seg.size(); ++k) {
-        const Scalar* gs = g + seg[k] * c;
-        Scalar* dst = ga + static_cast<Index>(k) * c;
-        for (Index j = 0; j < c; ++j) dst[j] += gs[j];
-      }
+      detail::add_gathered_rows(tp.grad(out).data(), std::span<const Index>(seg), tp.grad_acc(ia).data(), c);
     });
   return t.var(out);
 }
