@@ -21,6 +21,30 @@ function(dyngraph_test_suite module)
   add_test(NAME ${module} COMMAND test_${module})
 endfunction()
 
+# The Python oracles (PyTorch parity, safetensors, torch.optim) need an interpreter that can import torch.
+if(NOT DEFINED DYNGRAPH_TORCH_PYTHON)
+  # The first python3 that can import torch, searched on PATH and then in the system prefixes' bin folders
+  # (the Debian python3-torch interpreter is often not the first python3 on PATH).
+  string(REPLACE ":" ";" path_dirs "$ENV{PATH}")
+  set(candidates "")
+  foreach(dir IN LISTS path_dirs CMAKE_SYSTEM_PREFIX_PATH)
+    if(IS_ABSOLUTE "${dir}" AND EXISTS "${dir}/python3")
+      list(APPEND candidates "${dir}/python3")
+    elseif(EXISTS "${dir}/bin/python3")
+      list(APPEND candidates "${dir}/bin/python3")
+    endif()
+  endforeach()
+  set(torch_python python3)
+  foreach(py IN LISTS candidates)
+    execute_process(COMMAND ${py} -c "import torch.nn" RESULT_VARIABLE rc OUTPUT_QUIET ERROR_QUIET)
+    if(rc EQUAL 0)
+      set(torch_python ${py})
+      break()
+    endif()
+  endforeach()
+  set(DYNGRAPH_TORCH_PYTHON ${torch_python} CACHE FILEPATH "Python interpreter that can import torch")
+endif()
+
 # Misuse must fail to compile with a readable message.
 # dyngraph_expect_compile_errors(NAME SOURCE "DEFINE|message" ...): SOURCE compiles with -DCONTROL and fails with
 # each DEFINE, printing its message. Other suites reuse it.

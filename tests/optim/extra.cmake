@@ -1,5 +1,4 @@
 # torch.optim oracle: Python runs Adam, AdamW and SGD on recorded gradients; the C++ side replays them.
-set(DYNGRAPH_TORCH_PYTHON /usr/bin/python3 CACHE FILEPATH "Python interpreter that can import torch")
 add_executable(compare_optimizers ${CMAKE_CURRENT_SOURCE_DIR}/optim/python/compare_optimizers.cpp)
 target_link_libraries(compare_optimizers PRIVATE dyngraph::dyngraph dyngraph_warnings)
 add_test(NAME optim_torch_oracle
