@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "dyngraph/forecast/metrics/displacement.hpp"
 #include "dyngraph/forecast/metrics/miss.hpp"
 #include "dyngraph/forecast/prediction.hpp"
 #include "dyngraph/forecast/scenario.hpp"
@@ -102,19 +103,10 @@ inline Av2CaseMetrics evaluate_av2_case(const Scenario& gt, const Prediction& in
     for (Index i = 0; i < M; ++i) {
       const Agent& agent = gt.agents[static_cast<std::size_t>(scored[static_cast<std::size_t>(i)])];
       const Index slot = slots[static_cast<std::size_t>(i)];
-      double sum = 0;
-      Index count = 0;
-      for (Index t = 0; t < T; ++t) {
-        if (!agent.is_valid(first + t)) continue;
-        const AgentState& s = agent.at(first + t);
-        sum += std::hypot(pred.x(k, slot, t) - s.x, pred.y(k, slot, t) - s.y);
-        ++count;
-      }
-      const AgentState& g = agent.at(last);
-      const double f = std::hypot(pred.x(k, slot, T - 1) - g.x, pred.y(k, slot, T - 1) - g.y);
-      fde[static_cast<std::size_t>(k * M + i)] = f;
-      m.world_ade[static_cast<std::size_t>(k)] += sum / static_cast<double>(count) / static_cast<double>(M);
-      m.world_fde[static_cast<std::size_t>(k)] += f / static_cast<double>(M);
+      const Displacement d = displacement(agent, pred, k, slot, first);
+      fde[static_cast<std::size_t>(k * M + i)] = d.final;
+      m.world_ade[static_cast<std::size_t>(k)] += d.sum / static_cast<double>(d.valid_steps) / static_cast<double>(M);
+      m.world_fde[static_cast<std::size_t>(k)] += d.final / static_cast<double>(M);
     }
   m.best_world = static_cast<Index>(std::min_element(m.world_fde.begin(), m.world_fde.end()) - m.world_fde.begin());
   Index top = 0;

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "dyngraph/forecast/metrics/collision.hpp"
+#include "dyngraph/forecast/metrics/displacement.hpp"
 #include "dyngraph/forecast/metrics/miss.hpp"
 #include "dyngraph/forecast/metrics/yaw_from_positions.hpp"
 #include "dyngraph/forecast/prediction.hpp"
@@ -125,14 +126,11 @@ inline InteractionCaseMetrics evaluate_interaction_case(const Scenario& gt, cons
     for (Index n = 0; n < N; ++n) {
       const Agent& agent = gt.agents[static_cast<std::size_t>(agents[static_cast<std::size_t>(n)])];
       const Index slot = slots[static_cast<std::size_t>(n)];
-      for (Index t = 0; t < T; ++t) {
-        if (!agent.is_valid(first + t)) continue;
-        const AgentState& s = agent.at(first + t);
-        ade_sum += std::hypot(pred.x(k, slot, t) - s.x, pred.y(k, slot, t) - s.y);
-        ++ade_count;
-      }
+      const Displacement d = displacement(agent, pred, k, slot, first);
+      ade_sum += d.sum;
+      ade_count += d.valid_steps;
+      fde_sum += d.final;
       const AgentState& g = agent.at(last);
-      fde_sum += std::hypot(pred.x(k, slot, T - 1) - g.x, pred.y(k, slot, T - 1) - g.y);
       if (interaction_miss(pred.x(k, slot, T - 1), pred.y(k, slot, T - 1), g.x, g.y, detail::state_yaw(g),
                            std::hypot(g.vx, g.vy)))
         ++misses;
