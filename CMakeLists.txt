@@ -35,6 +35,15 @@ set_target_properties(dyngraph_forecast PROPERTIES EXPORT_NAME forecast)
 target_link_libraries(dyngraph_forecast INTERFACE
   dyngraph pugixml::pugixml Snappy::snappy ZLIB::ZLIB zstd::libzstd_shared)
 
+# --- dyngraph::progd: the ProgD reference model (header-only), built from the library's parts
+add_library(dyngraph_progd INTERFACE)
+add_library(dyngraph::progd ALIAS dyngraph_progd)
+set_target_properties(dyngraph_progd PROPERTIES EXPORT_NAME progd)
+target_include_directories(dyngraph_progd INTERFACE
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/progd_reference/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(dyngraph_progd INTERFACE dyngraph_forecast)
+
 # Warnings for project-owned code (tests, examples, benchmarks, progd); never pushed onto consumers.
 add_library(dyngraph_warnings INTERFACE)
 target_compile_options(dyngraph_warnings INTERFACE -Wall -Wextra -Wpedantic
@@ -43,8 +52,9 @@ target_compile_options(dyngraph_warnings INTERFACE -Wall -Wextra -Wpedantic
   $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict>)
 
 # --- install + CMake package
-install(TARGETS dyngraph dyngraph_forecast EXPORT dyngraphTargets)
+install(TARGETS dyngraph dyngraph_forecast dyngraph_progd EXPORT dyngraphTargets)
 install(DIRECTORY include/dyngraph DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY progd_reference/include/progd DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 set(DYNGRAPH_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/dyngraph)
 install(EXPORT dyngraphTargets NAMESPACE dyngraph:: DESTINATION ${DYNGRAPH_CMAKE_DIR})
 configure_package_config_file(cmake/dyngraphConfig.cmake.in

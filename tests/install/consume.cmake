@@ -21,9 +21,15 @@ if(NOT step_output MATCHES "consumer ok")
   message(FATAL_ERROR "consumer ran but did not report success:\n${step_output}")
 endif()
 message(STATUS "find_package: ${step_output}")
+run_step("run the ProgD consumer" ${WORK_DIR}/consumer/consumer_progd)
+if(NOT step_output MATCHES "progd consumer ok")
+  message(FATAL_ERROR "the ProgD consumer ran but did not report success:\n${step_output}")
+endif()
+message(STATUS "find_package (progd): ${step_output}")
 
 run_step("configure consumer with add_subdirectory" ${CMAKE_COMMAND} -S ${SOURCE_DIR}/examples/consumer
-  -B ${WORK_DIR}/subproject -G ${GENERATOR} -DDYNGRAPH_SOURCE_DIR=${SOURCE_DIR} -DCMAKE_BUILD_TYPE=Release)
+  -B ${WORK_DIR}/subproject -G ${GENERATOR} -DDYNGRAPH_SOURCE_DIR=${SOURCE_DIR} -DCMAKE_BUILD_TYPE=Release
+  -DCONSUMER_WITH_PROGD=OFF)
 if(EXISTS ${WORK_DIR}/subproject/dyngraph/tests)
   message(FATAL_ERROR "as a subproject, dyngraph must not build its tests")
 endif()

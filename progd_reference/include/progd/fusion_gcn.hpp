@@ -1,0 +1,66 @@
+#pragma once
+/// \file
+/// `progd::FusionGcn` (paper Sec. 3.2 and Eq. enc, H_l = HeteroGCN(H_{l-1}, A)): layers of the heterogeneous
+/// operator over the static graph at t = 0 (FusionSchema: agent->agent within a radius, lane->agent from the DFS
+/// candidates, agent->lane, the four road relations), for both node types, each followed by a residual and a
+/// LayerNorm: H_l = LN(H_{l-1} + HeteroConv_l(H_{l-1})). Output: h_i for every agent (and the fused lanes).
+///
+/// Shapes: agents N x d, lanes L x d -> the same. Parameters: `layers.<l>.*` (HeteroConv names),
+/// `norms.<l>.agent.*`, `norms.<l>.lane.*`.
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "dyngraph/mp.hpp"
+#include "progd/config.hpp"
+#include "progd/schema.hpp"
+
+namespace progd {
+
+/// The HeteroConv options every ProgD heterogeneous layer shares: max aggregation, MLP messages on
+/// [x_i, x_j, geometry] (paper Eq. hgcn), width d, the configured edge geometry.
+inline dyngraph::mp::HeteroConvOptions hetero_layer_options(const Config& c, std::vector<Index> in_dims) {
+  dyngraph::mp::HeteroConvOptions o;
+  o.in_dims = std::move(in_dims);
+  o.out_dim = c.hidden;
+  o.relation.aggregation = dyngraph::mp::Aggregation::Max;
+  o.relation.message = dyngraph::mp::MessageKind::Mlp;
+  o.frame = c.geometry.receiver_frame ? dyngraph::mp::RelativeFrame::receiver : dyngraph::mp::RelativeFrame::map;
+  o.position_scale = c.geometry.position_scale_m;
+  return o;
+}
+
+template <class Scalar = float>
+class FusionGcn : public nn::Module<Scalar> {
+public:
+  using Features = dyngraph::mp::NodeFeatures<FusionSchema, Scalar>;
+
+  FusionGcn(ad::ParameterStore<Scalar>& store, std::string prefix, const Config& c, nn::Rng& rng)
+      : nn::Module<Scalar>(store, std::move(prefix)) {
+    for (Index l = 0; l < c.fusion.layers; ++l) {
+      const std::string id = std::to_string(l);
+      layers_.emplace_back(store, this->child_name("layers." + id), hetero_layer_options(c, {c.hidden, c.hidden}), rng);
+      agent_norms_.emplace_back(store, this->child_name("norms." + id + ".agent"), c.hidden);
+      lane_norms_.emplace_back(store, this->child_name("norms." + id + ".lane"), c.hidden);
+    }
+  }
+
+  /// agents N x d, lanes L x d on `graph` -> fused features of both types (same shapes).
+  Features forward(ad::Tape<Scalar>& tape, const FusionGraph<Scalar>& graph, Features x) const {
+    for (std::size_t l = 0; l < layers_.size(); ++l) {
+      const Features z = layers_[l].forward(tape, graph, x);
+      x.template get<AgentNode>() =
+          agent_norms_[l].forward(tape, ad::add(x.template get<AgentNode>(), z.template get<AgentNode>()));
+      x.template get<LaneNode>() =
+          lane_norms_[l].forward(tape, ad::add(x.template get<LaneNode>(), z.template get<LaneNode>()));
+    }
+    return x;
+  }
+
+private:
+  std::vector<dyngraph::mp::HeteroConv<FusionSchema, Scalar>> layers_;
+  std::vector<nn::LayerNorm<Scalar>> agent_norms_, lane_norms_;
+};
+
+}  // namespace progd
