@@ -197,6 +197,44 @@ TEST_CASE("gather and scatter rows against brute force, with empty and isolated 
   grad_ok([&](Tape<double>&, const Vs& v) { return segment_softmax(v[0], none, 3); }, {M(0, 2)});
 }
 
+TEST_CASE("gather_add_rows: hand-computed values and scatter-added gradients, range and shape errors") {
+  Tape<double> t;
+  auto a = t.input(mat(3, 2, {1, 2, 3, 4, 5, 6}));
+  auto b = t.input(mat(2, 2, {10, 20, 30, 40}));
+  const std::vector<Index> ia = {2, 0, 2, 1}, ib = {1, 1, 0, 0};
+  auto y = gather_add_rows(a, ia, b, ib);
+  CHECK(y.value() == mat(4, 2, {35, 46, 31, 42, 15, 26, 13, 24}));
+  // Row e of the cotangent goes to a's row ia[e] and b's row ib[e]; a's row 2 is used twice, b's rows twice.
+  t.backward(y, mat(4, 2, {1, 2, 3, 4, 5, 6, 7, 8}));
+  CHECK(a.grad() == mat(3, 2, {3, 4, 7, 8, 6, 8}));
+  CHECK(b.grad() == mat(2, 2, {12, 14, 4, 6}));
+
+  Tape<double> u;
+  auto x = u.input(mat(3, 2, {1, 2, 3, 4, 5, 6}));
+  CHECK(gather_add_rows(x, std::vector<Index>{0, 2}, x, std::vector<Index>{1, 1}).value() ==
+        mat(2, 2, {4, 6, 8, 10}));
+  CHECK_THROWS_WITH_AS(gather_add_rows(x, std::vector<Index>{0, 3}, x, std::vector<Index>{0, 0}),
+                       doctest::Contains("ia[1] = 3 is outside [0, 3)"), Error);
+  CHECK_THROWS_WITH_AS(gather_add_rows(x, std::vector<Index>{0}, x, std::vector<Index>{-1}),
+                       doctest::Contains("ib[0] = -1 is outside [0, 3)"), Error);
+  CHECK_THROWS_WITH_AS(gather_add_rows(x, std::vector<Index>{0}, x, std::vector<Index>{0, 1}),
+                       doctest::Contains("ia has 1 entries, ib has 2"), Error);
+  CHECK_THROWS_WITH_AS(gather_add_rows(x, std::vector<Index>{0}, u.input(M::Zero(2, 3)), std::vector<Index>{0}),
+                       doctest::Contains("a has 2 columns, b has 3"), Error);
+
+  const std::vector<Index> ga = {4, 0, 0, 3, 1, 4}, gb = {1, 1, 0, 2, 2, 0};
+  grad_ok([&](Tape<double>&, const Vs& v) { return gather_add_rows(v[0], ga, v[1], gb); },
+          {rnd(5, 3, 91), rnd(3, 3, 92)});
+  // The same variable on both sides, and a constant on one side (only the other gets a gradient).
+  grad_ok([&](Tape<double>&, const Vs& v) { return gather_add_rows(v[0], ga, v[0], ga); }, {rnd(5, 3, 93)});
+  const M fixed = rnd(3, 3, 94);
+  grad_ok([&](Tape<double>& tp, const Vs& v) { return gather_add_rows(v[0], ga, tp.constant(fixed), gb); },
+          {rnd(5, 3, 95)});
+  const std::vector<Index> none;
+  grad_ok([&](Tape<double>&, const Vs& v) { return gather_add_rows(v[0], none, v[1], none); },
+          {rnd(5, 3, 96), rnd(0, 3, 97)});
+}
+
 TEST_CASE("segment softmax normalises each segment and column") {
   const std::vector<Index> seg = {2, 0, 2, 2, 0};  // segment 1 isolated
   Tape<double> t;

@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// Row gathers and segment reductions for message passing: gather_rows, scatter_add_rows,
+/// Row gathers and segment reductions for message passing: gather_rows, gather_add_rows, scatter_add_rows,
 /// scatter_mean_rows, scatter_max_rows and segment_softmax. A "segment index" gives, for each row of the
 /// source (an edge), the destination row (a node) in [0, num_segments). Indices are validated (dyngraph::Error
 /// on an out-of-range index) and copied into the backward closure, so the caller's vector may die.
@@ -72,6 +72,49 @@ Var<Scalar> gather_rows(Var<Scalar> a, std::span<const Index> index) {
   if (t.requires_grad(out))
     t.set_backward(out, [ia = a.id, out, idx = std::vector<Index>(index.begin(), index.end()), c](Tape<Scalar>& tp) {
       detail::add_scattered_rows(tp.grad(out).data(), std::span<const Index>(idx), tp.grad_acc(ia).data(), c);
+    });
+  return t.var(out);
+}
+
+/// out(e, :) = a(ia[e], :) + b(ib[e], :): a is Na x c, b is Nb x c, ia and ib have E entries -> E x c, one
+/// tape node (a per-edge sum of a receiver and a sender term, e.g. x_i W_i^T + x_j W_j^T, without the two
+/// E x c gathers). Backward scatter-adds (+=) the gradient rows into a's and b's rows. a and b may be the
+/// same variable. Throws dyngraph::Error if the index lengths or the column counts differ, or an index is
+/// outside its matrix's rows.
+template <class Scalar>
+Var<Scalar> gather_add_rows(Var<Scalar> a, std::span<const Index> ia, Var<Scalar> b, std::span<const Index> ib) {
+  Tape<Scalar>& t = *a.tape;
+  t.check_var(a, "gather_add_rows");
+  t.check_var(b, "gather_add_rows");
+  if (ia.size() != ib.size())
+    throw Error("gather_add_rows: index ia has " + std::to_string(ia.size()) + " entries, ib has " +
+                std::to_string(ib.size()));
+  if (a.cols() != b.cols())
+    throw Error("gather_add_rows: a has " + std::to_string(a.cols()) + " columns, b has " +
+                std::to_string(b.cols()));
+  detail::check_indices(ia, a.rows(), "gather_add_rows", "ia");
+  detail::check_indices(ib, b.rows(), "gather_add_rows", "ib");
+  const Index m = static_cast<Index>(ia.size()), c = a.cols();
+  const Index out = t.push_op(m, c, {a.id, b.id});
+  {
+    const Scalar* xa = t.value(a.id).data();
+    const Scalar* xb = t.value(b.id).data();
+    Scalar* y = t.value_mut(out).data();
+    for (Index k = 0; k < m; ++k) {
+      const Scalar* ra = xa + ia[static_cast<std::size_t>(k)] * c;
+      const Scalar* rb = xb + ib[static_cast<std::size_t>(k)] * c;
+      Scalar* to = y + k * c;
+      for (Index j = 0; j < c; ++j) to[j] = ra[j] + rb[j];
+    }
+  }
+  if (t.requires_grad(out))
+    t.set_backward(out, [id_a = a.id, id_b = b.id, out, c, idx_a = std::vector<Index>(ia.begin(), ia.end()),
+                         idx_b = std::vector<Index>(ib.begin(), ib.end())](Tape<Scalar>& tp) {
+      const Scalar* g = tp.grad(out).data();
+      if (tp.requires_grad(id_a))
+        detail::add_scattered_rows(g, std::span<const Index>(idx_a), tp.grad_acc(id_a).data(), c);
+      if (tp.requires_grad(id_b))
+        detail::add_scattered_rows(g, std::span<const Index>(idx_b), tp.grad_acc(id_b).data(), c);
     });
   return t.var(out);
 }
