@@ -1,14 +1,16 @@
 #pragma once
 /// \file
 /// `NodeFeatures<Schema, Scalar>`: one tape variable per node type of a schema (rows = that type's nodes),
-/// the input and output of the heterogeneous layers. Also `relative_positions`, the edge geometry the layers
-/// feed to their message functions.
+/// the input and output of the heterogeneous layers. Also the edge geometry the layers feed to their message
+/// functions: `relative_positions` (map or receiver frame, position scale) and `edge_geometry` (the same read
+/// from a graph, with the receiver's `heading` attribute).
 ///
 /// Lifetimes: the Vars belong to one tape and die with its reset(). Value type, cheap to copy.
 
 #include <array>
 #include <cmath>
 #include <string>
+#include <string_view>
 
 #include "dyngraph/autodiff/tape.hpp"
 #include "dyngraph/core/hetero_graph.hpp"
@@ -47,29 +49,93 @@ NodeFeatures<Schema, Scalar> input_features(ad::Tape<Scalar>& tape, const Hetero
   return f;
 }
 
-/// Per edge of a relation (CSC order): [dx, dy, distance] with (dx, dy) = c_src - c_dst in metres, the
-/// position of the sender relative to the receiver (a plain difference in the map frame, not rotated).
-/// src_coords and dst_coords are the coordinates of the relation's source and destination node stores.
-/// Returns E x 3. Throws dyngraph::Error if the coordinate counts do not match the relation.
+/// The frame of the edge geometry (dx, dy) the layers feed to their message functions.
+///   map:      (dx, dy) = c_src - c_dst, the plain difference in the map (scene) frame.
+///   receiver: (dx, dy) = R_dst (c_src - c_dst), rotated into the destination's heading: +x straight ahead of
+///             the receiver, +y to its left. The heading is the destination store's attribute `heading`.
+enum class RelativeFrame { map, receiver };
+
+/// The node attribute that holds headings for RelativeFrame::receiver: N x 2, row i = (cos h_i, sin h_i) of
+/// node i's heading angle h_i in the map frame (a unit vector; checked to within 1e-3).
+inline constexpr std::string_view heading_attribute = "heading";
+
+/// Per edge of a relation (CSC order): [dx, dy, distance] / position_scale, the position of the sender relative
+/// to the receiver. (dx, dy) = c_src - c_dst in the map frame, or, with `dst_heading` (num_dst x 2, rows
+/// (cos h, sin h)), rotated into the receiver's frame: dx' = cos h dx + sin h dy, dy' = -sin h dx + cos h dy.
+/// distance = |c_src - c_dst| (the same in both frames). Coordinates are metres; position_scale is metres per
+/// output unit. src_coords and dst_coords are the coordinates of the relation's source and destination node
+/// stores. Returns E x 3. Throws dyngraph::Error if the coordinate or heading rows do not match the relation
+/// or the heading is not N x 2.
 template <class Scalar>
 RowMatrix<Scalar> relative_positions(const RelationStore<Scalar>& edges, const Coordinates& src_coords,
-                                     const Coordinates& dst_coords) {
+                                     const Coordinates& dst_coords, const RowMatrix<Scalar>* dst_heading = nullptr,
+                                     double position_scale = 1.0) {
   if (src_coords.rows() != edges.num_src() || dst_coords.rows() != edges.num_dst())
     throw Error("relative_positions: coordinates (" + std::to_string(src_coords.rows()) + " sources, " +
                 std::to_string(dst_coords.rows()) + " destinations) do not match the relation (" +
                 std::to_string(edges.num_src()) + ", " + std::to_string(edges.num_dst()) + ")");
+  if (dst_heading != nullptr && (dst_heading->rows() != edges.num_dst() || dst_heading->cols() != 2))
+    throw Error("relative_positions: the heading is " + std::to_string(dst_heading->rows()) + " x " +
+                std::to_string(dst_heading->cols()) + ", expected " + std::to_string(edges.num_dst()) +
+                " x 2 (cos, sin per destination)");
   const Index n = edges.num_edges();
+  const double inv_scale = 1.0 / position_scale;
   RowMatrix<Scalar> out(n, 3);
   const auto src = edges.src();
   const auto dst = edges.dst();
   for (Index e = 0; e < n; ++e) {
-    const double dx = src_coords(src[static_cast<std::size_t>(e)], 0) - dst_coords(dst[static_cast<std::size_t>(e)], 0);
-    const double dy = src_coords(src[static_cast<std::size_t>(e)], 1) - dst_coords(dst[static_cast<std::size_t>(e)], 1);
-    out(e, 0) = static_cast<Scalar>(dx);
-    out(e, 1) = static_cast<Scalar>(dy);
-    out(e, 2) = static_cast<Scalar>(std::sqrt(dx * dx + dy * dy));
+    const Index j = src[static_cast<std::size_t>(e)], i = dst[static_cast<std::size_t>(e)];
+    double dx = src_coords(j, 0) - dst_coords(i, 0);
+    double dy = src_coords(j, 1) - dst_coords(i, 1);
+    const double distance = std::sqrt(dx * dx + dy * dy);
+    if (dst_heading != nullptr) {
+      const double c = (*dst_heading)(i, 0), s = (*dst_heading)(i, 1);
+      const double ahead = c * dx + s * dy;
+      dy = -s * dx + c * dy;
+      dx = ahead;
+    }
+    out(e, 0) = static_cast<Scalar>(dx * inv_scale);
+    out(e, 1) = static_cast<Scalar>(dy * inv_scale);
+    out(e, 2) = static_cast<Scalar>(distance * inv_scale);
   }
   return out;
+}
+
+/// The edge geometry of relation R of g as the layers use it: relative_positions of R in `frame`, divided by
+/// `position_scale`. For RelativeFrame::receiver it reads the `heading` attribute of R's destination store;
+/// throws dyngraph::Error naming the node type and the attribute if it is missing, not N x 2 or not of unit
+/// length.
+template <class R, class Schema, class Scalar>
+RowMatrix<Scalar> edge_geometry(const HeteroGraph<Schema, Scalar>& g, RelativeFrame frame, double position_scale) {
+  const NodeStore<Scalar>& dst = g.template nodes<typename R::Dst>();
+  const RowMatrix<Scalar>* heading = nullptr;
+  if (frame == RelativeFrame::receiver) {
+    const std::string where = "edge geometry of " + R::name() + " in the receiver frame: node type " +
+                              std::string(R::Dst::name) + " ";
+    if (!dst.has_attribute(heading_attribute))
+      throw Error(where + "has no attribute '" + std::string(heading_attribute) + "' (N x 2: cos, sin)");
+    heading = &dst.attribute(heading_attribute);
+    if (heading->cols() != 2 || heading->rows() != dst.size())
+      throw Error(where + "has attribute '" + std::string(heading_attribute) + "' of " +
+                  std::to_string(heading->rows()) + " x " + std::to_string(heading->cols()) + ", expected " +
+                  std::to_string(dst.size()) + " x 2 (cos, sin)");
+    for (Index i = 0; i < heading->rows(); ++i) {
+      const double length = std::hypot(static_cast<double>((*heading)(i, 0)), static_cast<double>((*heading)(i, 1)));
+      if (!(std::abs(length - 1.0) <= 1e-3))
+        throw Error(where + "has attribute '" + std::string(heading_attribute) + "' row " + std::to_string(i) +
+                    " of length " + std::to_string(length) + ", expected a unit vector (cos, sin)");
+    }
+  }
+  return relative_positions(g.template edges<R>(), g.template nodes<typename R::Src>().coordinates(),
+                            dst.coordinates(), heading, position_scale);
+}
+
+/// Throws dyngraph::Error unless position_scale (metres per unit of the geometry columns) is finite and > 0.
+/// `layer` names the caller.
+inline void check_position_scale(double position_scale, const std::string& layer) {
+  if (!(std::isfinite(position_scale) && position_scale > 0.0))
+    throw Error(layer + ": position_scale must be finite and > 0 (metres per unit), got " +
+                std::to_string(position_scale));
 }
 
 /// Per destination node of a relation: 1 if it has at least one in-edge, else 0 -> num_dst x 1.
