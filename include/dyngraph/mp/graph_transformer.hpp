@@ -10,14 +10,18 @@
 ///     a_i = W_o (sum_e alpha_e v_e) + b_o
 ///     y_i = LN2(u_i + FF(u_i)),  u_i = LN1(x_i + a_i),  FF = Linear(d, ff) -> ReLU -> Linear(ff, d)
 ///
-/// (dx, dy) = c_j - c_i in metres; t_k, t_v are learned per-relation (edge-type) embeddings, the self-loop
-/// being one more type with zero relative position. All node types that send into Dst must have d_model
+/// (dx, dy) = c_j - c_i (map frame) or R_i (c_j - c_i) (RelativeFrame::receiver: rotated into the `heading`
+/// attribute of the Dst store), dist = |c_j - c_i|, all three divided by `position_scale` (metres per unit; the
+/// graph stays in metres); t_k, t_v are learned per-relation (edge-type) embeddings, the self-loop being one
+/// more type with zero relative position. W_k x and W_v x are computed once per sender node and gathered per
+/// edge (ad::gather_add_rows with the type embedding), so the d x d projections cost O(N d^2), not O(E d^2). All node types that send into Dst must have d_model
 /// features (W_k, W_v are shared). A destination without in-edges (and no self-loop) attends to nothing: its
 /// attention output is b_o. Parameters under `prefix`: query, key, value, key_position, value_position,
 /// key_type, value_type, out, norm1, norm2, ff.
 /// Lifetimes: the store must outlive the layer, and the layer the tapes it records on (the tape reads two
 /// constant head-mixing matrices of the layer in place). Thread safety: forward only reads the parameters.
 
+#include <array>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -38,6 +42,8 @@ struct GraphTransformerOptions {
   Index heads = 1;         ///< must divide d_model
   Index ff_dim = 0;        ///< feed-forward width (0: 2 * d_model)
   bool self_loops = true;  ///< every destination also attends to itself
+  RelativeFrame relative_frame = RelativeFrame::map;  ///< frame of the position encoding's (dx, dy)
+  double position_scale = 1.0;                        ///< metres per unit of [dx, dy, dist] (> 0)
 };
 
 template <class Schema, class Dst, class Scalar = float>
@@ -68,26 +74,34 @@ public:
   }
 
   /// Updates the Dst features of x on graph g: N_Dst x d_model -> N_Dst x d_model (other types unchanged).
+  /// Throws dyngraph::Error if a feature width differs from d_model, or if the receiver frame is asked for and
+  /// the Dst store lacks a valid `heading` attribute (only read when some relation into Dst has edges).
   Features forward(ad::Tape<Scalar>& tape, const HeteroGraph<Schema, Scalar>& g, const Features& x) const {
     const ad::Var<Scalar> xd = x.at(dst_index);
     const Index n = xd.rows();
     if (xd.cols() != o_.d_model)
       throw Error("GraphTransformerLayer '" + this->prefix() + "': destination features have " +
                   std::to_string(xd.cols()) + " columns, expected " + std::to_string(o_.d_model));
-    std::vector<ad::Var<Scalar>> keys, values;
-    std::vector<Index> dst;
-    Index type = 0;
-    const ad::Var<Scalar> ktype = tape.param(*key_type_), vtype = tape.param(*value_type_);
-    auto add_edges = [&](ad::Var<Scalar> xs, std::span<const Index> src, std::span<const Index> d,
-                         RowMatrix<Scalar> pos) {
-      const ad::Var<Scalar> rows = ad::gather_rows(xs, src);
-      const ad::Var<Scalar> p = tape.constant(std::move(pos));
-      keys.push_back(
-          ad::add(ad::add(key_.forward(tape, rows), key_pos_.forward(tape, p)), ad::slice_rows(ktype, type, 1)));
-      values.push_back(
-          ad::add(ad::add(value_.forward(tape, rows), value_pos_.forward(tape, p)), ad::slice_rows(vtype, type, 1)));
+    // Every attended edge e: its sender's row in the stacked per-sender projections, its edge type, its
+    // destination and its geometry row (zero for self-loops).
+    std::vector<ad::Var<Scalar>> sender_keys, sender_values;
+    std::array<Index, Schema::num_node_types> sender_offset;
+    sender_offset.fill(-1);
+    Index num_senders = 0;
+    std::vector<Index> sender_row, type_of_edge, dst;
+    std::vector<RowMatrix<Scalar>> geometry;
+    auto add_edges = [&](std::size_t src_type, std::span<const Index> src, std::span<const Index> d, Index type) {
+      if (sender_offset[src_type] < 0) {
+        sender_offset[src_type] = num_senders;
+        num_senders += x.at(src_type).rows();
+        sender_keys.push_back(key_.forward(tape, x.at(src_type)));
+        sender_values.push_back(value_.forward(tape, x.at(src_type)));
+      }
+      for (Index j : src) sender_row.push_back(sender_offset[src_type] + j);
+      type_of_edge.insert(type_of_edge.end(), src.size(), type);
       dst.insert(dst.end(), d.begin(), d.end());
     };
+    Index type = 0;
     Schema::for_each_relation([&](auto tag) {
       using R = typename decltype(tag)::type;
       if constexpr (std::is_same_v<typename R::Dst, Dst>) {
@@ -97,22 +111,37 @@ public:
           if (x.at(si).cols() != o_.d_model)
             throw Error("GraphTransformerLayer '" + this->prefix() + "': source features of " + R::name() + " have " +
                         std::to_string(x.at(si).cols()) + " columns, expected " + std::to_string(o_.d_model));
-          add_edges(x.at(si), edges.src(), edges.dst(),
-                    relative_positions(edges, g.nodes_at(si).coordinates(), g.template nodes<Dst>().coordinates()));
+          add_edges(si, edges.src(), edges.dst(), type);
+          geometry.push_back(edge_geometry<R>(g, o_.relative_frame, o_.position_scale));
         }
         ++type;
       }
     });
     std::vector<Index> self(static_cast<std::size_t>(n));
     for (Index i = 0; i < n; ++i) self[static_cast<std::size_t>(i)] = i;
-    if (o_.self_loops && n > 0) add_edges(xd, self, self, RowMatrix<Scalar>::Zero(n, 3));
+    if (o_.self_loops && n > 0) {
+      add_edges(dst_index, self, self, type);
+      geometry.push_back(RowMatrix<Scalar>::Zero(n, 3));
+    }
 
     const Index d = o_.d_model;
     ad::Var<Scalar> attended;
     if (dst.empty()) {
       attended = tape.constant(RowMatrix<Scalar>::Zero(n, d));
     } else {
-      const ad::Var<Scalar> k = ad::concat_rows(keys), v = ad::concat_rows(values);
+      RowMatrix<Scalar> positions(static_cast<Index>(dst.size()), 3);
+      Index row = 0;
+      for (const RowMatrix<Scalar>& p : geometry) {
+        positions.middleRows(row, p.rows()) = p;
+        row += p.rows();
+      }
+      const ad::Var<Scalar> pos = tape.constant(std::move(positions));
+      const ad::Var<Scalar> k =
+          ad::add(ad::gather_add_rows(stack_rows(sender_keys), sender_row, tape.param(*key_type_), type_of_edge),
+                  key_pos_.forward(tape, pos));
+      const ad::Var<Scalar> v =
+          ad::add(ad::gather_add_rows(stack_rows(sender_values), sender_row, tape.param(*value_type_), type_of_edge),
+                  value_pos_.forward(tape, pos));
       const ad::Var<Scalar> q = ad::gather_rows(query_.forward(tape, xd), dst);
       const Scalar scale = Scalar(1) / std::sqrt(static_cast<Scalar>(d / o_.heads));
       const ad::Var<Scalar> scores = ad::scale(ad::matmul(ad::mul(q, k), tape.constant_ref(head_sum_)), scale);
@@ -132,8 +161,14 @@ private:
   static GraphTransformerOptions check(GraphTransformerOptions o, const std::string& prefix) {
     if (o.d_model <= 0 || o.heads <= 0 || o.d_model % o.heads != 0)
       throw Error("GraphTransformerLayer '" + prefix + "': d_model must be a positive multiple of heads");
+    check_position_scale(o.position_scale, "GraphTransformerLayer '" + prefix + "'");
     if (o.ff_dim == 0) o.ff_dim = 2 * o.d_model;
     return o;
+  }
+
+  // The parts one above the other, without a copy for a single part.
+  static ad::Var<Scalar> stack_rows(const std::vector<ad::Var<Scalar>>& parts) {
+    return parts.size() == 1 ? parts[0] : ad::concat_rows(parts);
   }
 
   GraphTransformerOptions o_;
