@@ -15,4 +15,5 @@
 #include "dyngraph/autodiff/shape.hpp"
 #include "dyngraph/autodiff/softmax.hpp"
 #include "dyngraph/autodiff/tape.hpp"
+#include "dyngraph/autodiff/tile.hpp"
 #include "dyngraph/autodiff/unary.hpp"

@@ -141,6 +141,55 @@ TEST_CASE("reductions by row, column and in total") {
   }
 }
 
+TEST_CASE("masked_mean: hand values, fractional weights, all-zero mask, padding ignored, gradients") {
+  Tape<double> t;
+  auto x = t.input(mat(2, 2, {1, 2, 3, 4}));
+  const M w = mat(2, 2, {1, 0, 1, 1});
+  auto m = masked_mean(x, w);
+  CHECK(m.value()(0, 0) == doctest::Approx(8.0 / 3.0));  // (1 + 3 + 4) / 3
+  t.backward(m);
+  CHECK((x.grad() - w / 3.0).cwiseAbs().maxCoeff() < 1e-15);  // d/dx = w / sum(w)
+  // non-negative weights: (0.5 * 4 + 2 * 1) / 2.5
+  CHECK(masked_mean(t.input(mat(1, 2, {4, 1})), mat(1, 2, {0.5, 2})).value()(0, 0) == doctest::Approx(1.6));
+  // a weight-0 entry may hold NaN (padding)
+  CHECK(masked_mean(t.input(mat(1, 3, {std::nan(""), 2, 6})), mat(1, 3, {0, 1, 1})).value()(0, 0) == 4.0);
+  // all-zero mask: 0 and a zero gradient
+  Tape<double> t0;
+  auto z = t0.input(mat(2, 2, {1, 2, 3, 4}));
+  auto m0 = masked_mean(z, M::Zero(2, 2));
+  CHECK(m0.value()(0, 0) == 0.0);
+  t0.backward(m0);
+  CHECK((z.grad().size() == 0 || z.grad() == M::Zero(2, 2)));
+  CHECK(masked_mean(t0.input(M(0, 3)), M(0, 3)).value()(0, 0) == 0.0);
+  CHECK_THROWS_AS(masked_mean(z, M::Ones(2, 3)), Error);
+  CHECK_THROWS_AS(masked_mean(z, mat(2, 2, {1, -1, 0, 0})), Error);
+  CHECK_THROWS_AS(masked_mean(z, mat(2, 2, {1, std::nan(""), 0, 0})), Error);
+  CHECK_THROWS_AS(masked_mean(z, mat(2, 2, {1, INFINITY, 0, 0})), Error);
+  const M a = rnd(3, 4, 52);
+  const M binary = mat(3, 4, {1, 0, 1, 1, 0, 0, 1, 0, 1, 1, 1, 0});
+  const M fractional = rnd(3, 4, 53, 0.0, 2.0);
+  grad_ok([&](Tape<double>&, const Vs& v) { return masked_mean(v[0], binary); }, {a});
+  grad_ok([&](Tape<double>&, const Vs& v) { return masked_mean(v[0], fractional); }, {a});
+  grad_ok([&](Tape<double>&, const Vs& v) { return masked_mean(v[0], M::Zero(3, 4)); }, {a});
+  grad_ok([&](Tape<double>&, const Vs& v) { return masked_mean(v[0], M(0, 4)); }, {M(0, 4)});
+}
+
+TEST_CASE("add_tiled_rows adds the table to every block of rows; the gradient goes to x unchanged") {
+  Tape<double> t;
+  const M table = mat(2, 2, {10, 20, 30, 40});
+  auto y = add_tiled_rows(t.input(mat(4, 2, {1, 2, 3, 4, 5, 6, 7, 8})), table);
+  CHECK(y.value() == mat(4, 2, {11, 22, 33, 44, 15, 26, 37, 48}));
+  CHECK(add_tiled_rows(t.input(M(0, 2)), table).rows() == 0);
+  CHECK(add_tiled_rows(t.input(M(0, 2)), M(0, 2)).rows() == 0);
+  CHECK_THROWS_AS(add_tiled_rows(t.input(M(3, 2)), table), Error);
+  CHECK_THROWS_AS(add_tiled_rows(t.input(M(4, 3)), table), Error);
+  CHECK_THROWS_AS(add_tiled_rows(t.input(M(2, 2)), M(0, 2)), Error);
+  const M tall = rnd(3, 5, 54);
+  grad_ok([&](Tape<double>&, const Vs& v) { return add_tiled_rows(v[0], tall); }, {rnd(6, 5, 55)});
+  grad_ok([&](Tape<double>&, const Vs& v) { return add_tiled_rows(v[0], tall); }, {rnd(3, 5, 56)});
+  grad_ok([&](Tape<double>&, const Vs& v) { return add_tiled_rows(v[0], tall); }, {M(0, 5)});
+}
+
 TEST_CASE("shape ops: transpose, reshape, concat, slice") {
   Tape<double> t;
   auto x = t.input(mat(2, 3, {1, 2, 3, 4, 5, 6}));

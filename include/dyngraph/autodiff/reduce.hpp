@@ -1,8 +1,13 @@
 #pragma once
 /// \file
-/// Sums and means: per row (-> rows x 1), per column (-> 1 x cols) and in total (-> 1 x 1).
-/// Means of an empty extent are 0 (not NaN), so empty graphs give finite losses; their gradient is 0.
-/// Backward accumulates (+=).
+/// Sums and means: per row (-> rows x 1), per column (-> 1 x cols) and in total (-> 1 x 1), and the weighted
+/// (masked) mean of all entries. Means of an empty extent (or of zero total weight) are 0 (not NaN), so empty
+/// graphs and fully masked batches give finite losses; their gradient is 0. Backward accumulates (+=).
+
+#include <cmath>
+#include <string>
+#include <type_traits>
+#include <utility>
 
 #include "dyngraph/autodiff/tape.hpp"
 
@@ -77,6 +82,40 @@ Var<Scalar> col_means(Var<Scalar> a) {
 template <class Scalar>
 Var<Scalar> mean(Var<Scalar> a) {
   return detail::reduce_sum(a, detail::ReduceAxis::All, true, "mean");
+}
+
+/// Weighted mean of all entries -> 1 x 1: sum(a .* weights) / sum(weights), or 0 when sum(weights) == 0.
+/// weights: a constant of a's shape with finite entries >= 0 (typically a 0/1 validity mask); the backward
+/// closure keeps it (moved in; Eigen expressions convert). Entries of weight 0 are skipped, so padding may hold anything (even NaN).
+/// Sums accumulate in double. Gradient: d/da += weights / sum(weights) (0 when the sum is 0). Throws
+/// dyngraph::Error on a shape mismatch or a negative or non-finite weight.
+template <class Scalar>
+Var<Scalar> masked_mean(Var<Scalar> a, std::type_identity_t<RowMatrix<Scalar>> weights) {
+  Tape<Scalar>& t = *a.tape;
+  t.check_var(a, "masked_mean");
+  if (weights.rows() != a.rows() || weights.cols() != a.cols())
+    throw Error("masked_mean: weights are " + std::to_string(weights.rows()) + "x" + std::to_string(weights.cols()) +
+                " but the values are " + std::to_string(a.rows()) + "x" + std::to_string(a.cols()));
+  double total = 0.0, weighted_sum = 0.0;
+  const Scalar* x = t.value(a.id).data();
+  for (Index k = 0; k < weights.size(); ++k) {
+    const Scalar w = weights.data()[k];
+    if (!(w >= Scalar(0)) || !std::isfinite(w))
+      throw Error("masked_mean: weight " + std::to_string(k) + " (row-major) is " + std::to_string(w) +
+                  ", expected a finite value >= 0");
+    if (w == Scalar(0)) continue;
+    total += double(w);
+    weighted_sum += double(w) * double(x[k]);
+  }
+  const Index out = t.push_op(1, 1, {a.id});
+  t.value_mut(out)(0, 0) = total > 0.0 ? static_cast<Scalar>(weighted_sum / total) : Scalar(0);
+  if (t.requires_grad(out)) {
+    const Scalar factor = total > 0.0 ? static_cast<Scalar>(1.0 / total) : Scalar(0);
+    t.set_backward(out, [ia = a.id, out, factor, w = std::move(weights)](Tape<Scalar>& tp) {
+      tp.grad_acc(ia).noalias() += (tp.grad(out)(0, 0) * factor) * w;
+    });
+  }
+  return t.var(out);
 }
 
 }  // namespace dyngraph::ad
