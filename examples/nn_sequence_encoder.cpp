@@ -27,30 +27,31 @@ int main() {
   ad::Mask padding = ad::Mask::Zero(kSequences, kLength);
   padding.block(0, kLength - 3, 1, 3).setConstant(true);
   std::vector<double> time;
-  for (Index s = 0; s < kSequences; ++s)
-    for (Index t = 0; t < kLength; ++t) time.push_back(double(t));
+  for (Index t = 0; t < kLength; ++t) time.push_back(double(t));
+  const SinusoidalTable<float> time_encoding(time, kDim);  // kLength x kDim, built once, added to every sequence
 
-  auto forward = [&](Tape<float>& tape) {
-    Var<float> h = embed.forward(tape, tape.constant_ref(tokens));        // (8*10) x 32
-    h = add_sinusoidal_encoding(tape, h, time);
-    h = encoder.forward(tape, h, kSequences, {.key_padding = &padding});  // attention within each sequence
-    return head.forward(tape, h);                                         // (8*10) x 1
+  // dropout_rng == nullptr: eval mode (no dropout). The model is const: only the generator changes.
+  auto forward = [&](Tape<float>& tape, Rng* dropout_rng) {
+    Var<float> h = embed.forward(tape, tape.constant_ref(tokens));  // (8*10) x 32
+    h = time_encoding.add_to(tape, h, kSequences);
+    h = encoder.forward(tape, h, kSequences, {.key_padding = &padding}, dropout_rng);  // within each sequence
+    return head.forward(tape, h);                                                     // (8*10) x 1
   };
 
   Tape<float> tape;
+  Rng dropout_rng(7);
   for (int step = 0; step < 30; ++step) {
     tape.reset();
     store.zero_grad();
-    Var<float> loss = ad::mean(ad::smooth_l1(forward(tape), tape.constant_ref(target), 1.0f));
+    Var<float> loss = ad::mean(ad::smooth_l1(forward(tape, &dropout_rng), tape.constant_ref(target), 1.0f));
     tape.backward(loss);
     for (Parameter<float>& p : store)
       if (p.has_grad()) p.value -= 0.05f * p.grad;
     if (step % 10 == 0) std::cout << "step " << step << "  loss " << loss.value()(0, 0) << "\n";
   }
 
-  encoder.eval();  // dropout off
   tape.reset();
   ad::NoGradGuard<float> no_grad(tape);  // values only: no closures, no gradient memory
-  const RowMatrix<float> prediction = forward(tape).value();
+  const RowMatrix<float> prediction = forward(tape, nullptr).value();  // eval mode: no dropout
   std::cout << "prediction for token 0: " << prediction(0, 0) << " (target " << target(0, 0) << ")\n";
 }

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <random>
+#include <thread>
 
 #include "dyngraph/nn.hpp"
 
@@ -125,28 +126,63 @@ TEST_CASE("Embedding, learned and sinusoidal positional encodings") {
   grad_ok([&](Tape<double>& tp, const Vs& v) { return add_sinusoidal_encoding(tp, v[0], p); }, {rnd(3, 4, 7)}, none);
 }
 
-TEST_CASE("Dropout: eval is identity, training keeps about 1-p scaled by 1/(1-p), seeded") {
+TEST_CASE("SinusoidalTable: hand values, the same table added to every stacked sequence, gradients") {
+  const std::vector<double> p = {0.0, 1.0, 2.5};
+  const SinusoidalTable<double> table(p, 4);
+  CHECK(table.length() == 3);
+  CHECK(table.dim() == 4);
+  // Columns 0, 1: angle pos / 10000^0 = pos; columns 2, 3: pos / 10000^(2/4) = pos / 100.
+  const M expect = (M(3, 4) << 0, 1, 0, 1,                                              //
+                    std::sin(1.0), std::cos(1.0), std::sin(0.01), std::cos(0.01),        //
+                    std::sin(2.5), std::cos(2.5), std::sin(0.025), std::cos(0.025))
+                       .finished();
+  CHECK((table.table() - expect).cwiseAbs().maxCoeff() < 1e-15);
   Tape<double> t;
-  Dropout<double> d(0.25, 7), d_same(0.25, 7);
+  const M x = rnd(2 * 3, 4, 20);
+  const M y = table.add_to(t, t.constant(x), 2).value();
+  for (Index i = 0; i < 6; ++i) CHECK((y.row(i) - x.row(i) - expect.row(i % 3)).cwiseAbs().maxCoeff() < 1e-15);
+  const Index before = t.size();
+  table.add_to(t, t.constant(x), 2);
+  CHECK(t.size() == before + 2);  // the constant x and one node: the table is not copied onto the tape
+  CHECK_THROWS_AS(table.add_to(t, t.constant(x), 3), Error);
+  CHECK_THROWS_AS(table.add_to(t, t.constant(M(6, 5)), 2), Error);
+  CHECK_THROWS_AS(SinusoidalTable<double>(p, -1), Error);
+  // add_sinusoidal_encoding is the table with one sequence
+  CHECK(add_sinusoidal_encoding(t, t.constant(x.topRows(3)), p).value() == y.topRows(3));
+  ParameterStore<double> none;
+  grad_ok([&](Tape<double>& tp, const Vs& v) { return table.add_to(tp, v[0], 2); }, {rnd(6, 4, 21)}, none);
+  grad_ok([&](Tape<double>& tp, const Vs& v) { return table.add_to(tp, v[0], 0); }, {M(0, 4)}, none);
+}
+
+TEST_CASE("Dropout: no generator or p = 0 is identity; masks drawn row-major from the caller's generator") {
+  Tape<double> t;
+  const Dropout<double> d(0.25);
   auto x = t.constant(M::Ones(200, 50));
-  auto y = d.forward(t, x);
-  auto y2 = d_same.forward(t, x);
-  CHECK(y.value() == y2.value());
-  Index kept = 0, other = 0;
-  for (Index k = 0; k < y.value().size(); ++k) {
-    const double v = y.value().data()[k];
-    kept += v == 1.0 / 0.75;
-    other += v != 0.0 && v != 1.0 / 0.75;
-  }
-  CHECK(other == 0);
+  Rng untouched(7);
+  CHECK(d.forward(t, x, nullptr).id == x.id);
+  CHECK(Dropout<double>(0.0).forward(t, x, &untouched).id == x.id);
+  CHECK(untouched == Rng(7));  // p = 0 draws nothing
+  Rng a(7), b(7);
+  const M first = d.forward(t, x, &a).value();
+  CHECK(first == d.forward(t, x, &b).value());  // same seed, same mask
+  CHECK(first != d.forward(t, x, &a).value());  // the generator advanced
+  // The mask: one Bernoulli(1 - p) draw per entry, row-major, kept entries scaled by 1 / (1 - p).
+  Rng oracle(7);
+  std::bernoulli_distribution keep(0.75);
+  M expect(200, 50);
+  for (Index k = 0; k < expect.size(); ++k) expect.data()[k] = keep(oracle) ? 1.0 / 0.75 : 0.0;
+  CHECK(first == expect);
   // 10000 Bernoulli(0.75) draws: mean 7500, sd ~43; 6 sd bounds.
+  const Index kept = (first.array() != 0.0).count();
   CHECK(kept > 7500 - 260);
   CHECK(kept < 7500 + 260);
-  d.eval();
-  CHECK(d.forward(t, x).id == x.id);
+  Rng all(1);
+  CHECK(Dropout<double>(1.0).forward(t, x, &all).value() == M::Zero(200, 50));
   CHECK_THROWS_AS(Dropout<double>(1.5), Error);
+  CHECK_THROWS_AS(Dropout<double>(-0.1), Error);
   ParameterStore<double> none;
-  grad_ok([&](Tape<double>& tp, const Vs& v) { Dropout<double> fresh(0.5, 3); return fresh.forward(tp, v[0]); },
+  const Dropout<double> half(0.5);
+  grad_ok([&](Tape<double>& tp, const Vs& v) { Rng fixed(3); return half.forward(tp, v[0], &fixed); },
           {rnd(4, 5, 8)}, none);
 }
 
@@ -206,19 +242,64 @@ TEST_CASE("TransformerEncoderLayer: torch names, post- and pre-norm gradients, e
                               "enc.layers.0.linear2.bias", "enc.layers.0.norm1.weight", "enc.layers.0.norm1.bias",
                               "enc.layers.0.norm2.weight", "enc.layers.0.norm2.bias"});
     randomise(store, 60);
-    layer.eval();
     Mask kpm = Mask::Zero(2, 3);
     kpm(0, 0) = true;
     grad_ok([&](Tape<double>& tp, const Vs& v) { return layer.forward(tp, v[0], 2, {&kpm, nullptr}); },
             {rnd(6, 4, 15)}, store);
     grad_ok([&](Tape<double>& tp, const Vs& v) { return layer.forward(tp, v[0], 2); }, {M(0, 4)}, store);
-    // training mode: dropout changes the output
+    // with a generator (training): the dropout masks are constants, so gradients still check
+    grad_ok([&](Tape<double>& tp, const Vs& v) { Rng fixed(9); return layer.forward(tp, v[0], 2, {}, &fixed); },
+            {rnd(6, 4, 17)}, store);
     Tape<double> t;
     const M x = rnd(6, 4, 16);
     const M eval_out = layer.forward(t, t.constant(x), 2).value();
-    layer.train();
-    CHECK((layer.forward(t, t.constant(x), 2).value() - eval_out).cwiseAbs().maxCoeff() > 1e-3);
+    CHECK(layer.forward(t, t.constant(x), 2).value() == eval_out);
+    Rng a(11), b(11);
+    const M train_out = layer.forward(t, t.constant(x), 2, {}, &a).value();
+    CHECK((train_out - eval_out).cwiseAbs().maxCoeff() > 1e-3);
+    CHECK(layer.forward(t, t.constant(x), 2, {}, &b).value() == train_out);
+    // One draw per entry of the three dropout inputs: (B L) x (d_model + dim_feedforward + d_model) = 6 x 14.
+    Rng drawn(11);
+    std::bernoulli_distribution keep(0.9);
+    for (int k = 0; k < 6 * 14; ++k) (void)keep(drawn);
+    CHECK(a == drawn);
   }
+}
+
+TEST_CASE("TransformerEncoderLayer: one const layer on two threads with their own generators matches serial runs") {
+  ParameterStore<float> store;
+  Rng init(12);
+  const TransformerEncoderLayer<float> layer(
+      store, "enc", {.d_model = 8, .num_heads = 2, .dim_feedforward = 16, .dropout = 0.2}, init);
+  const RowMatrix<float> x = RowMatrix<float>::Random(3 * 5, 8);
+  constexpr int kRuns = 20;
+  // Each run: forward in training mode, backward of the sum; the output and the input gradient.
+  auto run = [&](std::uint64_t seed, std::vector<RowMatrix<float>>& out) {
+    Tape<float> tape;
+    Rng rng(seed);
+    for (int r = 0; r < kRuns; ++r) {
+      tape.reset();
+      const Var<float> in = tape.input(x);
+      const Var<float> y = layer.forward(tape, in, 3, {}, &rng);
+      tape.backward(ad::sum(y), {.flush_parameter_grads = false});
+      out.push_back(y.value());
+      out.push_back(in.grad());
+    }
+  };
+  std::vector<RowMatrix<float>> serial_a, serial_b, thread_a, thread_b;
+  run(1, serial_a);
+  run(2, serial_b);
+  std::thread ta([&] { run(1, thread_a); });
+  std::thread tb([&] { run(2, thread_b); });
+  ta.join();
+  tb.join();
+  REQUIRE(thread_a.size() == serial_a.size());
+  REQUIRE(thread_b.size() == serial_b.size());
+  for (std::size_t k = 0; k < serial_a.size(); ++k) {
+    CHECK(thread_a[k] == serial_a[k]);
+    CHECK(thread_b[k] == serial_b[k]);
+  }
+  CHECK(serial_a[0] != serial_b[0]);  // different generators, different masks
 }
 
 TEST_CASE("a float model trains: loss decreases with plain gradient steps") {

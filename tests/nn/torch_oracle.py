@@ -152,7 +152,7 @@ def main():
         enc = nn.TransformerEncoderLayer(E, H, dim_feedforward=16, dropout=0.1, activation=act,
                                          batch_first=True, norm_first=norm_first)
         randomise_constants(enc)
-        enc.eval()  # dropout off: the C++ side compares in eval mode
+        enc.eval()  # dropout off: the C++ side compares in eval mode (forward without a dropout generator)
         record(case, enc, {"d_model": E, "heads": H, "ff": 16, "norm_first": norm_first, "activation": act,
                            "batch": B},
                {"x": torch.randn(B * L, E)},

@@ -4,9 +4,12 @@
 /// `self_attn.*`, `linear1` (d_model -> dim_feedforward), `linear2`, `norm1`, `norm2`. Post-norm (torch's
 /// default): x = norm1(x + SA(x)); x = norm2(x + FF(x)). Pre-norm (norm_first): x = x + SA(norm1(x));
 /// x = x + FF(norm2(x)). FF(x) = linear2(dropout(act(linear1(x)))); SA and FF outputs pass dropout1 and
-/// dropout2. forward is not const: dropout advances its RNG in training mode. Call eval() for inference.
+/// dropout2. forward is const and reads only the parameters, so one layer may run on several tapes (threads) at
+/// once. Dropout is on only when forward gets a generator (training); without one (the default) the layer is
+/// deterministic (eval mode). With a generator the three dropouts draw, per call, in this fixed order:
+/// dropout1 (attention output, (B L) x d_model draws), dropout (feed-forward hidden, (B L) x dim_feedforward),
+/// dropout2 (feed-forward output, (B L) x d_model), each in row-major order; the same in both norm orders.
 
-#include <cstdint>
 #include <string>
 
 #include "dyngraph/nn/dropout.hpp"
@@ -24,7 +27,6 @@ struct TransformerEncoderLayerOptions {
   bool norm_first = false;
   double dropout = 0.1;
   double layer_norm_eps = 1e-5;
-  std::uint64_t dropout_seed = 0;  ///< seeds the three dropouts (seed, seed + 1, seed + 2)
 };
 
 template <class Scalar>
@@ -39,36 +41,32 @@ public:
         linear2_(store, this->child_name("linear2"), opt.dim_feedforward, opt.d_model, rng),
         norm1_(store, this->child_name("norm1"), opt.d_model, opt.layer_norm_eps),
         norm2_(store, this->child_name("norm2"), opt.d_model, opt.layer_norm_eps),
-        dropout_(opt.dropout, opt.dropout_seed),
-        dropout1_(opt.dropout, opt.dropout_seed + 1),
-        dropout2_(opt.dropout, opt.dropout_seed + 2) {}
+        dropout_(opt.dropout) {}
 
-  /// x: (batch * L) x d_model, `batch` sequences of length L -> same shape.
-  Var<Scalar> forward(Tape<Scalar>& tape, Var<Scalar> x, Index batch, const AttentionMasks& masks = {}) {
+  /// x: (batch * L) x d_model, `batch` sequences of length L -> same shape. dropout_rng == nullptr: eval mode
+  /// (no dropout); otherwise training mode, drawing the dropout masks from *dropout_rng (see the file comment).
+  Var<Scalar> forward(Tape<Scalar>& tape, Var<Scalar> x, Index batch, const AttentionMasks& masks = {},
+                      Rng* dropout_rng = nullptr) const {
     if (opt_.norm_first) {
-      x = ad::add(x, self_attention_block(tape, norm1_.forward(tape, x), batch, masks));
-      return ad::add(x, feed_forward_block(tape, norm2_.forward(tape, x)));
+      x = ad::add(x, self_attention_block(tape, norm1_.forward(tape, x), batch, masks, dropout_rng));
+      return ad::add(x, feed_forward_block(tape, norm2_.forward(tape, x), dropout_rng));
     }
-    x = norm1_.forward(tape, ad::add(x, self_attention_block(tape, x, batch, masks)));
-    return norm2_.forward(tape, ad::add(x, feed_forward_block(tape, x)));
+    x = norm1_.forward(tape, ad::add(x, self_attention_block(tape, x, batch, masks, dropout_rng)));
+    return norm2_.forward(tape, ad::add(x, feed_forward_block(tape, x, dropout_rng)));
   }
 
-  /// Training mode switches the dropouts on (the default), eval mode off.
-  void train(bool on = true) noexcept {
-    dropout_.train(on);
-    dropout1_.train(on);
-    dropout2_.train(on);
-  }
-  void eval() noexcept { train(false); }
   const TransformerEncoderLayerOptions& options() const noexcept { return opt_; }
 
 private:
-  Var<Scalar> self_attention_block(Tape<Scalar>& tape, Var<Scalar> x, Index batch, const AttentionMasks& masks) {
-    return dropout1_.forward(tape, self_attn_.forward(tape, x, x, x, batch, masks));
+  // dropout1 of torch
+  Var<Scalar> self_attention_block(Tape<Scalar>& tape, Var<Scalar> x, Index batch, const AttentionMasks& masks,
+                                   Rng* rng) const {
+    return dropout_.forward(tape, self_attn_.forward(tape, x, x, x, batch, masks), rng);
   }
-  Var<Scalar> feed_forward_block(Tape<Scalar>& tape, Var<Scalar> x) {
-    const Var<Scalar> h = dropout_.forward(tape, activate(opt_.activation, linear1_.forward(tape, x)));
-    return dropout2_.forward(tape, linear2_.forward(tape, h));
+  // dropout (hidden), then dropout2 (output) of torch
+  Var<Scalar> feed_forward_block(Tape<Scalar>& tape, Var<Scalar> x, Rng* rng) const {
+    const Var<Scalar> h = dropout_.forward(tape, activate(opt_.activation, linear1_.forward(tape, x)), rng);
+    return dropout_.forward(tape, linear2_.forward(tape, h), rng);
   }
 
   TransformerEncoderLayerOptions opt_;
@@ -77,9 +75,7 @@ private:
   Linear<Scalar> linear2_;
   LayerNorm<Scalar> norm1_;
   LayerNorm<Scalar> norm2_;
-  Dropout<Scalar> dropout_;
-  Dropout<Scalar> dropout1_;
-  Dropout<Scalar> dropout2_;
+  Dropout<Scalar> dropout_;  // torch's dropout, dropout1 and dropout2 share p and hold no state
 };
 
 }  // namespace dyngraph::nn

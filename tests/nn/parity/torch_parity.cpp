@@ -175,9 +175,9 @@ TEST_CASE("TransformerEncoderLayer matches torch (post-norm ReLU, pre-norm GELU)
          .activation = o["activation"] == "gelu" ? Activation::GELU : Activation::ReLU,
          .norm_first = o["norm_first"]},
         rng);
-    layer.eval();
     const ad::Mask kpm = mask("mask." + c + ".key_padding");
     const Index batch = o["batch"];
+    // No dropout generator: eval mode, as torch's side.
     compare_case(c, store, {"x"},
                  [&](Tape<float>& t, const auto& x) { return layer.forward(t, x[0], batch, {&kpm, nullptr}); });
   }
