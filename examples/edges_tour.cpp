@@ -53,7 +53,7 @@ int main() {
   g.set_nodes<Agent>(dyngraph::NodeStore<float>::with_coordinates(agents));
   const std::vector<Index> from{0, 1, 2}, to{1, 2, 3};
   g.set_edges<LaneNext>(dyngraph::RelationStore<float>::from_edges(4, 4, from, to));
-  g.set_edges<LaneToAgent>(dyngraph::to_relation_store<float>(restricted));  // distance as edge attribute
+  g.set_edges<LaneToAgent>(dyngraph::to_relation_store<float>(restricted, dyngraph::DistanceAttribute::metres));
   const auto view = dyngraph::bgl::relation_view<LaneNext>(g);
   std::vector<Index> order;
   struct Recorder : boost::default_bfs_visitor {

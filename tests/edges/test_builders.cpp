@@ -274,12 +274,12 @@ TEST_CASE("k nearest: k per destination, ties broken by the lower index") {
   CHECK(pairs_of(one) == Pairs{{1, 0}, {2, 0}, {0, 1}, {3, 1}, {0, 2}, {3, 2}, {1, 3}, {2, 3}});
 }
 
-TEST_CASE("an edge list becomes a RelationStore with the distance in metres as edge attribute") {
+TEST_CASE("an edge list becomes a RelationStore, by default without attributes, on request with the distance") {
   const Coordinates src = points({{0, 0}, {3, 4}, {1, 0}});
   const Coordinates dst = points({{0, 0}, {50, 50}, {3, 3}});
   const EdgeList e = radius_edges(src, dst, {.radius = 5.0});
   // dst 0: sources 0 (0), 1 (5), 2 (1); dst 1: none; dst 2: 0 (sqrt 18), 1 (1), 2 (sqrt 13).
-  const RelationStore<float> r = to_relation_store<float>(e);
+  const RelationStore<float> r = to_relation_store<float>(e, DistanceAttribute::metres);
   CHECK(r.num_src() == 3);
   CHECK(r.num_dst() == 3);
   CHECK(std::vector<Index>(r.offsets().begin(), r.offsets().end()) == std::vector<Index>{0, 3, 3, 6});
@@ -287,7 +287,7 @@ TEST_CASE("an edge list becomes a RelationStore with the distance in metres as e
   REQUIRE(r.edge_attr().cols() == 1);
   CHECK(r.edge_attr()(1, 0) == 5.0f);
   CHECK(r.edge_attr()(3, 0) == static_cast<float>(std::sqrt(18.0)));
-  const RelationStore<double> bare = to_relation_store<double>(e, DistanceAttribute::none);
+  const RelationStore<double> bare = to_relation_store<double>(e);  // the default: no attribute
   CHECK(bare.edge_attr().cols() == 0);
   CHECK(bare.num_edges() == 6);
   EdgeList shuffled = e;

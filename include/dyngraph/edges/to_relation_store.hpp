@@ -14,12 +14,13 @@ namespace dyngraph {
 enum class DistanceAttribute { none, metres };
 
 /// A RelationStore with the edges of `list` (num_src x num_dst nodes, the same (dst, src) order, edge_ids
-/// 0..E-1 in list order). With DistanceAttribute::metres the edge attributes are E x 1, the distance in metres
-/// under list.metric (converted to Scalar); otherwise E x 0. O(E + num_dst). Throws GraphError (from
+/// 0..E-1 in list order). By default (DistanceAttribute::none) the edge attributes are E x 0, which is what
+/// HeteroConv and the graph Transformer expect unless told an edge width; with DistanceAttribute::metres they
+/// are E x 1, the distance in metres under list.metric (converted to Scalar). O(E + num_dst). Throws GraphError (from
 /// RelationStore::validate or here) if the list was altered
 /// into an invalid or unsorted one.
 template <class Scalar = float>
-RelationStore<Scalar> to_relation_store(const EdgeList& list, DistanceAttribute attribute = DistanceAttribute::metres) {
+RelationStore<Scalar> to_relation_store(const EdgeList& list, DistanceAttribute attribute = DistanceAttribute::none) {
   const Index e = list.num_edges();
   std::vector<Index> offsets(static_cast<std::size_t>(list.num_dst) + 1, 0);
   if (list.src.size() != list.dst.size() || list.distance.size() != list.dst.size())
