@@ -11,7 +11,8 @@
 
 namespace dyngraph::nn {
 
-/// The random engine every layer constructor takes (seed it for reproducible models).
+/// The random engine every layer constructor takes (seed it for reproducible models), and the generator
+/// dropout draws from in training mode.
 using Rng = std::mt19937_64;
 
 /// rows x cols with entries uniform in [-bound, bound].

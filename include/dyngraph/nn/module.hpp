@@ -2,9 +2,10 @@
 /// \file
 /// `Module`: the common base of the layers. A module registers its parameters in a ParameterStore under a
 /// dotted prefix (PyTorch's state_dict names, e.g. `encoder.layers.0.linear1.weight`) and exposes
-/// `forward(Tape&, ...)`. Modules hold pointers into the store: the store must outlive them. Modules are
-/// immutable after construction except for the train/eval flag, so one module may run forward on several
-/// tapes (threads) at once as long as no thread changes the parameters meanwhile.
+/// a const `forward(Tape&, ...)`. Modules hold pointers into the store: the store must outlive them. Modules are
+/// immutable after construction (randomness such as dropout comes from a generator passed to forward), so one
+/// module may run forward on several tapes (threads) at once as long as no thread changes the parameters
+/// meanwhile.
 /// Also: `Activation`, the activation functions the layers accept.
 
 #include <string>

@@ -11,7 +11,9 @@
 ///   - for a fixed thread count the gradients are bit-for-bit reproducible (no atomics, fixed order);
 ///   - different thread counts sum in a different order and agree to float rounding.
 /// f must be safe to call concurrently: read-only use of modules and parameters (every dyngraph layer's
-/// forward is), no shared mutable state; it may use its own seeded RNG per sample for reproducibility.
+/// forward is const and reads only the parameters), no shared mutable state. Dropout draws from the generator
+/// passed to forward, so give each sample its own (e.g. nn::Rng(seed + sample)): a generator shared between
+/// threads is a data race, and per-sample seeds make the masks independent of the thread count.
 /// An exception thrown by f on any thread is rethrown by run() after all threads have stopped; gradients are
 /// then left unchanged.
 /// Thread safety: one run() at a time per DataParallel object; nothing else may write the store meanwhile.
