@@ -2,6 +2,7 @@
 /// \file
 /// CandidateLists: one list of source indices per destination, in CSR form (offsets + indices). Input of the
 /// candidate-restricted radius builder; the road-graph DFS (dyngraph/bgl/road_graph.hpp) produces them.
+/// select_lists, tile_lists and concat_lists rearrange lists for batching (pure functions, new objects).
 
 #include <span>
 #include <string>
@@ -27,6 +28,59 @@ struct CandidateLists {
     return std::span<const Index>(indices).subspan(first, last - first);
   }
 };
+
+/// The lists `rows[0], rows[1], ...` of `lists`, in that order (list r of the result = list rows[r]; rows may
+/// repeat). Throws InputError naming the row if an entry is outside [0, lists.num_lists()).
+inline CandidateLists select_lists(const CandidateLists& lists, std::span<const Index> rows) {
+  CandidateLists out;
+  out.offsets.reserve(rows.size() + 1);
+  out.offsets.push_back(0);
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    if (rows[r] < 0 || rows[r] >= lists.num_lists())
+      detail::argument_error("select_lists", "rows[" + std::to_string(r) + "]",
+                             "is " + std::to_string(rows[r]) + "; expected a list index in [0, " +
+                                 std::to_string(lists.num_lists()) + ")");
+    const auto list = lists.list(rows[r]);
+    out.indices.insert(out.indices.end(), list.begin(), list.end());
+    out.offsets.push_back(static_cast<Index>(out.indices.size()));
+  }
+  return out;
+}
+
+/// The lists of `lists` repeated `times` times, one copy after another: times x num_lists() lists, list
+/// c * num_lists() + i equal to list i. Entries are not shifted (the copies share one source set, e.g. K modes
+/// over one lane graph). Throws InputError if times < 0.
+inline CandidateLists tile_lists(const CandidateLists& lists, Index times) {
+  if (times < 0) detail::argument_error("tile_lists", "times", "is " + std::to_string(times) + "; expected >= 0");
+  CandidateLists out;
+  out.offsets.push_back(0);
+  const Index n = lists.num_lists();
+  out.indices.reserve(lists.indices.size() * static_cast<std::size_t>(times));
+  for (Index c = 0; c < times; ++c) {
+    const Index base = static_cast<Index>(out.indices.size());
+    out.indices.insert(out.indices.end(), lists.indices.begin(), lists.indices.end());
+    for (Index i = 1; i <= n; ++i) out.offsets.push_back(base + lists.offsets[static_cast<std::size_t>(i)]);
+  }
+  return out;
+}
+
+/// The lists of every part, part after part, with every entry of part p increased by index_shift[p] (collating
+/// scenarios: index_shift[p] is the number of sources of the parts before p). Throws InputError if the two spans
+/// differ in length.
+inline CandidateLists concat_lists(std::span<const CandidateLists> parts, std::span<const Index> index_shift) {
+  if (parts.size() != index_shift.size())
+    detail::argument_error("concat_lists", "index_shift",
+                           "has " + std::to_string(index_shift.size()) + " entries; expected one per part (" +
+                               std::to_string(parts.size()) + ")");
+  CandidateLists out;
+  out.offsets.push_back(0);
+  for (std::size_t p = 0; p < parts.size(); ++p) {
+    const Index base = static_cast<Index>(out.indices.size());
+    for (Index v : parts[p].indices) out.indices.push_back(v + index_shift[p]);
+    for (Index i = 1; i <= parts[p].num_lists(); ++i) out.offsets.push_back(base + parts[p].offsets[static_cast<std::size_t>(i)]);
+  }
+  return out;
+}
 
 namespace detail {
 
