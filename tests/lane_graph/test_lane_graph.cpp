@@ -258,3 +258,60 @@ TEST_CASE("DFS candidates of the real recording on the real test map") {
   CHECK(c2.list(0).size() == 2);
   CHECK(c2.list(1).empty());
 }
+
+namespace {
+// Curved lanes without equidistant segments (ties of the nearest-segment rule could break either way after
+// rounding): A (id 1) -> B (id 2), C (id 3) left of A, with left/right edges.
+LaneMap curved_map() {
+  LaneMap m;
+  m.name = "curved";
+  Lane a = lane(1, {{0, 0}, {10, 0}, {20, 1}});
+  Lane b = lane(2, {{20, 1}, {30, 3}});
+  Lane c = lane(3, {{0, 3.5}, {7, 3.6}, {19, 4.5}});
+  a.successors = {2};
+  a.left_neighbor = 3;
+  c.right_neighbor = 1;
+  c.type = LaneType::Bike;
+  m.lanes = {a, b, c};
+  m.validate();
+  return m;
+}
+
+void check_same_lane_graph(const LaneGraph& a, const LaneGraph& b) {
+  REQUIRE(a.num_nodes() == b.num_nodes());
+  CHECK((a.centers - b.centers).cwiseAbs().maxCoeff() < 1e-9);
+  CHECK((a.directions - b.directions).cwiseAbs().maxCoeff() < 1e-9);
+  for (std::size_t i = 0; i < a.lengths.size(); ++i) CHECK(std::abs(a.lengths[i] - b.lengths[i]) < 1e-9);
+  CHECK(a.types == b.types);
+  CHECK(a.in_intersection == b.in_intersection);
+  CHECK(a.can_change_left == b.can_change_left);
+  CHECK(a.can_change_right == b.can_change_right);
+  CHECK(a.lane_of == b.lane_of);
+  CHECK(a.lane_offsets == b.lane_offsets);
+  CHECK(a.lane_ids == b.lane_ids);
+  for (std::size_t t = 0; t < kNumRoadEdgeTypes; ++t) {
+    CHECK(a.edges[t].src == b.edges[t].src);
+    CHECK(a.edges[t].dst == b.edges[t].dst);
+    CHECK(a.lane_edges[t].src == b.lane_edges[t].src);
+    CHECK(a.lane_edges[t].dst == b.lane_edges[t].dst);
+  }
+}
+}  // namespace
+
+TEST_CASE("a lane graph transformed into a scene frame equals the graph of the transformed map") {
+  const SceneFrame frame{{12.5, -3.0}, 2.1};
+  const LaneMap curved = curved_map();
+  const LaneGraph g = build_lane_graph(curved);
+  REQUIRE(g.edges_of(RoadEdgeType::Left).size() > 0);
+  REQUIRE(g.edges_of(RoadEdgeType::Successor).size() > 0);
+  check_same_lane_graph(transformed(g, frame), build_lane_graph(frame.map(curved)));
+  // Hand check of one node: A's first centre (5, 0) -> R(2.1) (5 - 12.5, 0 + 3).
+  const LaneGraph t = transformed(g, frame);
+  CHECK(t.centers(0, 0) == doctest::Approx(std::cos(2.1) * -7.5 - std::sin(2.1) * 3.0));
+  CHECK(t.centers(0, 1) == doctest::Approx(std::sin(2.1) * -7.5 + std::cos(2.1) * 3.0));
+  CHECK(t.directions(0, 0) == doctest::Approx(std::cos(2.1)));
+  CHECK(t.directions(0, 1) == doctest::Approx(std::sin(2.1)));
+  const LaneMap real =
+      interaction::read_lanelet2_osm(dyngraph::testing::data_dir() / "interaction/maps/.TestScenarioForScripts.osm");
+  check_same_lane_graph(transformed(build_lane_graph(real), frame), build_lane_graph(frame.map(real)));
+}

@@ -11,7 +11,7 @@
 ///    neighbour by centre distance, if within LaneGraphOptions::max_cross_distance.
 /// Lane-level (polyline) edges of the same four types join lanes for the polyline layer of the road GCN.
 /// lane_candidates() computes ProgD's per-agent DFS candidate lane nodes on the bgl::RoadGraph of the nodes.
-/// Coordinates are those of the map (apply a SceneFrame to the map first for scene-centric models).
+/// Coordinates are those of the map; for scene-centric models, build once per map and apply transformed(g, frame).
 /// Value types; build_* functions are pure and thread-safe.
 
 #include <algorithm>
@@ -181,6 +181,21 @@ inline LaneGraph build_lane_graph(const LaneMap& map_in, const LaneGraphOptions&
       cross(li, *lane.right_neighbor, right, g.lane_edges[static_cast<std::size_t>(RoadEdgeType::Right)]);
   }
   return g;
+}
+
+/// The lane graph of `frame.map(map)` computed from `build_lane_graph(map)`: centres transformed as points,
+/// directions rotated, everything else (lengths, attributes, lanes, edges) copied, since distances and angles,
+/// and so the road edges, do not change under a rigid motion. Build a graph once per map, transform it per case.
+/// The bgl::RoadGraph (to_road_graph) uses lengths and edges only, so it is the same in every frame.
+inline LaneGraph transformed(const LaneGraph& g, const SceneFrame& frame) {
+  LaneGraph out = g;
+  frame.apply(out.centers);
+  for (Index i = 0; i < out.num_nodes(); ++i) {
+    const Eigen::Vector2d d = frame.vector({g.directions(i, 0), g.directions(i, 1)});
+    out.directions(i, 0) = d.x();
+    out.directions(i, 1) = d.y();
+  }
+  return out;
 }
 
 /// Columns of lane_node_features: direction x, y; length (m); in_intersection; can_change_left;
