@@ -15,4 +15,5 @@
 #include "dyngraph/forecast/scene_frame.hpp"
 #include "dyngraph/forecast/plot.hpp"
 #include "dyngraph/forecast/lane_graph.hpp"
+#include "dyngraph/forecast/scene_inputs.hpp"
 #include "dyngraph/forecast/synthetic.hpp"
