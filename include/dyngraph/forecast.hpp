@@ -16,4 +16,5 @@
 #include "dyngraph/forecast/plot.hpp"
 #include "dyngraph/forecast/lane_graph.hpp"
 #include "dyngraph/forecast/scene_inputs.hpp"
+#include "dyngraph/forecast/dataset_loader.hpp"
 #include "dyngraph/forecast/synthetic.hpp"

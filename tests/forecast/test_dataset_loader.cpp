@@ -1,0 +1,115 @@
+// The data-set loader: map lookup by location, the real INTERACTION recording and AV2 scenario with their
+// maps, a generated synthetic data set (maps shared per location), and the missing-map errors.
+#include <doctest/doctest.h>
+
+#include <filesystem>
+#include <set>
+#include <string>
+
+#include "dyngraph/forecast/dataset_loader.hpp"
+#include "dyngraph/forecast/synthetic/dataset.hpp"
+#include "dyngraph/util/atomic_file.hpp"
+#include "test_support.hpp"
+
+using namespace dyngraph;
+using namespace dyngraph::forecast;
+namespace fs = std::filesystem;
+
+namespace {
+
+void touch(const fs::path& p) {
+  fs::create_directories(p.parent_path());
+  write_file_atomically(p, "");
+}
+
+std::string error_of(const fs::path& data, DatasetFormat format) {
+  try {
+    load_scenarios(data, format);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST_CASE("find_lanelet2_map looks in maps/ of the data's directory, then of each ancestor") {
+  testing::ScratchDir dir("map-lookup");
+  const fs::path root = dir.path();
+  touch(root / "maps/X.osm");
+  touch(root / "a/b/maps/X.osm");
+  touch(root / "a/b/c/X_train.csv");
+  CHECK(find_lanelet2_map(root / "a/b/c/X_train.csv", "X") == fs::absolute(root / "a/b/maps/X.osm"));
+  CHECK(find_lanelet2_map(root / "a/b", "X") == fs::absolute(root / "a/b/maps/X.osm"));
+  CHECK(find_lanelet2_map(root / "a", "X") == fs::absolute(root / "maps/X.osm"));
+  CHECK_FALSE(find_lanelet2_map(root / "a/b/c/X_train.csv", "Y").has_value());
+}
+
+TEST_CASE("the real INTERACTION recording loads with its map from interaction/maps") {
+  const fs::path root = testing::data_dir() / "interaction";
+  const std::vector<Scenario> all = load_scenarios(root, DatasetFormat::interaction);
+  REQUIRE(all.size() == 2);  // the recording gives two 4 s cases
+  CHECK(all[0].id == "000_1");
+  CHECK(all[1].id == "000_2");
+  CHECK(all[0].location == ".TestScenarioForScripts");
+  REQUIRE(all[0].map != nullptr);
+  CHECK(all[0].map->name == ".TestScenarioForScripts");
+  CHECK(all[0].map->lanes.size() == 2);
+  CHECK(all[0].map == all[1].map);  // read once, shared
+  const auto one =
+      load_scenarios(root / "recorded_trackfiles/.TestScenarioForScripts/vehicle_tracks_000.csv", DatasetFormat::interaction);
+  REQUIRE(one.size() == 2);
+  CHECK(one[1].agents.size() == all[1].agents.size());
+}
+
+TEST_CASE("a generated synthetic data set loads with one shared map per location") {
+  testing::ScratchDir dir("loader-synthetic");
+  synthetic::DatasetOptions o;
+  o.cases = 9;
+  o.kinds = {synthetic::MapKind::Merge, synthetic::MapKind::Roundabout, synthetic::MapKind::Crosswalk};
+  o.val_fraction = 1.0 / 3.0;
+  o.test_fraction = 1.0 / 3.0;
+  synthetic::write_dataset(dir.path(), o);
+  const std::vector<Scenario> all = load_scenarios(dir.path(), DatasetFormat::interaction);
+  CHECK(all.size() == 9);
+  std::set<const LaneMap*> maps;
+  for (const Scenario& s : all) {
+    REQUIRE(s.map != nullptr);
+    CHECK(s.map->name == s.location);
+    maps.insert(s.map.get());
+  }
+  CHECK(maps.size() == 3);
+  // One split folder alone finds the maps one level up.
+  const std::vector<Scenario> val = load_scenarios(dir.path() / "val", DatasetFormat::interaction);
+  CHECK(val.size() == 3);
+  for (const Scenario& s : val) CHECK(s.map != nullptr);
+
+  // The same CSV without a maps/ folder: the error names the CSV and where it looked.
+  testing::ScratchDir bare("loader-no-map");
+  const fs::path csv = *fs::directory_iterator(dir.path() / "val");
+  fs::copy_file(csv, bare.path() / csv.filename());
+  const std::string e = error_of(bare.path(), DatasetFormat::interaction);
+  CHECK(e.find(csv.filename().string()) != std::string::npos);
+  CHECK(e.find("maps/SYN_") != std::string::npos);
+  CHECK(e.find(fs::absolute(bare.path()).lexically_normal().string()) != std::string::npos);
+  CHECK_THROWS_AS(load_scenarios(bare.path() / "nothing", DatasetFormat::interaction), Error);
+}
+
+TEST_CASE("the real AV2 scenario loads with its log map; a parquet without its directory is an error") {
+  const std::string id = "0a1e6f0a-1817-4a98-b02e-db8c9327d151";
+  const fs::path root = testing::data_dir() / "av2/forecasting_scenarios";
+  const std::vector<Scenario> all = load_scenarios(root, DatasetFormat::av2);
+  REQUIRE(all.size() == 1);
+  CHECK(all[0].id == id);
+  REQUIRE(all[0].map != nullptr);
+  CHECK(!all[0].map->lanes.empty());
+  const fs::path parquet = root / id / ("scenario_" + id + ".parquet");
+  const auto one = load_scenarios(parquet, DatasetFormat::av2);
+  REQUIRE(one.size() == 1);
+  CHECK(one[0].map != nullptr);
+  testing::ScratchDir bare("loader-av2");
+  fs::copy_file(parquet, bare.path() / parquet.filename());
+  const std::string e = error_of(bare.path() / parquet.filename(), DatasetFormat::av2);
+  CHECK(e.find(parquet.filename().string()) != std::string::npos);
+  CHECK(e.find("log_map_archive") != std::string::npos);
+}
