@@ -7,6 +7,7 @@
 
 #include "cli/args.hpp"
 #include "cli/command.hpp"
+#include "dyngraph/forecast/dataset_loader.hpp"
 #include "dyngraph/forecast/interaction/lanelet2_map.hpp"
 #include "dyngraph/forecast/plot.hpp"
 #include "dyngraph/forecast/submission.hpp"
@@ -15,15 +16,13 @@ namespace {
 
 using namespace dyngraph::forecast;
 
-/// The map of a challenge case: --map if given, else <data dir>/../maps/<location>.osm or <data dir>/maps/...
-/// when such a file exists; otherwise none.
+/// The map of a challenge case: --map if given, else maps/<location>.osm found by find_lanelet2_map next to the
+/// data or in an ancestor directory; otherwise none (the figure is drawn without lanes).
 std::shared_ptr<const LaneMap> find_map(const std::string& map_option, const std::filesystem::path& data,
                                         const std::string& location) {
-  namespace fs = std::filesystem;
   if (!map_option.empty()) return std::make_shared<const LaneMap>(interaction::read_lanelet2_osm(map_option));
-  const fs::path dir = fs::is_directory(data) ? data : data.parent_path();
-  for (const fs::path& candidate : {dir / ".." / "maps" / (location + ".osm"), dir / "maps" / (location + ".osm")})
-    if (fs::is_regular_file(candidate)) return std::make_shared<const LaneMap>(interaction::read_lanelet2_osm(candidate));
+  if (const auto found = find_lanelet2_map(data, location))
+    return std::make_shared<const LaneMap>(interaction::read_lanelet2_osm(*found));
   return nullptr;
 }
 
@@ -44,7 +43,7 @@ int run(const std::vector<std::string>& argv) {
   args.option("data", "challenge CSV / AV2 scenario file or directory")
       .option("case", "case_id (INTERACTION) or scenario_id (AV2) to draw")
       .option("pred", "submission CSV or AV2 predictions JSON with a prediction for the case", "")
-      .option("map", "lanelet2 .osm map (default: ../maps/<Scenario>.osm next to the data, if present)", "")
+      .option("map", "lanelet2 .osm map (default: maps/<Scenario>.osm beside the data or in an ancestor, if present)", "")
       .option("modes", "draw at most this many modes", "6")
       .option("out", "output SVG file")
       .option("graph-out", "also write dynamic-graph snapshots of mode 1 (needs --pred) to this SVG", "")

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "dyngraph/forecast/dataset_loader.hpp"
+#include "dyngraph/forecast/scene_inputs.hpp"
 #include "dyngraph/forecast/synthetic/dataset.hpp"
 #include "dyngraph/util/atomic_file.hpp"
 #include "test_support.hpp"
@@ -79,6 +80,20 @@ TEST_CASE("a generated synthetic data set loads with one shared map per location
     maps.insert(s.map.get());
   }
   CHECK(maps.size() == 3);
+  // Every case, test cases (observed second only) included, goes through make_scene_inputs on its map.
+  LaneGraphCache cache;
+  Index with_candidates = 0, without_future = 0;
+  for (const Scenario& s : all) {
+    const SceneInputs in = make_scene_inputs(s, cache, {});
+    CHECK(in.history.allFinite());
+    CHECK(in.lanes.num_nodes() > 0);
+    CHECK(in.candidates.num_lists() == static_cast<Index>(in.agents.size()));
+    with_candidates += in.candidates.indices.empty() ? 0 : 1;
+    without_future += in.has_future() ? 0 : 1;
+  }
+  CHECK(cache.size() == 3);
+  CHECK(with_candidates == 9);
+  CHECK(without_future == 3);  // the three _obs cases
   // One split folder alone finds the maps one level up.
   const std::vector<Scenario> val = load_scenarios(dir.path() / "val", DatasetFormat::interaction);
   CHECK(val.size() == 3);
