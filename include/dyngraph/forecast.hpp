@@ -15,4 +15,6 @@
 #include "dyngraph/forecast/scene_frame.hpp"
 #include "dyngraph/forecast/plot.hpp"
 #include "dyngraph/forecast/lane_graph.hpp"
+#include "dyngraph/forecast/scene_inputs.hpp"
+#include "dyngraph/forecast/dataset_loader.hpp"
 #include "dyngraph/forecast/synthetic.hpp"
