@@ -68,6 +68,25 @@ TEST_CASE("radius boundary: a source exactly on the radius is included, just bey
   }
 }
 
+TEST_CASE("strict radius boundary: a source exactly on the radius is excluded, for every radius builder") {
+  // Distances from the origin: 0, 5 (3-4-5 triangle), 10; L1 distances 0, 7, 14.
+  const Coordinates src = points({{0, 0}, {3, 4}, {6, 8}, {4.999999, 0}});
+  const Coordinates dst = points({{0, 0}});
+  const RadiusOptions l2{.radius = 5.0, .boundary = Boundary::strict};
+  const RadiusOptions l1{.radius = 7.0, .metric = Metric::l1, .boundary = Boundary::strict};
+  const CandidateLists all{.offsets = {0, 4}, .indices = {3, 2, 1, 0}};
+  for (const auto& [options, expected] : {std::pair{l2, Pairs{{0, 0}, {3, 0}}}, std::pair{l1, Pairs{{0, 0}, {3, 0}}}}) {
+    CHECK(pairs_of(radius_edges_brute_force(src, dst, options)) == expected);
+    CHECK(pairs_of(radius_edges(src, dst, options)) == expected);
+    CHECK(pairs_of(candidate_radius_edges(src, dst, all, options)) == expected);
+  }
+  // d < 0 holds for no pair: a zero strict radius gives no edges, not even between coincident points.
+  const RadiusOptions zero{.radius = 0.0, .boundary = Boundary::strict};
+  CHECK(radius_edges_brute_force(src, dst, zero).num_edges() == 0);
+  CHECK(radius_edges(src, zero, SelfLoops::included).num_edges() == 0);
+  CHECK(candidate_radius_edges(src, dst, all, zero).num_edges() == 0);
+}
+
 TEST_CASE("radius edges between two sets are sorted by destination, then source") {
   // Sources on the x axis at 0, 1, ..., 5; destinations at x = 4.5, 0.2, 9 (y = 0), radius 1.
   const Coordinates src = points({{0, 0}, {1, 0}, {2, 0}, {3, 0}, {4, 0}, {5, 0}});
@@ -254,6 +273,39 @@ TEST_CASE("fully connected edges over a subset") {
   const std::vector<Index> outside{0, 5};
   CHECK(message_of([&] { fully_connected_edges(c, outside); }) ==
         "fully_connected_edges: subset[1]: is 5; expected a node index in [0, 5)");
+}
+
+TEST_CASE("block fully connected edges: every pair inside a block, none across, optionally within a radius") {
+  // Blocks {0, 1, 2}, {} and {3, 4}. Row 2 is 5 m from row 0 and 4 m from row 1; rows 3 and 4 are 3 m apart.
+  const Coordinates c = points({{0, 0}, {3, 0}, {3, 4}, {0, 0}, {0, 3}});
+  const RowBlocks blocks = RowBlocks::from_sizes(std::vector<Index>{3, 0, 2});
+  CHECK(blocks.offsets == std::vector<Index>{0, 3, 3, 5});
+  CHECK(blocks.num_blocks() == 3);
+  const EdgeList e = block_fully_connected_edges(c, blocks);
+  CHECK(pairs_of(e) == Pairs{{1, 0}, {2, 0}, {0, 1}, {2, 1}, {0, 2}, {1, 2}, {4, 3}, {3, 4}});
+  CHECK(e.distance == std::vector<double>{3, 5, 3, 4, 5, 4, 3, 3});
+  // Within 4 m (inclusive: the 4 m pair stays, the 5 m pair goes); L1 makes 0 <-> 2 7 m long.
+  CHECK(pairs_of(block_fully_connected_edges(c, blocks, 4.0)) == Pairs{{1, 0}, {0, 1}, {2, 1}, {1, 2}, {4, 3}, {3, 4}});
+  const EdgeList loops = block_fully_connected_edges(c, blocks, 3.0, SelfLoops::included, Metric::l1);
+  CHECK(pairs_of(loops) == Pairs{{0, 0}, {1, 0}, {0, 1}, {1, 1}, {2, 2}, {3, 3}, {4, 3}, {3, 4}, {4, 4}});
+  CHECK(loops.metric == Metric::l1);
+  CHECK(block_fully_connected_edges(Coordinates(0, 2), RowBlocks{}).num_edges() == 0);
+
+  CHECK(message_of([&] { block_fully_connected_edges(c, RowBlocks{.offsets = {0, 3, 4}}); }) ==
+        "block_fully_connected_edges: blocks.offsets[2]: is 4; expected the number of rows, 5");
+  CHECK(message_of([&] { block_fully_connected_edges(c, RowBlocks{.offsets = {0, 3, 2, 5}}); }) ==
+        "block_fully_connected_edges: blocks.offsets[2]: is 2, smaller than the previous offset 3; expected "
+        "non-decreasing offsets");
+  CHECK(message_of([&] { block_fully_connected_edges(c, RowBlocks{.offsets = {1, 5}}); }) ==
+        "block_fully_connected_edges: blocks.offsets[0]: is 1; expected 0");
+  CHECK(message_of([&] { block_fully_connected_edges(c, RowBlocks{}); }) ==
+        "block_fully_connected_edges: blocks.offsets: is empty; expected at least {0, 5}");
+  CHECK(message_of([&] { block_fully_connected_edges(c, blocks, -1.0); }) ==
+        "block_fully_connected_edges: radius_m: is -1.000000; expected a finite length >= 0 in metres");
+  Coordinates bad = c;
+  bad(4, 1) = std::numeric_limits<double>::quiet_NaN();
+  CHECK(message_of([&] { block_fully_connected_edges(bad, blocks); }) ==
+        "block_fully_connected_edges: coords row 4: y is nan; expected finite coordinates in metres");
 }
 
 TEST_CASE("k nearest: k per destination, ties broken by the lower index") {

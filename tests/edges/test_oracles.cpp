@@ -123,35 +123,39 @@ Case random_case(std::mt19937_64& rng, unsigned seed) {
 
 }  // namespace
 
-TEST_CASE("grid radius edges equal brute force: two sets, one set, both metrics, with and without a cap") {
+TEST_CASE("grid radius edges equal brute force: two sets, one set, both metrics and boundaries, with and without a cap") {
   for (unsigned seed = 0; seed < 400; ++seed) {
     std::mt19937_64 rng(seed);
     const Case c = random_case(rng, seed);
     const Coordinates src = random_points(rng, c.ns, c.layout, c.extent);
     const Coordinates dst = random_points(rng, c.nd, c.layout, c.extent);
     for (const Metric m : {Metric::l2, Metric::l1}) {
-      for (const std::optional<Index> cap : {std::optional<Index>{}, std::optional<Index>{3}}) {
-        CAPTURE(seed);
-        CAPTURE(c.radius);
-        CAPTURE(metric_name(m));
-        const RadiusOptions o{.radius = c.radius, .metric = m, .max_neighbors = cap};
-        const EdgeList brute = radius_edges_brute_force(src, dst, o);
-        check_same(radius_edges(src, dst, o), brute);
-        // A prebuilt grid of any cell size gives the same edges.
-        for (const double cell : {0.0, 0.1 * c.extent, 3.0 * c.radius})
-          check_same(radius_edges(UniformGrid(src, cell), dst, o), brute);
-        for (const SelfLoops loops : {SelfLoops::excluded, SelfLoops::included}) {
-          check_same(radius_edges(src, o, loops), radius_edges_brute_force(src, o, loops));
+      for (const Boundary boundary : {Boundary::inclusive, Boundary::strict}) {
+        for (const std::optional<Index> cap : {std::optional<Index>{}, std::optional<Index>{3}}) {
+          CAPTURE(seed);
+          CAPTURE(c.radius);
+          CAPTURE(metric_name(m));
+          CAPTURE(boundary == Boundary::strict);
+          const RadiusOptions o{.radius = c.radius, .metric = m, .max_neighbors = cap, .boundary = boundary};
+          const EdgeList brute = radius_edges_brute_force(src, dst, o);
+          check_same(radius_edges(src, dst, o), brute);
+          // A prebuilt grid of any cell size gives the same edges.
+          for (const double cell : {0.0, 0.1 * c.extent, 3.0 * c.radius})
+            check_same(radius_edges(UniformGrid(src, cell), dst, o), brute);
+          for (const SelfLoops loops : {SelfLoops::excluded, SelfLoops::included}) {
+            check_same(radius_edges(src, o, loops), radius_edges_brute_force(src, o, loops));
+          }
+          // The brute force itself against the independent reference.
+          const auto inside = [&](double d) { return boundary == Boundary::strict ? d < c.radius : d <= c.radius; };
+          Index dropped = 0;
+          const auto ref = reference(src, dst, m, cap, [&](Index, Index, double d) { return inside(d); }, dropped);
+          CHECK(edges_of(brute) == ref);
+          CHECK(brute.dropped_edges == dropped);
+          Index dropped_one = 0;
+          const auto ref_one = reference(
+              src, src, m, cap, [&](Index s, Index d, double dist) { return s != d && inside(dist); }, dropped_one);
+          CHECK(edges_of(radius_edges_brute_force(src, o)) == ref_one);
         }
-        // The brute force itself against the independent reference.
-        Index dropped = 0;
-        const auto ref = reference(src, dst, m, cap, [&](Index, Index, double d) { return d <= c.radius; }, dropped);
-        CHECK(edges_of(brute) == ref);
-        CHECK(brute.dropped_edges == dropped);
-        Index dropped_one = 0;
-        const auto ref_one = reference(
-            src, src, m, cap, [&](Index s, Index d, double dist) { return s != d && dist <= c.radius; }, dropped_one);
-        CHECK(edges_of(radius_edges_brute_force(src, o)) == ref_one);
       }
     }
   }
@@ -178,6 +182,10 @@ TEST_CASE("lattice points exactly on the radius are found by the grid as by brut
   // |x| + |y| <= 7: 2 * 7 * 8 + 1 = 113 points, 28 of them exactly on the diamond.
   CHECK(l1.num_edges() == 113);
   CHECK(std::count(l1.distance.begin(), l1.distance.end(), 7.0) == 28);
+  // The strict rule drops exactly the points on the circle and on the diamond.
+  CHECK(radius_edges(src, dst, {.radius = 5.0, .boundary = Boundary::strict}).num_edges() == 81 - 12);
+  CHECK(radius_edges(src, dst, {.radius = 7.0, .metric = Metric::l1, .boundary = Boundary::strict}).num_edges() ==
+        113 - 28);
 }
 
 TEST_CASE("candidate-restricted radius equals brute force filtered to the candidates") {
@@ -202,18 +210,22 @@ TEST_CASE("candidate-restricted radius equals brute force filtered to the candid
       offsets.push_back(static_cast<Index>(indices.size()));
     }
     for (const Metric m : {Metric::l1, Metric::l2}) {
-      for (const std::optional<Index> cap : {std::optional<Index>{}, std::optional<Index>{2}}) {
-        CAPTURE(seed);
-        const RadiusOptions o{.radius = c.radius, .metric = m, .max_neighbors = cap};
-        Index dropped = 0;
-        const auto ref = reference(src, dst, m, cap, [&](Index s, Index d, double dist) {
-          return member[static_cast<std::size_t>(d)][static_cast<std::size_t>(s)] && dist <= c.radius;
-        }, dropped);
-        const EdgeList e = candidate_radius_edges(src, dst, offsets, indices, o);
-        CHECK(edges_of(e) == ref);
-        CHECK(e.dropped_edges == dropped);
-        CHECK(e.num_src == c.ns);
-        CHECK(e.num_dst == c.nd);
+      for (const Boundary boundary : {Boundary::inclusive, Boundary::strict}) {
+        for (const std::optional<Index> cap : {std::optional<Index>{}, std::optional<Index>{2}}) {
+          CAPTURE(seed);
+          CAPTURE(boundary == Boundary::strict);
+          const RadiusOptions o{.radius = c.radius, .metric = m, .max_neighbors = cap, .boundary = boundary};
+          Index dropped = 0;
+          const auto ref = reference(src, dst, m, cap, [&](Index s, Index d, double dist) {
+            const bool inside = boundary == Boundary::strict ? dist < c.radius : dist <= c.radius;
+            return member[static_cast<std::size_t>(d)][static_cast<std::size_t>(s)] && inside;
+          }, dropped);
+          const EdgeList e = candidate_radius_edges(src, dst, offsets, indices, o);
+          CHECK(edges_of(e) == ref);
+          CHECK(e.dropped_edges == dropped);
+          CHECK(e.num_src == c.ns);
+          CHECK(e.num_dst == c.nd);
+        }
       }
     }
   }
@@ -260,4 +272,38 @@ TEST_CASE("UniformGrid bounds its cell count for tiny radii and visits every poi
   CHECK(empty.size() == 0);
   const UniformGrid same(Coordinates::Constant(5, 2, 3.0), 0.0);
   CHECK(same.cells_x() * same.cells_y() == 1);
+}
+
+TEST_CASE("block fully connected edges equal all pairs filtered to the same block") {
+  for (unsigned seed = 0; seed < 200; ++seed) {
+    std::mt19937_64 rng(seed + 4242u);
+    const Case c = random_case(rng, seed);
+    // Random block sizes (empty blocks included) covering the c.ns rows; block_of is the oracle's membership.
+    std::vector<Index> sizes, block_of;
+    while (static_cast<Index>(block_of.size()) < c.ns) {
+      const Index size = std::min<Index>(static_cast<Index>(rng() % 9), c.ns - static_cast<Index>(block_of.size()));
+      block_of.insert(block_of.end(), static_cast<std::size_t>(size), static_cast<Index>(sizes.size()));
+      sizes.push_back(size);
+    }
+    const Coordinates pts = random_points(rng, c.ns, c.layout, c.extent);
+    const RowBlocks blocks = RowBlocks::from_sizes(sizes);
+    for (const Metric m : {Metric::l2, Metric::l1}) {
+      for (const std::optional<double> radius : {std::optional<double>{}, std::optional<double>{c.radius}}) {
+        for (const SelfLoops loops : {SelfLoops::excluded, SelfLoops::included}) {
+          CAPTURE(seed);
+          CAPTURE(radius.has_value());
+          Index dropped = 0;
+          const auto ref = reference(pts, pts, m, std::nullopt, [&](Index s, Index d, double dist) {
+            const bool same_block = block_of[static_cast<std::size_t>(s)] == block_of[static_cast<std::size_t>(d)];
+            return same_block && (s != d || loops == SelfLoops::included) && (!radius || dist <= *radius);
+          }, dropped);
+          const EdgeList e = block_fully_connected_edges(pts, blocks, radius, loops, m);
+          CHECK(edges_of(e) == ref);
+          CHECK(e.num_src == c.ns);
+          CHECK(e.num_dst == c.ns);
+          CHECK(e.metric == m);
+        }
+      }
+    }
+  }
 }

@@ -53,7 +53,7 @@ inline EdgeList candidate_radius_edges(const Coordinates& src_coords, const Coor
       increasing = increasing && i > previous;
       previous = i;
       const double dist = distance(options.metric, s[2 * i], s[2 * i + 1], qx, qy);
-      if (dist <= r) {
+      if (within_radius(dist, r, options.boundary)) {
         out.add(i, dist);
       } else if (!std::isfinite(dist)) {  // a NaN or infinite source (finite ones may only overflow: no edge)
         detail::check_finite_coordinates(builder, "src_coords", src_coords.middleRows(i, 1), i);

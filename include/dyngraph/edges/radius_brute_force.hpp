@@ -31,7 +31,7 @@ inline EdgeList radius_brute_force_impl(std::string_view builder, const Coordina
     for (Index i = 0; i < ns; ++i) {
       if (skip_self && i == d) continue;
       const double dist = distance(options.metric, s[2 * i], s[2 * i + 1], qx, qy);
-      if (dist <= options.radius) out.add(i, dist);
+      if (within_radius(dist, options.radius, options.boundary)) out.add(i, dist);
     }
     out.finish_destination(d);
   }
@@ -41,7 +41,8 @@ inline EdgeList radius_brute_force_impl(std::string_view builder, const Coordina
 }  // namespace detail
 
 /// Edges src -> dst for every source row of `src_coords` (Ns x 2, metres) within `options.radius` of a
-/// destination row of `dst_coords` (Nd x 2, metres). Returns a new list sorted by (dst, src).
+/// destination row of `dst_coords` (Nd x 2, metres); boundary rule and cap as in RadiusOptions. Returns a new
+/// list sorted by (dst, src).
 /// Throws InputError on a non-finite coordinate, a negative or non-finite radius, or a negative cap.
 /// Pure function; safe to call concurrently.
 inline EdgeList radius_edges_brute_force(const Coordinates& src_coords, const Coordinates& dst_coords,

@@ -33,7 +33,7 @@ inline EdgeList radius_grid_query(const UniformGrid& grid, const Coordinates& ds
     grid.for_each_in_box(qx - half, qy - half, qx + half, qy + half, [&](Index i, double x, double y) {
       if (skip_self && i == d) return;
       const double dist = distance(metric, x, y, qx, qy);
-      if (dist <= r) out.add(i, dist);
+      if (within_radius(dist, r, options.boundary)) out.add(i, dist);
     });
     out.finish_destination(d);
   }
