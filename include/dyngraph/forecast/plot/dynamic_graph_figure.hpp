@@ -2,18 +2,22 @@
 /// \file
 /// A dynamic-graph figure: one panel per snapshot, each drawing its agent nodes, lane nodes, agent->agent edges
 /// (arrows) and lane->agent edges, over the lane map. The input is generic (per snapshot: coordinates and edge
-/// lists), so any producer can be drawn: ProgD's decoder snapshots G_p / G'_p, or snapshots built from a
-/// prediction with snapshots_from_prediction(). All panels share one view, so motion between snapshots shows.
+/// lists), so any producer can be drawn: ProgD's decoder snapshots G_p / G'_p, the snapshots of any schema through
+/// snapshot_view() / snapshot_views(), or snapshots built from a prediction with snapshots_from_prediction(). All
+/// panels share one view, so motion between snapshots shows.
 ///
 /// Element classes: `agent-node`, `lane-node`, `agent-agent-edge`, `lane-agent-edge` (one per node or edge),
 /// plus the map's `lane-centerline` / `lane-bound`. Pure functions (thread safe); figures own their text.
 
 #include <array>
 #include <cmath>
+#include <functional>
 #include <span>
 #include <string>
+#include <type_traits>
 #include <vector>
 
+#include "dyngraph/core/snapshot_sequence.hpp"
 #include "dyngraph/forecast/lane_map.hpp"
 #include "dyngraph/forecast/plot/scenario_figure.hpp"
 #include "dyngraph/forecast/plot/svg_canvas.hpp"
@@ -88,6 +92,48 @@ inline SvgFigure dynamic_graph_figure(std::span<const GraphSnapshotView> snapsho
     panel.overlay_label(10, 20, s.title.empty() ? "snapshot " + std::to_string(i + 1) : s.title, 14);
   }
   return fig;
+}
+
+/// The view of graph `g` of any schema: the agent nodes are the nodes of AgentRelation (a relation from a node
+/// type to itself) and its edges the agent->agent edges; LaneRelation (lane type -> that agent type; void for
+/// none) gives the lane nodes and the lane->agent edges. Every node and edge of the relations is drawn.
+template <class AgentRelation, class LaneRelation = void, SchemaType S, class Scalar>
+GraphSnapshotView snapshot_view(const HeteroGraph<S, Scalar>& g, std::string title) {
+  using Agent = typename AgentRelation::Dst;
+  static_assert(std::is_same_v<typename AgentRelation::Src, Agent>,
+                "snapshot_view: AgentRelation must join a node type to itself");
+  const auto pairs = [](const RelationStore<Scalar>& edges) {
+    std::vector<std::array<Index, 2>> out;
+    for (Index e = 0; e < edges.num_edges(); ++e)
+      out.push_back({edges.src()[static_cast<std::size_t>(e)], edges.dst()[static_cast<std::size_t>(e)]});
+    return out;
+  };
+  GraphSnapshotView view{std::move(title), g.template nodes<Agent>().coordinates(), Coordinates(0, 2),
+                         pairs(g.template edges<AgentRelation>()), {}};
+  if constexpr (!std::is_void_v<LaneRelation>) {
+    static_assert(std::is_same_v<typename LaneRelation::Dst, Agent>,
+                  "snapshot_view: LaneRelation must end at the agent type of AgentRelation");
+    view.lane_positions = g.template nodes<typename LaneRelation::Src>().coordinates();
+    view.lane_agent_edges = pairs(g.template edges<LaneRelation>());
+  }
+  return view;
+}
+
+/// One view per snapshot of `sequence` (as snapshot_view), titled title(snapshot); by default "snapshot k (steps
+/// a-b)" with k = index() + 1.
+template <class AgentRelation, class LaneRelation = void, SchemaType S, class Scalar>
+std::vector<GraphSnapshotView> snapshot_views(
+    const SnapshotSequence<S, Scalar>& sequence,
+    const std::type_identity_t<std::function<std::string(const Snapshot<S, Scalar>&)>>& title = {}) {
+  std::vector<GraphSnapshotView> out;
+  for (const Snapshot<S, Scalar>& s : sequence) {
+    out.push_back(snapshot_view<AgentRelation, LaneRelation>(
+        s.graph(), title ? title(s)
+                         : "snapshot " + std::to_string(s.index() + 1) + " (steps " +
+                               std::to_string(s.interval().first_step) + "-" + std::to_string(s.interval().last_step) +
+                               ")"));
+  }
+  return out;
 }
 
 /// Lane nodes of a map for the snapshots: the midpoint of every centreline segment (rows in lane order).
