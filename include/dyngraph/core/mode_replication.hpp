@@ -63,8 +63,8 @@ public:
     check_range(i, agents_in(b), "agent slot");
     return num_modes_ * offset(b) + k * agents_in(b) + i;
   }
-  /// Index b * K + k of the (b, k) block: its rows are [block_offsets()[block(b, k)], block_offsets()[block(b, k) + 1]).
-  /// Throws Error if b or k is out of range.
+  /// Index b * K + k of the (b, k) block, whose rows are [block_offsets()[block(b, k)],
+  /// block_offsets()[block(b, k) + 1]). Throws Error if b or k is out of range.
   Index block(Index b, Index k) const {
     check_range(b, num_scenarios(), "scenario");
     check_range(k, num_modes_, "mode");
