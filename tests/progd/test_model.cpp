@@ -7,6 +7,7 @@
 #include <set>
 
 #include "dyngraph/forecast/av2.hpp"
+#include "dyngraph/forecast/dataset_loader.hpp"
 #include "dyngraph/forecast/interaction.hpp"
 #include "dyngraph/io/checkpoint.hpp"
 #include "dyngraph/optim.hpp"
@@ -151,8 +152,12 @@ TEST_CASE("model: output shapes, snapshot sequence, and the edges of G_p and G'_
 }
 
 TEST_CASE("model: gradients of the whole loss match finite differences (double, tiny sizes)") {
-  const Config c = tiny_config();
-  const auto cases = synthetic_cases(c, 2);
+  // Snapshot geometry is built from the values of the predicted positions and carries no gradient by design;
+  // with static graphs (G_1 from the observed positions) the loss is the function the gradient is of.
+  Config c = tiny_config();
+  c.decoder.graphs = DecoderGraphs::static_first;
+  // The lane-change map has left and right neighbours, so every road relation has edges.
+  const auto cases = synthetic_cases(c, 2, dyngraph::forecast::synthetic::MapKind::LaneChange);
   const SceneBatch<double> b = batch_of<double>(c, cases);
   REQUIRE(b.has_future());
   ad::ParameterStore<double> store;
@@ -174,7 +179,10 @@ TEST_CASE("model: gradients of the whole loss match finite differences (double, 
   double worst = 0;
   std::string worst_name;
   for (auto& p : store) {
-    if (!p.has_grad()) continue;  // counted below: every parameter must receive a gradient
+    if (!p.has_grad()) {  // counted below: every parameter must receive a gradient
+      MESSAGE("no gradient: " << p.name);
+      continue;
+    }
     RowMatrix<double> v(p.value.rows(), p.value.cols());
     for (Index k = 0; k < v.size(); ++k) v.data()[k] = normal(rng);
     const double analytic = (p.grad.array() * v.array()).sum();

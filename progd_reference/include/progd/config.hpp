@@ -398,7 +398,7 @@ inline Config config_from_json_text(std::string_view text, const std::string& so
   try {
     j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
-    throw dyngraph::InputError(source, "byte " + std::to_string(e.byte), "json", "is not valid JSON");
+    throw dyngraph::InputError(source, dyngraph::InputError::Location::at_byte(e.byte), "json", "is not valid JSON");
   }
   return config_from_json(j);
 }

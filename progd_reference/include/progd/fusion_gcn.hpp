@@ -26,7 +26,7 @@ inline dyngraph::mp::HeteroConvOptions hetero_layer_options(const Config& c, std
   o.out_dim = c.hidden;
   o.relation.aggregation = dyngraph::mp::Aggregation::Max;
   o.relation.message = dyngraph::mp::MessageKind::Mlp;
-  o.frame = c.geometry.receiver_frame ? dyngraph::mp::RelativeFrame::receiver : dyngraph::mp::RelativeFrame::map;
+  o.relative_frame = c.geometry.receiver_frame ? dyngraph::mp::RelativeFrame::receiver : dyngraph::mp::RelativeFrame::map;
   o.position_scale = c.geometry.position_scale_m;
   return o;
 }

@@ -38,7 +38,7 @@ public:
   /// A model whose weights are loaded from a safetensors checkpoint written by dyngraph::io::save_checkpoint
   /// (parameter names as in docs/progd.md). Throws dyngraph::InputError naming the file on a mismatch.
   Predictor(const Config& config, const std::filesystem::path& checkpoint) : Predictor(config) {
-    dyngraph::io::load_checkpoint<float>(checkpoint, *store_);
+    dyngraph::io::load_checkpoint<float>(checkpoint, *store_, nullptr);
   }
 
   std::string name() const override { return "progd"; }

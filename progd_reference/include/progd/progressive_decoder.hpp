@@ -27,7 +27,9 @@
 #include <vector>
 
 #include "dyngraph/edges.hpp"
+#include "dyngraph/core/snapshot_sequence.hpp"
 #include "dyngraph/mp.hpp"
+#include "dyngraph/mp/progressive.hpp"
 #include "progd/fusion_gcn.hpp"
 #include "progd/heads.hpp"
 #include "progd/scene_batch.hpp"
@@ -93,7 +95,7 @@ public:
     };
     for (Index p = 0; p < c.num_snapshots(); ++p) {
       const std::string s = "snapshots." + std::to_string(p) + ".";
-      SnapshotModules m{nn::Linear<Scalar>(store, this->child_name(s + "enter"), tau * d, d, rng)};
+      SnapshotModules m{nn::Linear<Scalar>(store, this->child_name(s + "enter"), tau * d, d, rng), {}, {}, {}, {}, {}};
       if (c.decoder.multiscale) {
         m.coarse_layer.emplace(store, this->child_name(s + "coarse_layer"), layer_options(), rng);
         m.coarse_head.emplace(store, this->child_name(s + "coarse_head"), head_options(d, d, 4, 2), rng);
@@ -131,7 +133,7 @@ public:
     const bool graphs = c_.decoder.graphs != DecoderGraphs::none;
     dyngraph::mp::ProgressiveStages<DecoderSchema, AgentNode, Scalar> stages;
     stages.construct = [&](Index, const Coordinates& agents) { return decoder_snapshot(b, c_.decoder, agents, headings); };
-    stages.static_first = c_.decoder.graphs == DecoderGraphs::static_first;
+    if (c_.decoder.graphs == DecoderGraphs::static_first) stages.graphs = dyngraph::mp::ProgressiveGraphs::static_first;
     stages.enter = [&](ad::Tape<Scalar>& t, Index p, const Features& previous) {
       Features x = previous;
       const ad::Var<Scalar> interval = snapshots_[static_cast<std::size_t>(p)].enter.forward(
@@ -139,7 +141,7 @@ public:
       x.template get<AgentNode>() = ad::add(interval, previous.template get<AgentNode>());
       return x;
     };
-    stages.coarse = [&](ad::Tape<Scalar>& t, Index p, const DecoderGraph<Scalar>& g, const Features& x) {
+    stages.coarse = [&](ad::Tape<Scalar>& t, Index p, const DecoderGraph<Scalar>& g, const Features& x, const Coordinates&) {
       const SnapshotModules& m = snapshots_[static_cast<std::size_t>(p)];
       Features z = m.coarse_layer->forward(t, g, x);
       const ad::Var<Scalar> offsets = m.coarse_head->forward(t, z.template get<AgentNode>());
@@ -153,7 +155,7 @@ public:
                                             snapshots_[static_cast<std::size_t>(p)].update->forward(t, s.output));
       return x;
     };
-    stages.refine = [&](ad::Tape<Scalar>& t, Index p, const DecoderGraph<Scalar>& g, const Features& x) {
+    stages.refine = [&](ad::Tape<Scalar>& t, Index p, const DecoderGraph<Scalar>& g, const Features& x, const Coordinates&) {
       const SnapshotModules& m = snapshots_[static_cast<std::size_t>(p)];
       const Features z = graphs ? m.refine_layer->forward(t, g, x) : x;
       const ad::Var<Scalar> points = add_origin(t, origin, m.joint_head->forward(t, z.template get<AgentNode>()));

@@ -58,7 +58,7 @@ private:
     o.heads = c.road_gcn.heads;
     o.ff_dim = c.road_gcn.feedforward;
     o.self_loops = true;
-    o.frame = c.geometry.receiver_frame ? dyngraph::mp::RelativeFrame::receiver : dyngraph::mp::RelativeFrame::map;
+    o.relative_frame = c.geometry.receiver_frame ? dyngraph::mp::RelativeFrame::receiver : dyngraph::mp::RelativeFrame::map;
     o.position_scale = c.geometry.position_scale_m;
     return o;
   }

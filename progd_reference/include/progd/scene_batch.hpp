@@ -48,7 +48,7 @@ struct SceneBatch {
   // ---- interesting agents (n rows) and their K-fold replication (R = K n rows)
   std::vector<Index> target_offsets;    ///< B + 1: targets of scenario b are [target_offsets[b], target_offsets[b+1])
   std::vector<Index> targets;           ///< n agent rows
-  dyngraph::ModeReplication replication;  ///< K modes of the targets
+  dyngraph::ModeReplication replication{1, std::vector<Index>{0}};  ///< K modes of the targets
   Coordinates target_positions;         ///< n x 2, present position (c_i0), metres
   RowMatrix<Scalar> target_headings;    ///< n x 2 (cos, sin) of the present heading
   dyngraph::CandidateLists replicated_candidates;  ///< R lists: the candidates of each replicated target row
