@@ -1,5 +1,6 @@
 #pragma once
 // Schemas and small random graphs shared by the message-passing tests.
+#include <cmath>
 #include <random>
 #include <vector>
 
@@ -31,6 +32,8 @@ using LaneToAgent = dyngraph::Relation<Lane, On, Agent>;
 using LaneNext = dyngraph::Relation<Lane, Next, Lane>;
 using Scene = dyngraph::Schema<dyngraph::NodeTypes<Agent, Lane>, dyngraph::Relations<AgentNear, LaneToAgent, LaneNext>>;
 using Homo = dyngraph::Schema<dyngraph::NodeTypes<Agent>, dyngraph::Relations<AgentNear>>;
+// ProgD's decoder graphs: lanes only send.
+using Decoder = dyngraph::Schema<dyngraph::NodeTypes<Agent, Lane>, dyngraph::Relations<AgentNear, LaneToAgent>>;
 
 template <class Scalar>
 RowMatrix<Scalar> random_matrix(Index r, Index c, std::mt19937_64& rng) {
@@ -73,6 +76,36 @@ dyngraph::HeteroGraph<Scene, Scalar> scene_graph(Index na, Index nl, Index fa, I
   g.template set_edges<AgentNear>(random_edges<Scalar>(na, na, 3 * na, rng, isolated));
   g.template set_edges<LaneToAgent>(random_edges<Scalar>(nl, na, lane_edges, rng, isolated));
   g.template set_edges<LaneNext>(random_edges<Scalar>(nl, nl, 2 * nl, rng));
+  return g;
+}
+
+/// N x 2 rows (cos h, sin h) of uniformly random angles h: the `heading` attribute of the receiver frame.
+template <class Scalar>
+RowMatrix<Scalar> random_headings(Index n, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(-3.14159, 3.14159);
+  RowMatrix<Scalar> h(n, 2);
+  for (Index i = 0; i < n; ++i) {
+    const double a = u(rng);
+    h(i, 0) = static_cast<Scalar>(std::cos(a));
+    h(i, 1) = static_cast<Scalar>(std::sin(a));
+  }
+  return h;
+}
+
+/// scene_graph plus what the receiver frame and edge attributes need: a random `heading` attribute on both node
+/// types and `edge_attr_dim` random edge attribute columns on every relation.
+template <class Scalar>
+dyngraph::HeteroGraph<Scene, Scalar> oriented_scene_graph(Index na, Index nl, Index fa, Index fl, Index lane_edges,
+                                                          std::uint64_t seed, Index edge_attr_dim = 0,
+                                                          Index isolated = -1) {
+  auto g = scene_graph<Scalar>(na, nl, fa, fl, lane_edges, seed, isolated);
+  std::mt19937_64 rng(seed + 1);
+  g.template nodes<Agent>().set_attribute("heading", random_headings<Scalar>(na, rng));
+  g.template nodes<Lane>().set_attribute("heading", random_headings<Scalar>(nl, rng));
+  Scene::for_each_relation([&](auto tag) {
+    auto& e = g.template edges<typename decltype(tag)::type>();
+    e.edge_attr() = random_matrix<Scalar>(e.num_edges(), edge_attr_dim, rng);
+  });
   return g;
 }
 

@@ -1,0 +1,165 @@
+// The layers' split forms (node terms computed once per node, gathered per edge) against the concatenating
+// references of reference_layers.hpp: output values, input gradients and every parameter gradient.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+
+#include "dyngraph/autodiff.hpp"
+#include "dyngraph/mp.hpp"
+#include "mp_fixtures.hpp"
+#include "reference_layers.hpp"
+
+using namespace dyngraph;
+using namespace mp_test;
+using mp::Aggregation;
+
+namespace {
+
+// Outputs of one forward and the gradients of sum_t <out_t, cotangent_t> (fixed random cotangents).
+template <class Scalar>
+struct Run {
+  std::vector<RowMatrix<Scalar>> outputs, input_grads, parameter_grads;
+};
+
+template <class Scalar, class Forward>
+Run<Scalar> run(ad::ParameterStore<Scalar>& store, const HeteroGraph<Scene, Scalar>& g, Forward forward) {
+  store.zero_grad();
+  ad::Tape<Scalar> tape;
+  mp::NodeFeatures<Scene, Scalar> x;
+  x.template get<Agent>() = tape.input(g.template nodes<Agent>().features());
+  x.template get<Lane>() = tape.input(g.template nodes<Lane>().features());
+  const mp::NodeFeatures<Scene, Scalar> y = forward(tape, x);
+  std::mt19937_64 rng(99);
+  Run<Scalar> r;
+  ad::Var<Scalar> loss = tape.constant(RowMatrix<Scalar>::Zero(1, 1));
+  for (std::size_t t = 0; t < Scene::num_node_types; ++t) {
+    r.outputs.push_back(y.at(t).value());
+    const auto cot = tape.constant(random_matrix<Scalar>(y.at(t).rows(), y.at(t).cols(), rng));
+    loss = ad::add(loss, ad::sum(ad::mul(y.at(t), cot)));
+  }
+  tape.backward(loss);
+  for (std::size_t t = 0; t < Scene::num_node_types; ++t) r.input_grads.push_back(x.at(t).grad());
+  for (const auto& p : store)
+    r.parameter_grads.push_back(p.has_grad() ? p.grad : RowMatrix<Scalar>::Zero(p.value.rows(), p.value.cols()));
+  return r;
+}
+
+// Largest |a - b| over matching matrices, relative to max(1, largest |b|) of each.
+template <class Scalar>
+double max_relative_difference(const std::vector<RowMatrix<Scalar>>& a, const std::vector<RowMatrix<Scalar>>& b) {
+  REQUIRE(a.size() == b.size());
+  double worst = 0.0;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    REQUIRE(a[k].rows() == b[k].rows());
+    REQUIRE(a[k].cols() == b[k].cols());
+    if (a[k].size() == 0) continue;
+    const double scale = std::max(1.0, static_cast<double>(b[k].cwiseAbs().maxCoeff()));
+    worst = std::max(worst, static_cast<double>((a[k] - b[k]).cwiseAbs().maxCoeff()) / scale);
+  }
+  return worst;
+}
+
+// The two forms evaluate the same sums in a different order (x_i W_i^T + x_j W_j^T + r W_r^T instead of one
+// dot product over the concatenation, per-node projections instead of per-edge ones), so they agree to a few
+// units of rounding of the summands times the layers' gains. Measured: 1.2e-15 in double, 8.4e-7 in float
+// (7 float eps); accepted: 1e-12 in double, 5e-6 (~40 float eps) in float.
+template <class Scalar>
+constexpr double parity_tolerance = sizeof(Scalar) == sizeof(double) ? 1e-12 : 5e-6;
+
+template <class Scalar>
+void check_parity(const Run<Scalar>& split, const Run<Scalar>& reference) {
+  CHECK(max_relative_difference(split.outputs, reference.outputs) < parity_tolerance<Scalar>);
+  CHECK(max_relative_difference(split.input_grads, reference.input_grads) < parity_tolerance<Scalar>);
+  CHECK(max_relative_difference(split.parameter_grads, reference.parameter_grads) < parity_tolerance<Scalar>);
+}
+
+template <class Scalar>
+void hetero_conv_parity(Aggregation agg, mp::RelativeFrame frame, Index edge_attr_dim, double position_scale) {
+  const auto g = oriented_scene_graph<Scalar>(7, 5, 3, 4, 9, 17, edge_attr_dim, /*isolated=*/2);
+  ad::ParameterStore<Scalar> store;
+  nn::Rng rng(3);
+  mp::HeteroConvOptions o;
+  o.in_dims = {3, 4};
+  o.out_dim = 4;
+  o.message_dim = 5;
+  o.hidden = 6;
+  o.relation.aggregation = agg;
+  o.relation.edge_attr_dim = edge_attr_dim;
+  o.relative_frame = frame;
+  o.position_scale = position_scale;
+  const mp::HeteroConv<Scene, Scalar> conv(store, "conv", o, rng);
+  const auto split = run(store, g, [&](ad::Tape<Scalar>& t, const auto& x) { return conv.forward(t, g, x); });
+  const auto reference = run(store, g, [&](ad::Tape<Scalar>& t, const auto& x) {
+    return mp_reference::hetero_conv(t, store, "conv", conv.options(), g, x);
+  });
+  check_parity(split, reference);
+}
+
+template <class Scalar>
+void graph_transformer_parity(bool self_loops, Index lane_edges, mp::RelativeFrame frame, double position_scale) {
+  const Index d = 4;
+  const auto g = oriented_scene_graph<Scalar>(6, 5, d, d, lane_edges, 23, 0, /*isolated=*/1);
+  ad::ParameterStore<Scalar> store;
+  nn::Rng rng(4);
+  const mp::GraphTransformerOptions o{.d_model = d,
+                                      .heads = 2,
+                                      .ff_dim = 6,
+                                      .self_loops = self_loops,
+                                      .relative_frame = frame,
+                                      .position_scale = position_scale};
+  const mp::GraphTransformerLayer<Scene, Agent, Scalar> gt(store, "gt", o, rng);
+  const auto split = run(store, g, [&](ad::Tape<Scalar>& t, const auto& x) { return gt.forward(t, g, x); });
+  const auto reference = run(store, g, [&](ad::Tape<Scalar>& t, const auto& x) {
+    return mp_reference::graph_transformer<Scene, Agent>(t, store, "gt", gt.options(), g, x);
+  });
+  check_parity(split, reference);
+}
+
+}  // namespace
+
+TEST_CASE("HeteroConv's split first message layer equals the concatenating form: values and all gradients") {
+  for (Aggregation agg : {Aggregation::Sum, Aggregation::Mean, Aggregation::Max, Aggregation::Softmax})
+    for (mp::RelativeFrame frame : {mp::RelativeFrame::map, mp::RelativeFrame::receiver})
+      for (Index edge_attr_dim : {0, 2}) {
+        CAPTURE(mp::aggregation_name(agg));
+        CAPTURE(static_cast<int>(frame));
+        CAPTURE(edge_attr_dim);
+        hetero_conv_parity<double>(agg, frame, edge_attr_dim, 2.5);
+        // Max is left out in float: rounding may change which message is the maximum, and so the gradient.
+        if (agg != Aggregation::Max) hetero_conv_parity<float>(agg, frame, edge_attr_dim, 1.0);
+      }
+}
+
+TEST_CASE("HeteroConv keeps nn::MLP's parameter names and shapes for Mlp messages (checkpoints still load)") {
+  ad::ParameterStore<double> store;
+  nn::Rng rng(5);
+  mp::HeteroConvOptions o;
+  o.in_dims = {3, 4};
+  o.out_dim = 4;
+  o.hidden = 6;
+  o.relation.edge_attr_dim = 2;
+  const mp::HeteroConv<Scene, double> conv(store, "conv", o, rng);
+  ad::ParameterStore<double> mlps;
+  const nn::MLP<double> near(mlps, "conv.message.agent__near__agent", {3 + 3 + 3 + 2, 6, 4, 2}, rng);
+  const nn::MLP<double> on(mlps, "conv.message.lane__on__agent", {3 + 4 + 3 + 2, 6, 4, 2}, rng);
+  const nn::MLP<double> next(mlps, "conv.message.lane__next__lane", {4 + 4 + 3 + 2, 6, 4, 2}, rng);
+  for (const auto& p : mlps) {
+    CAPTURE(p.name);
+    REQUIRE(store.contains(p.name));
+    CHECK(store.at(p.name).value.rows() == p.value.rows());
+    CHECK(store.at(p.name).value.cols() == p.value.cols());
+  }
+  CHECK(store.at("conv.message.agent__near__agent.layers.0.weight").value.cols() == 11);
+}
+
+TEST_CASE("GraphTransformerLayer's per-node keys and values equal per-edge projections: values and gradients") {
+  for (int self_loops = 0; self_loops < 2; ++self_loops)
+    for (Index lane_edges : {0, 8})
+      for (mp::RelativeFrame frame : {mp::RelativeFrame::map, mp::RelativeFrame::receiver}) {
+        CAPTURE(self_loops);
+        CAPTURE(lane_edges);
+        CAPTURE(static_cast<int>(frame));
+        graph_transformer_parity<double>(self_loops == 1, lane_edges, frame, 0.5);
+        graph_transformer_parity<float>(self_loops == 1, lane_edges, frame, 1.0);
+      }
+}
