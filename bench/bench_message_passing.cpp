@@ -6,7 +6,8 @@
 //   Gemm:   a bare Eigen GEMM of the size of each path's linear, for scale.
 // Counters: GFLOP/s counts 2 m k n per GEMM and one flop per aggregated element; "fwd+bwd" adds the
 // backward's two GEMMs and its scatter. DataParallelStep: one training step (forward + backward of 16 sample
-// graphs, HeteroConv with MLP messages) at 1 and 2 threads, wall-clock time.
+// graphs, HeteroConv with MLP messages) at 1 and 2 threads, wall-clock time. HeteroConvMlp and
+// GraphTransformer: the layers' split forms against their concatenating references at d = 256.
 #include <benchmark/benchmark.h>
 
 #include <map>
@@ -14,6 +15,7 @@
 #include <string>
 
 #include "dyngraph/dyngraph.hpp"
+#include "../tests/mp/reference_layers.hpp"
 
 using namespace dyngraph;
 
@@ -174,5 +176,82 @@ BENCHMARK(BM_DataParallelStep)
     ->Args({2, 1})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
+
+// ---- split layers vs the concatenating references, d = 256
+//
+// HeteroConv with Mlp messages (max aggregation) and GraphTransformerLayer (8 heads) on one random relation of
+// N nodes with kDegree in-edges each (coordinates in a 100 m square). Arguments: N, form (0: the library's
+// split form, node terms once per node; 1: tests/mp/reference_layers.hpp, the first message layer on the
+// E x (2d + 3) concatenation and per-edge key/value projections), and 0 forward / 1 forward + backward.
+
+constexpr Index kLayerWidth = 256;
+
+const HeteroGraph<Dots, float>& layer_graph(Index n) {
+  static std::map<Index, HeteroGraph<Dots, float>> cache;
+  auto it = cache.find(n);
+  if (it != cache.end()) return it->second;
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> u(0.0, 100.0);
+  Coordinates c(n, 2);
+  for (Index i = 0; i < c.size(); ++i) c.data()[i] = u(rng);
+  std::vector<Index> src, dst;
+  for (Index d = 0; d < n; ++d)
+    for (Index k = 0; k < kDegree; ++k) {
+      src.push_back(static_cast<Index>(rng() % static_cast<std::uint64_t>(n)));
+      dst.push_back(d);
+    }
+  HeteroGraph<Dots, float> g;
+  g.set_nodes<Dot>(NodeStore<float>::with_coordinates(c, RowMatrix<float>::Random(n, kLayerWidth)));
+  g.set_edges<DotClose>(RelationStore<float>::from_edges(n, n, src, dst));
+  return cache.emplace(n, std::move(g)).first->second;
+}
+
+// Runs `layer(tape, x)` (x: the node features as a differentiable input) per iteration, with backward of a
+// ones cotangent when asked.
+template <class Layer>
+void run_layer(benchmark::State& state, const HeteroGraph<Dots, float>& g, Layer layer) {
+  const bool backward = state.range(2) == 1;
+  const RowMatrix<float> cot = RowMatrix<float>::Ones(g.num_nodes<Dot>(), kLayerWidth);
+  ad::Tape<float> tape;
+  for (auto _ : state) {
+    tape.reset();
+    mp::NodeFeatures<Dots, float> x;
+    x.get<Dot>() = tape.input(g.nodes<Dot>().features());
+    const ad::Var<float> y = layer(tape, x).template get<Dot>();
+    if (backward) tape.backward(y, cot);
+    benchmark::DoNotOptimize(y.value().data());
+  }
+  state.SetLabel(std::string(state.range(1) == 0 ? "split" : "concatenating reference") +
+                 (backward ? " fwd+bwd" : " fwd") + ", " + std::to_string(g.num_edges<DotClose>()) + " edges");
+}
+
+void BM_HeteroConvMlp(benchmark::State& state) {
+  const auto& g = layer_graph(state.range(0));
+  ad::ParameterStore<float> store;
+  nn::Rng init(5);
+  mp::HeteroConvOptions o;
+  o.in_dims = {kLayerWidth};
+  o.out_dim = kLayerWidth;
+  const mp::HeteroConv<Dots, float> conv(store, "conv", o, init);
+  run_layer(state, g, [&](ad::Tape<float>& tape, const mp::NodeFeatures<Dots, float>& x) {
+    return state.range(1) == 0 ? conv.forward(tape, g, x)
+                               : mp_reference::hetero_conv(tape, store, "conv", conv.options(), g, x);
+  });
+}
+
+void BM_GraphTransformer(benchmark::State& state) {
+  const auto& g = layer_graph(state.range(0));
+  ad::ParameterStore<float> store;
+  nn::Rng init(6);
+  const mp::GraphTransformerLayer<Dots, Dot, float> gt(store, "gt", {.d_model = kLayerWidth, .heads = 8}, init);
+  run_layer(state, g, [&](ad::Tape<float>& tape, const mp::NodeFeatures<Dots, float>& x) {
+    return state.range(1) == 0 ? gt.forward(tape, g, x)
+                               : mp_reference::graph_transformer<Dots, Dot>(tape, store, "gt", gt.options(), g, x);
+  });
+}
+
+#define LAYER_ARGS ArgsProduct({{1024}, {0, 1}, {0, 1}})->Unit(benchmark::kMillisecond)
+BENCHMARK(BM_HeteroConvMlp)->LAYER_ARGS;
+BENCHMARK(BM_GraphTransformer)->LAYER_ARGS;
 
 }  // namespace
