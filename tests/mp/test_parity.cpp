@@ -73,11 +73,8 @@ void check_parity(const Run<Scalar>& split, const Run<Scalar>& reference) {
   CHECK(max_relative_difference(split.parameter_grads, reference.parameter_grads) < parity_tolerance<Scalar>);
 }
 
-template <class Scalar>
-void hetero_conv_parity(Aggregation agg, mp::RelativeFrame frame, Index edge_attr_dim, double position_scale) {
-  const auto g = oriented_scene_graph<Scalar>(7, 5, 3, 4, 9, 17, edge_attr_dim, /*isolated=*/2);
-  ad::ParameterStore<Scalar> store;
-  nn::Rng rng(3);
+// 3 agent and 4 lane features, hidden 6, messages 5, outputs 4.
+mp::HeteroConvOptions scene_conv_options(Aggregation agg, Index edge_attr_dim) {
   mp::HeteroConvOptions o;
   o.in_dims = {3, 4};
   o.out_dim = 4;
@@ -85,6 +82,15 @@ void hetero_conv_parity(Aggregation agg, mp::RelativeFrame frame, Index edge_att
   o.hidden = 6;
   o.relation.aggregation = agg;
   o.relation.edge_attr_dim = edge_attr_dim;
+  return o;
+}
+
+template <class Scalar>
+void hetero_conv_parity(Aggregation agg, mp::RelativeFrame frame, Index edge_attr_dim, double position_scale) {
+  const auto g = oriented_scene_graph<Scalar>(7, 5, 3, 4, 9, 17, edge_attr_dim, /*isolated=*/2);
+  ad::ParameterStore<Scalar> store;
+  nn::Rng rng(3);
+  mp::HeteroConvOptions o = scene_conv_options(agg, edge_attr_dim);
   o.relative_frame = frame;
   o.position_scale = position_scale;
   const mp::HeteroConv<Scene, Scalar> conv(store, "conv", o, rng);
@@ -133,16 +139,11 @@ TEST_CASE("HeteroConv's split first message layer equals the concatenating form:
 TEST_CASE("HeteroConv keeps nn::MLP's parameter names and shapes for Mlp messages (checkpoints still load)") {
   ad::ParameterStore<double> store;
   nn::Rng rng(5);
-  mp::HeteroConvOptions o;
-  o.in_dims = {3, 4};
-  o.out_dim = 4;
-  o.hidden = 6;
-  o.relation.edge_attr_dim = 2;
-  const mp::HeteroConv<Scene, double> conv(store, "conv", o, rng);
+  const mp::HeteroConv<Scene, double> conv(store, "conv", scene_conv_options(Aggregation::Max, 2), rng);
   ad::ParameterStore<double> mlps;
-  const nn::MLP<double> near(mlps, "conv.message.agent__near__agent", {3 + 3 + 3 + 2, 6, 4, 2}, rng);
-  const nn::MLP<double> on(mlps, "conv.message.lane__on__agent", {3 + 4 + 3 + 2, 6, 4, 2}, rng);
-  const nn::MLP<double> next(mlps, "conv.message.lane__next__lane", {4 + 4 + 3 + 2, 6, 4, 2}, rng);
+  const nn::MLP<double> near(mlps, "conv.message.agent__near__agent", {3 + 3 + 3 + 2, 6, 5, 2}, rng);
+  const nn::MLP<double> on(mlps, "conv.message.lane__on__agent", {3 + 4 + 3 + 2, 6, 5, 2}, rng);
+  const nn::MLP<double> next(mlps, "conv.message.lane__next__lane", {4 + 4 + 3 + 2, 6, 5, 2}, rng);
   for (const auto& p : mlps) {
     CAPTURE(p.name);
     REQUIRE(store.contains(p.name));
