@@ -266,6 +266,42 @@ TEST_CASE("TransformerEncoderLayer: torch names, post- and pre-norm gradients, e
   }
 }
 
+TEST_CASE("TransformerEncoderLayer: dropout masks come from the generator in the documented order") {
+  for (bool norm_first : {false, true}) {
+    CAPTURE(norm_first);
+    ParameterStore<double> store, parts_store;
+    Rng rng(13);
+    const TransformerEncoderLayer<double> layer(
+        store, "enc", {.d_model = 4, .num_heads = 2, .dim_feedforward = 6, .norm_first = norm_first, .dropout = 0.3},
+        rng);
+    randomise(store, 70);
+    // The same computation from the parts, with the dropouts applied in the order the header documents.
+    const MultiHeadAttention<double> attn(parts_store, "enc.self_attn", 4, 2, rng);
+    const Linear<double> linear1(parts_store, "enc.linear1", 4, 6, rng), linear2(parts_store, "enc.linear2", 6, 4, rng);
+    const LayerNorm<double> norm1(parts_store, "enc.norm1", 4), norm2(parts_store, "enc.norm2", 4);
+    for (auto& p : parts_store) p.value = store.at(p.name).value;
+    const Dropout<double> drop(0.3);
+    Tape<double> t;
+    const Var<double> x = t.constant(rnd(6, 4, 18));
+    Rng for_layer(21), for_parts(21);
+    auto self_attention = [&](Var<double> h) { return drop.forward(t, attn.forward(t, h, h, h, 2), &for_parts); };
+    auto feed_forward = [&](Var<double> h) {
+      const Var<double> hidden = drop.forward(t, relu(linear1.forward(t, h)), &for_parts);
+      return drop.forward(t, linear2.forward(t, hidden), &for_parts);
+    };
+    Var<double> expect;
+    if (norm_first) {
+      const Var<double> h = add(x, self_attention(norm1.forward(t, x)));
+      expect = add(h, feed_forward(norm2.forward(t, h)));
+    } else {
+      const Var<double> h = norm1.forward(t, add(x, self_attention(x)));
+      expect = norm2.forward(t, add(h, feed_forward(h)));
+    }
+    CHECK(layer.forward(t, x, 2, {}, &for_layer).value() == expect.value());
+    CHECK(for_layer == for_parts);
+  }
+}
+
 TEST_CASE("TransformerEncoderLayer: one const layer on two threads with their own generators matches serial runs") {
   ParameterStore<float> store;
   Rng init(12);
