@@ -128,3 +128,33 @@ TEST_CASE("the real AV2 scenario loads with its log map; a parquet without its d
   CHECK(e.find(parquet.filename().string()) != std::string::npos);
   CHECK(e.find("log_map_archive") != std::string::npos);
 }
+
+TEST_CASE("docs example: model inputs of a data set, and a prediction back in the dataset frame") {
+  testing::ScratchDir dir("loader-docs");
+  synthetic::write_dataset(dir.path(), {.cases = 4, .kinds = {synthetic::MapKind::Merge}, .val_fraction = 0.5});
+  // [model_inputs]
+  const std::vector<Scenario> cases = load_scenarios(dir.path(), DatasetFormat::interaction);
+  LaneGraphCache lane_graphs;  // one lane graph per map, transformed into each case's scene frame
+  std::vector<Prediction> predictions;
+  for (const Scenario& sc : cases) {
+    const SceneInputs in = make_scene_inputs(sc, lane_graphs, {});
+    // A stand-in model with one mode: every target stays at its present position (scene frame).
+    const Index T = in.split.future_steps;
+    Coordinates modes(static_cast<Index>(in.targets.size()) * T, 2);
+    for (std::size_t n = 0; n < in.targets.size(); ++n)
+      modes.middleRows(static_cast<Index>(n) * T, T).rowwise() = in.present.row(in.targets[n]);
+    predictions.push_back(to_prediction(in, modes, Eigen::VectorXd::Ones(1)));  // dataset frame
+  }
+  // [model_inputs]
+  REQUIRE(predictions.size() == 4);
+  for (std::size_t c = 0; c < cases.size(); ++c) {
+    const Prediction& p = predictions[c];
+    p.validate(&cases[c]);
+    for (Index n = 0; n < p.num_agents(); ++n) {
+      const Agent& a = cases[c].agents[static_cast<std::size_t>(p.agents[static_cast<std::size_t>(n)])];
+      REQUIRE(a.is_valid(9));
+      CHECK(std::abs(p.x(0, n, 29) - a.at(9).x) < 1e-9);
+      CHECK(std::abs(p.y(0, n, 29) - a.at(9).y) < 1e-9);
+    }
+  }
+}
