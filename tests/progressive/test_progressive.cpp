@@ -24,7 +24,7 @@ template <class R>
 Pairs pairs_of(const HeteroGraph<Scene, double>& g) {
   Pairs out;
   const auto& e = g.edges<R>();
-  for (Index k = 0; k < e.num_edges(); ++k) out.emplace_back(e.src()[static_cast<std::size_t>(k)], e.dst()[static_cast<std::size_t>(k)]);
+  for (std::size_t k = 0; k < e.src().size(); ++k) out.emplace_back(e.src()[k], e.dst()[k]);
   return out;
 }
 

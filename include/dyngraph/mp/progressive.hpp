@@ -23,7 +23,6 @@
 #include <array>
 #include <functional>
 #include <string>
-#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -118,6 +117,27 @@ private:
   std::array<Graph, 2> slots_{};
 };
 
+// `g` (what `stage` gave for snapshot p), unless its Moving count differs from n: then an Error naming p.
+template <class Moving, class Graph>
+Graph checked_graph(const char* stage, Index p, Graph g, Index n) {
+  const Index got = g.template num_nodes<Moving>();
+  if (got != n)
+    throw Error("run_progressive: snapshot p = " + std::to_string(p) + ": " + stage + " gave a graph with " +
+                std::to_string(got) + " '" + std::string(Moving::name) + "' nodes; expected " + std::to_string(n) +
+                ", one per coordinate row");
+  return g;
+}
+
+// `r` (what `stage` of snapshot p returned), unless it has no coordinate row per Moving node: then an Error.
+template <class Moving, class Result>
+Result checked_step(const char* stage, Index p, Result r, Index n) {
+  if (r.coordinates.rows() != n)
+    throw Error("run_progressive: snapshot p = " + std::to_string(p) + ": " + stage + " gave " +
+                std::to_string(r.coordinates.rows()) + " coordinate rows; expected " + std::to_string(n) +
+                ", one per '" + std::string(Moving::name) + "' node");
+  return r;
+}
+
 }  // namespace detail
 
 /// Runs the loop of the file comment for num_snapshots = P >= 0 snapshots of steps_per_snapshot = tau >= 1
@@ -141,22 +161,17 @@ ProgressiveResult<Schema, Scalar> run_progressive(ad::Tape<Scalar>& tape,
     throw Error("run_progressive: num_snapshots = " + std::to_string(num_snapshots) + ", steps_per_snapshot = " +
                 std::to_string(steps_per_snapshot) + "; expected num_snapshots >= 0 and steps_per_snapshot >= 1");
   const Index n = initial.rows();
-  const auto where = [](Index p) { return "run_progressive: snapshot p = " + std::to_string(p) + ": "; };
-  const auto checked_graph = [&](const char* stage, Index p, Graph g) {
-    if (g.template num_nodes<Moving>() != n)
-      throw Error(where(p) + stage + " gave a graph with " + std::to_string(g.template num_nodes<Moving>()) + " '" +
-                  std::string(Moving::name) + "' nodes; expected " + std::to_string(n) + ", one per coordinate row");
-    return g;
+  const auto construct = [&](Index p, const Coordinates& c) {
+    return detail::checked_graph<Moving>("construct", p, stages.construct(p, c), n);
   };
-  const auto construct = [&](Index p, const Coordinates& c) { return checked_graph("construct", p, stages.construct(p, c)); };
   const auto update = [&](Index p, const Graph& g_p, const Coordinates& c) {
-    return checked_graph("update", p, stages.update ? stages.update(p, g_p, c) : stages.construct(p, c));
+    return detail::checked_graph<Moving>("update", p, stages.update ? stages.update(p, g_p, c) : stages.construct(p, c),
+                                         n);
   };
-  const auto checked_step = [&](const char* stage, Index p, StepResult<Schema, Scalar> r) {
-    if (r.coordinates.rows() != n)
-      throw Error(where(p) + stage + " gave " + std::to_string(r.coordinates.rows()) + " coordinate rows; expected " +
-                  std::to_string(n) + ", one per '" + std::string(Moving::name) + "' node");
-    return r;
+  using Step = typename ProgressiveStages<Schema, Moving, Scalar>::Step;
+  const auto step = [&](const char* name, const Step& f, Index p, const Graph& g, const NodeFeatures<Schema, Scalar>& x,
+                        const Coordinates& start) {
+    return detail::checked_step<Moving>(name, p, f(tape, p, g, x, start), n);
   };
   const bool rebuild = stages.graphs == ProgressiveGraphs::rebuilt;
   detail::ProgressiveGraphKeeper<Schema, Scalar> graphs(record, num_snapshots);
@@ -172,13 +187,13 @@ ProgressiveResult<Schema, Scalar> run_progressive(ad::Tape<Scalar>& tape,
     if (p == 0) first = &g;
     // Coarse prediction on G_p.
     const auto x = stages.enter ? stages.enter(tape, p, previous) : previous;
-    auto coarse = checked_step("the coarse step", p, stages.coarse(tape, p, g, x, start));
+    auto coarse = step("the coarse step", stages.coarse, p, g, x, start);
     // Snapshot update: G'_p from the coarse coordinates.
     const Graph& g_updated =
         rebuild ? graphs.keep(update(p, g, coarse.coordinates), 1, interval) : graphs.reuse(*first, interval);
     // Refinement on G'_p.
     const auto x_refine = stages.between ? stages.between(tape, p, coarse) : coarse.features;
-    auto refined = checked_step("the refine step", p, stages.refine(tape, p, g_updated, x_refine, start));
+    auto refined = step("the refine step", stages.refine, p, g_updated, x_refine, start);
     start = refined.coordinates;
     previous = refined.features;
     result.coarse.push_back(std::move(coarse));
