@@ -67,8 +67,7 @@ struct Model {
   mp::HeteroConv<Particles, float> coarse, refine;  // one layer per stage, shared by the snapshots
   nn::MLP<float> coarse_head, refine_head;  // -> offsets (m): the interval's last (N x 2), all tau (N x 2 tau)
   Model(ad::ParameterStore<float>& s, nn::Rng& rng)
-      : encoder(s, "encoder", 4, width, rng),
-        coarse(s, "coarse", layer(), rng), refine(s, "refine", layer(), rng),
+      : encoder(s, "encoder", 4, width, rng), coarse(s, "coarse", layer(), rng), refine(s, "refine", layer(), rng),
         coarse_head(s, "coarse_head", {.in = width, .hidden = 32, .out = 2}, rng),
         refine_head(s, "refine_head", {.in = width, .hidden = 32, .out = 2 * tau}, rng) {}
 };
@@ -82,6 +81,7 @@ auto step(const mp::HeteroConv<Particles, float>& layer, const nn::MLP<float>& h
   };
 }
 
+// [stages]
 mp::ProgressiveStages<Particles, Particle, float> stages_of(const Model& m, const Features& x0) {
   mp::ProgressiveStages<Particles, Particle, float> s;
   s.construct = [](Index, const Coordinates& c) {  // G_p, and G'_p too (no update given)
@@ -100,15 +100,15 @@ mp::ProgressiveStages<Particles, Particle, float> stages_of(const Model& m, cons
   s.refine = step(m.refine, m.refine_head);
   return s;
 }
+// [stages]
 
 // Decodes `ex` and returns the loss: the mean squared error (m^2) of the refined positions plus that of the
 // coarse end positions, averaged over the snapshots. Targets are offsets from each snapshot's decoded start.
 ad::Var<float> loss_of(const Model& m, const Example& ex, ad::Tape<float>& tape, Decoded* keep = nullptr) {
   const Index n = ex.position.rows();
-  RowMatrix<float> state(n, 4);
-  state << ex.position.cast<float>(), ex.velocity.cast<float>();
+  const RowMatrix<double> state = (RowMatrix<double>(n, 4) << ex.position, ex.velocity).finished();
   Features x0;
-  x0.get<Particle>() = m.encoder.forward(tape, tape.constant(std::move(state)));
+  x0.get<Particle>() = m.encoder.forward(tape, tape.constant(state.cast<float>()));
   Decoded r = mp::run_progressive(tape, stages_of(m, x0), P, tau, ex.position, x0, keep != nullptr);
   const auto mse = [&](ad::Var<float> out, const RowMatrix<float>& target) {
     return ad::mean(ad::square(ad::sub(out, tape.constant(target))));
@@ -183,13 +183,13 @@ int main(int argc, char** argv) {
   }
   const double final_loss = validation_loss(model, val);
   std::cout << "final validation loss " << final_loss << " m^2 = " << final_loss / initial << " x initial\n";
-
-  // The 2P snapshots of one validation run: G_p at the decoded positions, G'_p at the coarse ones.
-  Decoded shown;
+  // [plot]
+  Decoded shown;  // one validation run, recorded: G_p at the decoded positions, G'_p at the coarse ones
   loss_of(model, val.front(), tape, &shown);
   const auto views = forecast::plot::snapshot_views<ParticleNear>(
       shown.snapshots, [](const Snapshot<Particles, float>& s) { return mp::progressive_snapshot_name(s.index()); });
   forecast::plot::dynamic_graph_figure(views, nullptr, {.margin_m = 1.0}).write(svg);
+  // [plot]
   std::cout << "wrote " << views.size() << " snapshots to " << svg.string() << "\n";
   if (check_ratio > 0 && !(final_loss < check_ratio * initial && final_loss < baseline)) {
     std::cerr << "the validation loss is not below " << check_ratio << " x its initial value and constant velocity\n";
