@@ -394,6 +394,21 @@ TEST_CASE("progd_loss: equals a brute-force oracle on random batches") {
   CHECK(compared == 100);
 }
 
+TEST_CASE("progd_loss: a single-scale decoder (no coarse points) has L_mid = 0 and the other terms unchanged") {
+  std::mt19937_64 rng(7);
+  const progd::LossWeights weights{.mid = 0.7, .marginal = 1.3, .classification = 0.4};
+  const Instance in = random_instance(rng, 3, 3, 6, 2);
+  const OracleTerms expected = brute_force(in, weights);
+  const ModeReplication modes(in.num_modes, in.offsets);
+  ad::Tape<double> tape;
+  const auto terms = progd::progd_loss<double>(modes, 2, tape.input(in.joint), ad::Var<double>{},
+                                               tape.input(in.marginal), tape.input(in.logits), in.targets, weights);
+  CHECK(terms.mid.value()(0, 0) == 0.0);
+  CHECK(terms.joint.value()(0, 0) == doctest::Approx(expected.joint).epsilon(1e-12));
+  CHECK(terms.total.value()(0, 0) ==
+        doctest::Approx(expected.total - weights.mid * expected.mid).epsilon(1e-12));
+}
+
 TEST_CASE("progd_loss: gradients of the total match finite differences") {
   // A random batch whose mode choices stay when any one prediction entry moves by 1e-3 (100 times the
   // finite-difference step), away from the smooth L1 kink (see random_instance), so central differences see a

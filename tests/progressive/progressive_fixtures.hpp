@@ -59,9 +59,11 @@ HeteroGraph<Scene, Scalar> scene_graph(const Coordinates& particles) {
   HeteroGraph<Scene, Scalar> g;
   g.template set_nodes<Particle>(NodeStore<Scalar>::with_coordinates(particles));
   g.template set_nodes<Lane>(NodeStore<Scalar>::with_coordinates(lane_coordinates()));
-  g.template set_edges<ParticleNear>(to_relation_store<Scalar>(radius_edges(particles, {.radius = 2.5})));
+  g.template set_edges<ParticleNear>(
+      to_relation_store<Scalar>(radius_edges(particles, {.radius = 2.5}), DistanceAttribute::metres));
   g.template set_edges<LaneToParticle>(to_relation_store<Scalar>(radius_edges(
-      lane_coordinates(), particles, {.radius = 2.0, .metric = Metric::l1, .boundary = Boundary::strict})));
+      lane_coordinates(), particles, {.radius = 2.0, .metric = Metric::l1, .boundary = Boundary::strict}),
+      DistanceAttribute::metres));
   return g;
 }
 

@@ -128,6 +128,27 @@ TEST_CASE("without update and between the loop builds G'_p with construct and re
   CHECK(result.snapshots[3].interval() == TimeInterval{5, 8});
 }
 
+TEST_CASE("without a coarse stage the loop is single-scale: refine on G_p, no G'_p") {
+  std::vector<Call> log;
+  auto stages = scripted_stages(log);
+  stages.coarse = nullptr;
+  ad::Tape<double> tape;
+  const auto result = mp::run_progressive(tape, stages, 3, 5, initial_coordinates(), zero_features(tape));
+  REQUIRE(log.size() == 9);
+  const std::vector<std::string> order{"construct", "enter", "refine"};
+  for (std::size_t k = 0; k < log.size(); ++k) CHECK(log[k].stage == order[k % 3]);
+  for (Index p = 0; p < 3; ++p) {
+    const Call* calls = &log[static_cast<std::size_t>(p) * 3];
+    CHECK(calls[0].coords == start_of(p));  // construct from c_p
+    CHECK(calls[2].coords == start_of(p));  // refine on G_p
+    CHECK(result.refined[static_cast<std::size_t>(p)].coordinates == start_of(p + 1));
+  }
+  CHECK(result.coarse.empty());
+  REQUIRE(result.snapshots.size() == 3);
+  CHECK(result.snapshots[2].interval() == TimeInterval{11, 15});
+  CHECK(result.snapshots[2].nodes<Particle>().coordinates() == start_of(2));
+}
+
 TEST_CASE("static_first: G_0 and the initial coordinates for every snapshot, while the decoded state moves on") {
   std::vector<Call> log;
   auto stages = scripted_stages(log);
@@ -185,9 +206,9 @@ TEST_CASE("run_progressive reports a wrong node or coordinate count with p, miss
         "run_progressive: snapshot p = 2: the refine step gave 4 coordinate rows; expected 3, one per 'particle' "
         "node");
   stages = scripted_stages(log);
-  stages.coarse = nullptr;
+  stages.refine = nullptr;
   CHECK(message_of([&] { mp::run_progressive(tape, stages, 3, 5, initial_coordinates(), x0); }) ==
-        "run_progressive: the stages construct, coarse and refine are required");
+        "run_progressive: the stages construct and refine are required");
   stages = scripted_stages(log);
   CHECK(message_of([&] { mp::run_progressive(tape, stages, 3, 0, initial_coordinates(), x0); }) ==
         "run_progressive: num_snapshots = 3, steps_per_snapshot = 0; expected num_snapshots >= 0 and "

@@ -12,7 +12,8 @@
 ///
 /// The loop knows nothing about the model: the stages are caller functions (layers, heads, edge builders), and
 /// the coordinates are plain values (the graph structure is discrete, gradients flow through the features and
-/// outputs only). ProgressiveGraphs::static_first is the ablation with G_0 for every G_p and G'_p.
+/// outputs only). ProgressiveGraphs::static_first is the ablation with G_0 for every G_p and G'_p. Without a
+/// coarse stage the loop is single-scale: refined = refine(p, G_p, enter(p, x_p), c_p), no G'_p.
 ///
 /// Lifetimes: with record = true every graph a step saw is kept, at the same address, in the result's
 /// snapshots, so a step may leave tape nodes that read graph storage in place (input_features) while the result
@@ -47,7 +48,8 @@ struct StepResult {
   Coordinates coordinates;                ///< the Moving nodes' coordinates after the step, N x 2 metres
 };
 
-/// The caller's pieces of the loop. construct, coarse and refine are required; the others default as noted.
+/// The caller's pieces of the loop. construct and refine are required; coarse is optional (empty: one step per
+/// snapshot, on G_p); the others default as noted.
 template <SchemaType Schema, class Moving, class Scalar = float>
 struct ProgressiveStages {
   static_assert(Schema::template has_node_type<Moving>, "ProgressiveStages: Moving must be a node type of the schema");
@@ -72,9 +74,10 @@ struct ProgressiveStages {
   ProgressiveGraphs graphs = ProgressiveGraphs::rebuilt;
 };
 
-/// Everything the loop produced. coarse[p] and refined[p] are snapshot p's steps (P each). When recorded,
-/// snapshots holds 2P graphs: position 2p is G_p and 2p + 1 is G'_p, both with interval [tau p + 1, tau (p + 1)]
-/// and index() = position; empty when not recorded.
+/// Everything the loop produced. coarse[p] and refined[p] are snapshot p's steps (P each; coarse is empty
+/// without a coarse stage). When recorded, snapshots holds 2P graphs: position 2p is G_p and 2p + 1 is G'_p,
+/// both with interval [tau p + 1, tau (p + 1)] and index() = position (P graphs, G_p only, without a coarse
+/// stage); empty when not recorded.
 template <SchemaType Schema, class Scalar>
 struct ProgressiveResult {
   std::vector<StepResult<Schema, Scalar>> coarse, refined;
@@ -155,8 +158,8 @@ ProgressiveResult<Schema, Scalar> run_progressive(ad::Tape<Scalar>& tape,
                                                   const NodeFeatures<Schema, Scalar>& initial_features,
                                                   bool record = true) {
   using Graph = HeteroGraph<Schema, Scalar>;
-  if (!stages.construct || !stages.coarse || !stages.refine)
-    throw Error("run_progressive: the stages construct, coarse and refine are required");
+  if (!stages.construct || !stages.refine)
+    throw Error("run_progressive: the stages construct and refine are required");
   if (num_snapshots < 0 || steps_per_snapshot < 1)
     throw Error("run_progressive: num_snapshots = " + std::to_string(num_snapshots) + ", steps_per_snapshot = " +
                 std::to_string(steps_per_snapshot) + "; expected num_snapshots >= 0 and steps_per_snapshot >= 1");
@@ -185,19 +188,22 @@ ProgressiveResult<Schema, Scalar> run_progressive(ad::Tape<Scalar>& tape,
     // Construct G_p from the state decoded so far (static_first: G_0 again).
     const Graph& g = rebuild || p == 0 ? graphs.keep(construct(p, start), 0, interval) : graphs.reuse(*first, interval);
     if (p == 0) first = &g;
-    // Coarse prediction on G_p.
     const auto x = stages.enter ? stages.enter(tape, p, previous) : previous;
-    auto coarse = step("the coarse step", stages.coarse, p, g, x, start);
-    // Snapshot update: G'_p from the coarse coordinates.
-    const Graph& g_updated =
-        rebuild ? graphs.keep(update(p, g, coarse.coordinates), 1, interval) : graphs.reuse(*first, interval);
-    // Refinement on G'_p.
-    const auto x_refine = stages.between ? stages.between(tape, p, coarse) : coarse.features;
-    auto refined = step("the refine step", stages.refine, p, g_updated, x_refine, start);
-    start = refined.coordinates;
-    previous = refined.features;
-    result.coarse.push_back(std::move(coarse));
-    result.refined.push_back(std::move(refined));
+    if (!stages.coarse) {  // single scale: refine on G_p
+      result.refined.push_back(step("the refine step", stages.refine, p, g, x, start));
+    } else {
+      // Coarse prediction on G_p.
+      auto coarse = step("the coarse step", stages.coarse, p, g, x, start);
+      // Snapshot update: G'_p from the coarse coordinates.
+      const Graph& g_updated =
+          rebuild ? graphs.keep(update(p, g, coarse.coordinates), 1, interval) : graphs.reuse(*first, interval);
+      // Refinement on G'_p.
+      const auto x_refine = stages.between ? stages.between(tape, p, coarse) : coarse.features;
+      result.refined.push_back(step("the refine step", stages.refine, p, g_updated, x_refine, start));
+      result.coarse.push_back(std::move(coarse));
+    }
+    start = result.refined.back().coordinates;
+    previous = result.refined.back().features;
   }
   result.snapshots = graphs.take();
   return result;

@@ -170,7 +170,7 @@ Index check_inputs(const dyngraph::ModeReplication& modes, Index tau, ad::Var<Sc
   const Index snapshots = future_steps / tau;
   const ad::Tape<Scalar>* tape = joint.tape;
   check_variable(joint, tape, "joint", rows, 2 * future_steps, "replicated rows x 2 T_f");
-  check_variable(coarse, tape, "coarse", rows, 4 * snapshots, "replicated rows x 4 P");
+  if (coarse.valid()) check_variable(coarse, tape, "coarse", rows, 4 * snapshots, "replicated rows x 4 P");
   check_variable(marginal, tape, "marginal", rows, 2 * future_steps, "replicated rows x 2 T_f");
   check_variable(logits, tape, "logits", modes.num_scenarios(), modes.num_modes(), "scenarios x modes");
   for (Index i = 0; i < n; ++i)
@@ -252,7 +252,8 @@ inline std::vector<Index> coarse_steps(Index tau, Index snapshots) {
 /// ProgD's loss (see the file comment). steps_per_snapshot tau >= 1 must divide T_f = targets.valid.cols() >= 1;
 /// P = T_f / tau. With R = modes.num_rows(), B scenarios, K modes, n = modes.num_source_rows():
 ///   joint     R x (2 T_f)  joint prediction of each (agent, mode), absolute scene-frame positions in metres;
-///   coarse    R x (4 P)    per interval p: midpoint (x, y) then last point (x, y), absolute positions;
+///   coarse    R x (4 P)    per interval p: midpoint (x, y) then last point (x, y), absolute positions; an
+///                          invalid Var (a single-scale decoder has no coarse points) makes L_mid 0;
 ///   marginal  R x (2 T_f)  the K marginal predictions of each agent (mode k of agent i at row(b, k, i));
 ///   logits    B x K        mode logits;
 ///   targets   future n x (2 T_f), valid n x T_f.
@@ -277,7 +278,9 @@ LossTerms<Scalar> progd_loss(const dyngraph::ModeReplication& modes, dyngraph::I
   LossTerms<Scalar> terms;
   terms.best_mode = std::move(chosen.best_mode);
   terms.joint = detail::masked_smooth_l1_mean(ad::gather_rows(joint, Rows(chosen.joint_rows)), trajectory);
-  terms.mid = detail::masked_smooth_l1_mean(ad::gather_rows(coarse, Rows(chosen.joint_rows)), coarse_points);
+  terms.mid = coarse.valid()
+                  ? detail::masked_smooth_l1_mean(ad::gather_rows(coarse, Rows(chosen.joint_rows)), coarse_points)
+                  : joint.tape->constant(dyngraph::RowMatrix<Scalar>::Zero(1, 1));
   terms.marginal = detail::masked_smooth_l1_mean(ad::gather_rows(marginal, Rows(chosen.marginal_rows)), trajectory);
   terms.classification = ad::mean(
       ad::cross_entropy(ad::gather_rows(logits, Rows(chosen.scored_scenarios)), Rows(chosen.scenario_modes)));

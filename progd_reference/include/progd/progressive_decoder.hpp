@@ -132,7 +132,9 @@ public:
     std::vector<ad::Var<Scalar>> joint, coarse;
     const bool graphs = c_.decoder.graphs != DecoderGraphs::none;
     dyngraph::mp::ProgressiveStages<DecoderSchema, AgentNode, Scalar> stages;
-    stages.construct = [&](Index, const Coordinates& agents) { return decoder_snapshot(b, c_.decoder, agents, headings); };
+    DecoderConfig edges = c_.decoder;
+    if (!graphs) edges.agent_agent = edges.lane_agent = false;  // heads on the tokens: no edges to build
+    stages.construct = [&](Index, const Coordinates& agents) { return decoder_snapshot(b, edges, agents, headings); };
     if (c_.decoder.graphs == DecoderGraphs::static_first) stages.graphs = dyngraph::mp::ProgressiveGraphs::static_first;
     stages.enter = [&](ad::Tape<Scalar>& t, Index p, const Features& previous) {
       Features x = previous;
