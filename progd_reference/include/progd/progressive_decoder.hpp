@@ -113,7 +113,7 @@ public:
                                  ad::Var<Scalar> lanes, bool record) const {
     const dyngraph::ModeReplication& rep = b.replication;
     const std::vector<Index> source = rep.source_rows(), modes = rep.mode_of_rows();
-    const ad::Var<Scalar> h_k = ad::add(ad::gather_rows(h, source), ad::gather_rows(tape.param(*mode_embeddings_), modes));
+    const ad::Var<Scalar> h_k = ad::gather_add_rows(h, source, tape.param(*mode_embeddings_), modes);  // h_i + m_k
     const ad::Var<Scalar> tokens = temporal_.forward(tape, h_k);
     const Index R = rep.num_rows(), tau = c_.steps_per_snapshot, d = c_.hidden;
     Coordinates start(R, 2);
