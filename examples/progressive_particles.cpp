@@ -59,7 +59,11 @@ Example simulate(std::mt19937_64& rng, Index n) {
 }
 
 mp::HeteroConvOptions layer() {
-  return {.in_dims = {width}, .out_dim = width, .hidden = 32, .relation = {}, .relations = {}};
+  mp::HeteroConvOptions o;
+  o.in_dims = {width};
+  o.out_dim = width;
+  o.hidden = 32;
+  return o;
 }
 
 struct Model {

@@ -151,6 +151,29 @@ TEST_CASE("model: output shapes, snapshot sequence, and the edges of G_p and G'_
   }
 }
 
+TEST_CASE("model: missing observed steps are masked, never read") {
+  // Garbage in the history rows of missing steps must not change any output: the agent Transformer's key
+  // padding mask keeps them out of every attention, and only the present row is read out.
+  const Config c = tiny_config();
+  auto cases = synthetic_cases(c, 2);
+  for (auto& a : cases[0].agents) a.valid[0] = a.valid[2] = 0;
+  SceneBatch<float> b = batch_of(c, cases);
+  ad::ParameterStore<float> store;
+  const Model<float> model(store, c);
+  ad::Tape<float> tape;
+  const RowMatrix<float> joint = model.forward(tape, b).joint.value();
+  Index poisoned = 0;
+  for (Index i = 0; i < b.history_padding.rows(); ++i)
+    for (Index s = 0; s + 1 < c.observed_steps; ++s)
+      if (b.history_padding(i, s)) {
+        b.history.row(i * c.observed_steps + s).setConstant(1e3f);
+        ++poisoned;
+      }
+  REQUIRE(poisoned > 0);
+  tape.reset();
+  CHECK(model.forward(tape, b).joint.value() == joint);
+}
+
 TEST_CASE("model: gradients of the whole loss match finite differences (double, tiny sizes)") {
   // Snapshot geometry is built from the values of the predicted positions and carries no gradient by design;
   // with static graphs (G_1 from the observed positions) the loss is the function the gradient is of.
