@@ -394,7 +394,21 @@ TEST_CASE("model: the real INTERACTION and Argoverse 2 fixtures go through predi
     const Predictor model(c);
     const auto forecasts = model.predict_batch(scenarios);
     REQUIRE(forecasts.size() == 1);
-    CHECK_NOTHROW(forecasts[0].prediction.validate(&scenarios[0]));
-    CHECK(forecasts[0].snapshots.size() == 2 * c.num_snapshots());
+    const fc::Prediction& p = forecasts[0].prediction;
+    CHECK_NOTHROW(p.validate(&scenarios[0]));
+    // One snapshot sequence per mode, each over the scenario's targets only (fully connected among them); in G_1
+    // every target sits at its present position.
+    REQUIRE(forecasts[0].snapshots.size() == static_cast<std::size_t>(c.modes));
+    for (const auto& seq : forecasts[0].snapshots) {
+      REQUIRE(seq.size() == 2 * c.num_snapshots());
+      CHECK(seq[0].nodes<AgentNode>().size() == p.num_agents());
+      CHECK(seq[0].edges<AgentToAgent>().num_edges() == p.num_agents() * (p.num_agents() - 1));
+    }
+    const auto inputs = model.scene_inputs(scenarios[0]);
+    for (Index i = 0; i < p.num_agents(); ++i) {
+      const Index row = inputs.targets[static_cast<std::size_t>(i)];
+      CHECK((forecasts[0].snapshots[0][0].nodes<AgentNode>().coordinates().row(i) - inputs.present.row(row)).norm() <
+            1e-9);
+    }
   }
 }

@@ -3,8 +3,8 @@
 /// `progd::Predictor`: a trained ProgD model behind the library's forecast::Predictor interface, so every tool
 /// that takes a predictor (progd predict, metrics, plots) runs ProgD. `predict_batch` forecasts many scenarios in
 /// one pass; each result holds the K joint modes in the dataset's own frame (positions and yaw of every target at
-/// every future step, modes sorted by probability, most likely first) and the decoder snapshots G_p / G'_p of its
-/// scenario (scene-frame coordinates, all K modes: agent rows are (mode, target) in that order).
+/// every future step, modes sorted by probability, most likely first) and each mode's decoder snapshots G_p / G'_p
+/// (scene-frame coordinates; agent rows are the scenario's targets in Prediction::agents order).
 ///
 /// Only observed steps are read. The model (and its ParameterStore) is owned; lane graphs are cached per map.
 /// Thread safety: predict and predict_batch may be called from several threads at once.
@@ -25,8 +25,9 @@ namespace progd {
 /// One scenario's forecast.
 struct Forecast {
   dyngraph::forecast::Prediction prediction;
-  /// G_1, G'_1, ... of this scenario (scene frame); agent rows (mode k, target i) = k * n + i.
-  dyngraph::SnapshotSequence<DecoderSchema, float> snapshots;
+  /// Per mode (in the prediction's order, most likely first): G_1, G'_1, ... of this scenario, scene frame; agent
+  /// row i is target i. Empty when snapshots were not recorded or the decoder has no graphs.
+  std::vector<dyngraph::SnapshotSequence<DecoderSchema, float>> snapshots;
 };
 
 class Predictor : public dyngraph::forecast::Predictor {
@@ -99,19 +100,20 @@ private:
       }
       Forecast f;
       f.prediction = dyngraph::forecast::to_prediction(b.scenes[static_cast<std::size_t>(s)], positions, probabilities);
-      f.snapshots = scenario_snapshots(b, out.snapshots, s);
+      if (!out.snapshots.empty())
+        for (Index mode : order) f.snapshots.push_back(mode_snapshots(b, out.snapshots, s, mode));
       result.push_back(std::move(f));
     }
     return result;
   }
 
-  // The part of every recorded snapshot that belongs to scenario s: its replicated agent rows and its lanes.
-  static dyngraph::SnapshotSequence<DecoderSchema, float> scenario_snapshots(
-      const SceneBatch<float>& b, const dyngraph::SnapshotSequence<DecoderSchema, float>& all, Index s) {
+  // The part of every recorded snapshot that belongs to scenario s in one mode: its (s, mode) agent rows and the
+  // scenario's lanes.
+  static dyngraph::SnapshotSequence<DecoderSchema, float> mode_snapshots(
+      const SceneBatch<float>& b, const dyngraph::SnapshotSequence<DecoderSchema, float>& all, Index s, Index mode) {
     dyngraph::SnapshotSequence<DecoderSchema, float> out;
-    const Index K = b.replication.num_modes();
-    const Index a0 = b.replication.row(s, 0, 0);
-    const Index na = K * (b.target_offsets[static_cast<std::size_t>(s) + 1] - b.target_offsets[static_cast<std::size_t>(s)]);
+    const Index a0 = b.replication.row(s, mode, 0);
+    const Index na = b.replication.num_agents(s);
     const Index l0 = b.lane_offsets[static_cast<std::size_t>(s)];
     const Index nl = b.lane_offsets[static_cast<std::size_t>(s) + 1] - l0;
     for (const auto& snap : all) {
