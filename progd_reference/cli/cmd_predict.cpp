@@ -1,4 +1,4 @@
-// progd predict: run a baseline predictor over a data set and write submission files.
+// progd predict: run a predictor (a baseline or ProgD) over a data set and write submission files.
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -9,6 +9,8 @@
 #include "cli/command.hpp"
 #include "dyngraph/forecast/baselines.hpp"
 #include "dyngraph/forecast/submission.hpp"
+#include "progd/config.hpp"
+#include "progd/predictor.hpp"
 
 namespace {
 
@@ -25,21 +27,36 @@ std::unique_ptr<Predictor> make_predictor(const progd::cli::Args& args) {
     options.hypotheses.resize(static_cast<std::size_t>(modes));
     return std::make_unique<KinematicPredictor>(options);
   }
-  throw progd::cli::UsageError("unknown --model '" + model + "', expected cv or kinematic");
+  if (model == "progd") {
+    const std::filesystem::path config_arg = args.get("config");
+    const progd::Config config = std::filesystem::is_regular_file(config_arg)
+                                     ? progd::config_from_json_text(read_text_file(config_arg), config_arg.string())
+                                     : progd::preset(config_arg.string());
+    const std::string weights = args.get("weights");
+    if (weights.empty()) {
+      std::cerr << "progd predict: no --weights given: ProgD runs with freshly initialised (untrained) weights\n";
+      return std::make_unique<progd::Predictor>(config);
+    }
+    return std::make_unique<progd::Predictor>(config, weights);
+  }
+  throw progd::cli::UsageError("unknown --model '" + model + "', expected cv, kinematic or progd");
 }
 
 int run(const std::vector<std::string>& argv) {
-  progd::cli::Args args("progd predict --model cv|kinematic --data GT --out DIR [--format interaction|av2] [--modes K]",
-                        "Predicts every case of the data with a baseline; only the observed steps are used.\n"
+  progd::cli::Args args("progd predict --model cv|kinematic|progd --data GT --out DIR [--format interaction|av2] [--modes K]\n"
+                        "                     [--config PRESET|FILE] [--weights FILE]",
+                        "Predicts every case of the data; only the observed steps are used.\n"
                         "interaction: GT is a challenge CSV (train/val or test) or a directory of them; writes one\n"
                         "submission CSV per scenario, DIR/<Scenario>_sub.csv.\n"
                         "av2: GT is a scenario parquet, a scenario directory or a directory of them; writes\n"
                         "DIR/av2_predictions.json (format in docs/metrics.md).");
-  args.option("model", "cv (constant velocity, 1 mode) or kinematic (joint speed/yaw-rate hypotheses)")
+  args.option("model", "cv (constant velocity, 1 mode), kinematic (joint speed/yaw-rate hypotheses) or progd")
       .option("data", "ground-truth file or directory")
       .option("out", "output directory")
       .option("format", "interaction or av2", "interaction")
-      .option("modes", "number of kinematic modes, 1..6", "6");
+      .option("modes", "number of kinematic modes, 1..6", "6")
+      .option("config", "progd: a preset (interaction, av2, small) or a JSON config file (docs/progd.md)", "small")
+      .option("weights", "progd: a safetensors checkpoint of the model's parameters", "");
   if (!args.parse(argv)) return 0;
   const std::unique_ptr<Predictor> model = make_predictor(args);
   const std::filesystem::path out = args.get("out");
@@ -69,6 +86,6 @@ int run(const std::vector<std::string>& argv) {
   return 0;
 }
 
-const progd::cli::Registration reg{{"predict", "run a baseline (cv, kinematic) and write submission files", run}};
+const progd::cli::Registration reg{{"predict", "run a predictor (cv, kinematic, progd) and write submission files", run}};
 
 }  // namespace

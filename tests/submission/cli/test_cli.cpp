@@ -158,3 +158,20 @@ TEST_CASE("progd predict -> metrics on the real AV2 scenario") {
   CHECK(kin["brier_minJFDE"].get<double>() >= kin["minJFDE"].get<double>() + 0.49 - 1e-12);
   CHECK(result[1]["cases"][0]["world_fde"].size() == 6);
 }
+
+TEST_CASE("progd predict --model progd writes submissions that metrics accepts") {
+  dyngraph::testing::ScratchDir dir("progd-cli-model");
+  const auto out = dir.path() / "progd";
+  Run r = progd("predict --model progd --config small --data \"" + kData + "\" --out \"" + out.string() + "\"",
+                dir.path() / "log1");
+  REQUIRE_MESSAGE(r.status == 0, r.output);
+  CHECK(r.output.find("untrained") != std::string::npos);
+  REQUIRE(std::filesystem::exists(out / "TestMerge_sub.csv"));
+  r = progd("metrics --format interaction --gt \"" + kData + "\" --pred \"" + out.string() + "\"", dir.path() / "log2");
+  REQUIRE_MESSAGE(r.status == 0, r.output);
+  CHECK(r.output.find("minJointFDE") != std::string::npos);
+  r = progd("predict --model progd --config nonsense --data \"" + kData + "\" --out \"" + out.string() + "\"",
+            dir.path() / "log3");
+  CHECK(r.status != 0);
+  CHECK(r.output.find("unknown ProgD preset 'nonsense'") != std::string::npos);
+}
