@@ -6,7 +6,9 @@
 /// The paper's ablations (Tables 4-6) are settings of the same model: `apply_ablation(config, id)` for IDs 1-8,
 /// `steps_per_snapshot` (tau) and `loss.marginal` (lambda2). Units: metres, seconds, steps of the data set.
 
+#include <cmath>
 #include <cstdint>
+#include <exception>
 #include <optional>
 #include <set>
 #include <string>

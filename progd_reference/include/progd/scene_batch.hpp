@@ -12,6 +12,8 @@
 /// dyngraph::ModeReplication) while lanes stay shared per scenario.
 /// Value type; const access is thread-safe. Built graphs own their data (no references into the inputs).
 
+#include <algorithm>
+#include <array>
 #include <string>
 #include <utility>
 #include <vector>
@@ -65,11 +67,6 @@ struct SceneBatch {
 
 namespace detail {
 
-template <class Scalar>
-RowMatrix<Scalar> heading_rows(const Coordinates& unit) {
-  return unit.cast<Scalar>();
-}
-
 /// Unit vectors of the polylines: first node centre -> last node centre (the first node's direction if the
 /// polyline has one node or both centres coincide).
 inline Coordinates polyline_directions(const dyngraph::forecast::LaneGraph& g) {
@@ -81,13 +78,6 @@ inline Coordinates polyline_directions(const dyngraph::forecast::LaneGraph& g) {
     out.row(l) = n > 1e-9 ? Eigen::RowVector2d(d / n) : Eigen::RowVector2d(g.directions.row(a));
   }
   return out;
-}
-
-/// A relation store from (src, dst) pairs shifted into collated rows.
-template <class Scalar>
-dyngraph::RelationStore<Scalar> shifted_relation(Index num_src, Index num_dst, const std::vector<Index>& src,
-                                                 const std::vector<Index>& dst) {
-  return dyngraph::RelationStore<Scalar>::from_edges(num_src, num_dst, src, dst);
 }
 
 }  // namespace detail
@@ -184,14 +174,14 @@ SceneBatch<Scalar> make_scene_batch(std::vector<dyngraph::forecast::SceneInputs>
 
   // Road graphs (node and polyline level).
   auto lane_store = dyngraph::NodeStore<Scalar>::with_coordinates(lane_xy, std::move(lane_features));
-  lane_store.set_attribute(std::string(kHeadingAttribute), detail::heading_rows<Scalar>(lane_dir));
+  lane_store.set_attribute(std::string(kHeadingAttribute), lane_dir.template cast<Scalar>());
   batch.lane_graph.template set_nodes<LaneNode>(lane_store);
   auto poly_store = dyngraph::NodeStore<Scalar>::with_coordinates(poly_xy);
-  poly_store.set_attribute(std::string(kHeadingAttribute), detail::heading_rows<Scalar>(poly_dir));
+  poly_store.set_attribute(std::string(kHeadingAttribute), poly_dir.template cast<Scalar>());
   batch.polyline_graph.template set_nodes<PolylineNode>(std::move(poly_store));
   auto set_road = [&](auto& graph, auto relation, const auto& src, const auto& dst, Index count) {
     using R = typename decltype(relation)::type;
-    graph.template set_edges<R>(detail::shifted_relation<Scalar>(count, count, src, dst));
+    graph.template set_edges<R>(dyngraph::RelationStore<Scalar>::from_edges(count, count, src, dst));
   };
   using fc::RoadEdgeType;
   constexpr auto pre = static_cast<std::size_t>(RoadEdgeType::Predecessor), suc = static_cast<std::size_t>(RoadEdgeType::Successor),
@@ -208,7 +198,7 @@ SceneBatch<Scalar> make_scene_batch(std::vector<dyngraph::forecast::SceneInputs>
   // Static heterogeneous graph at t = 0: agents within the fusion radius (per scenario), lane->agent from the
   // DFS candidates (all of them), agent->lane the reverse, and the road relations.
   auto agent_store = dyngraph::NodeStore<Scalar>::with_coordinates(agent_xy);
-  agent_store.set_attribute(std::string(kHeadingAttribute), detail::heading_rows<Scalar>(agent_heading));
+  agent_store.set_attribute(std::string(kHeadingAttribute), agent_heading.template cast<Scalar>());
   batch.fusion_graph.template set_nodes<AgentNode>(std::move(agent_store));
   batch.fusion_graph.template set_nodes<LaneNode>(lane_store);
   batch.fusion_graph.template set_edges<AgentToAgent>(dyngraph::to_relation_store<Scalar>(
