@@ -174,7 +174,7 @@ public:
                                                 record && graphs);
     out.joint = ad::concat_cols(joint);
     if (!coarse.empty()) out.coarse = ad::concat_cols(coarse);
-    out.logits = mode_head_.forward(tape, result.refined.back().features.template get<AgentNode>(), block_of_rows(rep),
+    out.logits = mode_head_.forward(tape, result.refined.back().features.template get<AgentNode>(), rep.block_of_rows(),
                                     rep.num_scenarios());
     out.snapshots = std::move(result.snapshots);
     return out;
@@ -193,13 +193,6 @@ private:
   // The last (x, y) of a row of positions, as coordinates for the next graph.
   static Coordinates last_point(ad::Var<Scalar> points) {
     return points.value().rightCols(2).template cast<double>();
-  }
-  static std::vector<Index> block_of_rows(const dyngraph::ModeReplication& rep) {
-    const std::vector<Index> off = rep.block_offsets();
-    std::vector<Index> block(static_cast<std::size_t>(rep.num_rows()));
-    for (std::size_t k = 0; k + 1 < off.size(); ++k)
-      for (Index r = off[k]; r < off[k + 1]; ++r) block[static_cast<std::size_t>(r)] = static_cast<Index>(k);
-    return block;
   }
 
   Config c_;
