@@ -12,6 +12,7 @@
 #include "progd/predictor.hpp"
 #include "progd/progressive_decoder.hpp"
 #include "progd/road_gcn.hpp"
+#include "progd/run_dir.hpp"
 #include "progd/scene_batch.hpp"
 #include "progd/schema.hpp"
 #include "progd/temporal_module.hpp"
