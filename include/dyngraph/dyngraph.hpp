@@ -12,3 +12,4 @@
 #include "dyngraph/mp.hpp"
 #include "dyngraph/optim.hpp"
 #include "dyngraph/parallel.hpp"
+#include "dyngraph/train.hpp"

@@ -7,7 +7,8 @@
 ///   tensor "optimizer/<parameter name>/<buffer>"   optimizer buffers (e.g. exp_avg), dtype of Scalar
 ///   tensor "optimizer/<parameter name>/step"       per-parameter update count, I64 scalar
 ///   __metadata__: "format" = "dyngraph-checkpoint-1", "config" (JSON text), "step", "epoch",
-///                 "optimizer" (kind, or "" without one), "optimizer.lr", "optimizer.steps"
+///                 "optimizer" (kind, or "" without one), "optimizer.lr", "optimizer.steps", and "trainer"
+///                 (JSON: the training loop's resume state, train/trainer_state.hpp) when it is not null
 ///
 /// Saving is atomic (write_file_atomically: temporary file, fsync, rename), so a crash leaves the previous
 /// checkpoint intact. Loading validates everything (names, shapes, dtypes, optimizer kind) before it assigns
@@ -34,6 +35,7 @@ struct CheckpointInfo {
   nlohmann::json config = nlohmann::json::object();  ///< the model / training configuration
   std::int64_t step = 0;                             ///< global training step
   std::int64_t epoch = 0;
+  nlohmann::json trainer = nullptr;                  ///< resume state of a training loop; null: none
 };
 
 namespace detail {
@@ -88,6 +90,7 @@ void save_checkpoint(const std::filesystem::path& path, const ad::ParameterStore
   f.metadata["config"] = info.config.dump();
   f.metadata["step"] = std::to_string(info.step);
   f.metadata["epoch"] = std::to_string(info.epoch);
+  if (!info.trainer.is_null()) f.metadata["trainer"] = info.trainer.dump();
   f.metadata["optimizer"] = optimizer != nullptr ? std::string(optimizer->kind()) : std::string();
   if (optimizer != nullptr) {
     char lr[32];
@@ -121,6 +124,13 @@ CheckpointInfo load_checkpoint(const std::filesystem::path& path, ad::ParameterS
     info.config = nlohmann::json::parse(f.meta("config"));
   } catch (const nlohmann::json::parse_error& e) {
     detail::checkpoint_error(f, "__metadata__ 'config'", std::string("invalid JSON: ") + e.what());
+  }
+  if (f.metadata.count("trainer") != 0) {
+    try {
+      info.trainer = nlohmann::json::parse(f.meta("trainer"));
+    } catch (const nlohmann::json::parse_error& e) {
+      detail::checkpoint_error(f, "__metadata__ 'trainer'", std::string("invalid JSON: ") + e.what());
+    }
   }
   info.step = detail::parse_int_meta(f, "step");
   info.epoch = detail::parse_int_meta(f, "epoch");
