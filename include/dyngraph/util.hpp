@@ -1,8 +1,10 @@
 #pragma once
 /// \file
-/// Umbrella header of the util module: errors, atomic file output, aliases, angles, XML escaping.
+/// Umbrella header of the util module: errors, atomic file output, reading input files and JSON, aliases, angles, XML escaping.
 #include "dyngraph/util/angle.hpp"
 #include "dyngraph/util/atomic_file.hpp"
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/input_file.hpp"
+#include "dyngraph/util/json_input.hpp"
 #include "dyngraph/util/types.hpp"
 #include "dyngraph/util/xml.hpp"

@@ -247,7 +247,7 @@ TEST_CASE("malformed map documents throw InputError naming the file and the fiel
       av2::read_map(dir.path() / "m.json");
       FAIL("accepted");
     } catch (const dyngraph::InputError& e) {
-      CHECK(e.byte_offset() == 20u);
+      CHECK(e.byte_offset() == 19u);  // the ']' (offsets are 0-based, as for every reader)
     }
   }
 }

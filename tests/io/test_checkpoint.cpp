@@ -1,7 +1,9 @@
 #include <doctest/doctest.h>
 
 #include <filesystem>
+#include <limits>
 #include <string>
+#include <vector>
 
 #include "dyngraph/autodiff/elementwise.hpp"
 #include "dyngraph/autodiff/linalg.hpp"
@@ -187,4 +189,65 @@ TEST_CASE("checkpoint: mismatches are reported by name and leave the model untou
                          doctest::Contains("__metadata__ 'format': expected 'dyngraph-checkpoint-1', got 'pt'"),
                          InputError);
   }
+}
+
+TEST_CASE("checkpoint: optimizer state the optimizer itself would refuse is an error, not NaN weights later") {
+  testing::ScratchDir dir("checkpoint-state");
+  const auto path = dir.path() / "m.safetensors";
+  ParameterStore<float> saved;
+  add_model(saved, 1.0f);
+  optim::Adam<float> adam;
+  train_step(saved, adam, optim::Schedule());
+  train_step(saved, adam, optim::Schedule());
+  io::save_checkpoint(path, saved, &adam, {});
+  const io::TensorFile good = io::load_safetensors(path);
+
+  // Rewrites the checkpoint with one change, loads it into a fresh Adam and returns the error text.
+  auto error_after = [&](auto&& change) {
+    io::TensorFile f = good;
+    change(f);
+    io::save_safetensors(path, f);
+    ParameterStore<float> m;
+    add_model(m, 2.0f);
+    optim::Adam<float> fresh;
+    try {
+      io::load_checkpoint(path, m, &fresh);
+    } catch (const InputError& e) {
+      CHECK(fresh.steps() == 0);  // nothing restored
+      CHECK(std::string(e.what()).rfind(path.string(), 0) == 0);
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  auto set_meta = [](const std::string& key, const std::string& value) {
+    return [=](io::TensorFile& f) { f.metadata[key] = value; };
+  };
+  CHECK(error_after([](io::TensorFile&) {}) == "accepted");
+  for (const char* lr : {"nan", "inf", "-0.5"})
+    CHECK_MESSAGE(error_after(set_meta("optimizer.lr", lr)).find("__metadata__ 'optimizer.lr': learning rate") !=
+                      std::string::npos,
+                  lr);
+  CHECK(error_after(set_meta("optimizer.steps", "9223372036854775807")).find("__metadata__ 'optimizer.steps': 9223372036854775807 is outside 0..") !=
+        std::string::npos);
+  CHECK(error_after(set_meta("optimizer.steps", "-1")).find("__metadata__ 'optimizer.steps': -1 is outside") != std::string::npos);
+  auto set_step = [](std::int64_t v) {
+    return [=](io::TensorFile& f) {
+      f.tensors["optimizer/out.bias/step"] = io::Tensor::from_values<std::int64_t>({}, std::vector<std::int64_t>{v});
+    };
+  };
+  CHECK(error_after(set_step(-1)).find("tensor 'optimizer/out.bias/step': -1 is outside 0..2") != std::string::npos);
+  CHECK(error_after(set_step(3)).find("tensor 'optimizer/out.bias/step': 3 is outside 0..2") != std::string::npos);
+  CHECK(error_after([](io::TensorFile& f) {
+          RowMatrix<float> v = f.matrix<float>("optimizer/out.bias/exp_avg_sq");
+          v(0, 1) = -1e-3f;
+          f.tensors["optimizer/out.bias/exp_avg_sq"] = io::Tensor::from_matrix(v);
+        }).find("tensor 'optimizer/out.bias/exp_avg_sq': element 1: -0.001") != std::string::npos);
+  CHECK(error_after([](io::TensorFile& f) {
+          RowMatrix<float> v = f.matrix<float>("optimizer/out.bias/exp_avg");
+          v(0, 0) = std::numeric_limits<float>::quiet_NaN();
+          f.tensors["optimizer/out.bias/exp_avg"] = io::Tensor::from_matrix(v);
+        }).find("tensor 'optimizer/out.bias/exp_avg': element 0 is not finite") != std::string::npos);
+  CHECK(error_after([](io::TensorFile& f) {
+          f.tensors["optimizer/out.bias/momentum_buffer"] = f.tensors.at("optimizer/out.bias/exp_avg");
+        }).find("tensor 'optimizer/out.bias/momentum_buffer': 'adam' keeps no buffer of this name") != std::string::npos);
 }

@@ -269,8 +269,17 @@ TEST_CASE("official metrics reject missing targets and incomplete ground truth")
   p = ground_truth_prediction(s, all_agents(s), 1);
   CHECK_THROWS_WITH_AS(evaluate_interaction_case(s, p, InteractionVariant::Official),
                        doctest::Contains("target agent '2' has no ground truth at step 20"), Error);
-  for (Agent& a : s.agents) a.roles.to_predict = false;
-  CHECK_THROWS_AS(evaluate_interaction_case(s, p, InteractionVariant::Official), Error);
+  // Without roles the ground truth decides: the cars with ground truth at the present and every future step.
+  for (Agent& a : s.agents) a.roles = {};
+  CHECK(interaction_evaluated_agents(s, InteractionVariant::Official) == std::vector<Index>{0, 1});
+  // Only the ego is a target: nothing to evaluate, and the case cannot pass for a perfect score.
+  for (Agent& a : s.agents) a.roles.to_predict = a.roles.is_ego = &a == &s.agents[0];
+  const InteractionCaseMetrics none = evaluate_interaction_case(s, p, InteractionVariant::Official);
+  CHECK(none.num_agents == 0);
+  CHECK(std::isnan(none.min_joint_fde));
+  const InteractionSummary sum = summarize_interaction({none}, InteractionVariant::Official);
+  CHECK(sum.num_cases == 0);
+  CHECK(sum.num_cases_not_scored == 1);
   Prediction wrong = ground_truth_prediction(s, all_agents(s), 1);
   wrong.probabilities[0] = 0.5;
   CHECK_THROWS_WITH_AS(evaluate_interaction_case(s, wrong, InteractionVariant::Fjmp),

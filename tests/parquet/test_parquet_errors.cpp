@@ -113,7 +113,7 @@ TEST_CASE("column-level defects name the column") {
     CHECK(e.byte_offset() == 4 + header_len);
     CHECK(e.problem().find("runs past the end of the column chunk") != std::string::npos);
   }
-  SUBCASE("dictionary index out of range") {
+  SUBCASE("dictionary page claiming fewer values than its bytes hold") {
     const std::string good = small_file(pq::Codec::Uncompressed, true);
     auto [h, len] = dyngraph::testing::page_header_at(good, 4);
     REQUIRE(h.type == pq::PageType::DictionaryPage);
@@ -121,7 +121,8 @@ TEST_CASE("column-level defects name the column") {
     h.dictionary_page->num_values = 3;
     const auto e = read_error(dyngraph::testing::with_page_header(good, 4, h));
     CHECK(e.field() == "column 'x'");
-    CHECK(e.problem().find("dictionary index") != std::string::npos);
+    CHECK(e.problem().find("dictionary page: ") != std::string::npos);
+    CHECK(e.problem().find("bytes left unused") != std::string::npos);
   }
   SUBCASE("decompression failures, one per codec") {
     for (pq::Codec codec : {pq::Codec::Snappy, pq::Codec::Gzip, pq::Codec::Zstd}) {

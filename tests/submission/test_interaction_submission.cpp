@@ -2,6 +2,8 @@
 // FJMP-style float ids), strict errors with file/line/field, matching to ground truth and role transfer.
 #include <doctest/doctest.h>
 
+#include <filesystem>
+#include <fstream>
 #include <string>
 
 #include "dyngraph/forecast/baselines.hpp"
@@ -170,17 +172,103 @@ TEST_CASE("matching a submission case to the ground truth") {
   CHECK_THROWS_WITH_AS(to_prediction(cases[0], gt), doctest::Contains("matched with ground-truth case 1"), InputError);
 }
 
-TEST_CASE("roles from the submission for ground truth without roles") {
-  Scenario gt = test_case("1");
+namespace {
+
+// Ground truth without roles (train/val data): cars 1 and 2 are fully observed, car 3 lacks step 25.
+Scenario val_case(const std::string& id) {
+  Scenario gt = test_case(id);
   for (Agent& a : gt.agents) a.roles = {};
-  gt.agents[2].valid[25] = 0;  // not fully observed: not a target
-  // Track 1 is the interesting agent.
-  const std::string rows = full_track("1", "1", 11, 30, "1,1") + full_track("1", "2") + full_track("1", "3");
-  const auto cases = parse_interaction_submission(one_mode_file(rows), "n.csv");
-  CHECK(apply_submission_roles(gt, cases[0]) == 2);
-  CHECK(gt.agents[0].roles.is_ego);
-  CHECK(gt.agents[0].roles.to_predict);
-  CHECK(gt.agents[1].roles.to_predict);
-  CHECK_FALSE(gt.agents[2].roles.to_predict);
-  CHECK(apply_submission_roles(gt, cases[0]) == 0);  // roles present: untouched
+  gt.agents[2].valid[25] = 0;
+  return gt;
+}
+
+std::vector<InteractionCaseMetrics> score(const CasesByLocation& gt, const std::filesystem::path& pred) {
+  return evaluate_interaction_submissions(gt, pred, InteractionVariant::Official);
+}
+
+}  // namespace
+
+TEST_CASE("the ground truth decides who is evaluated: a submission cannot drop a hard agent") {
+  dyngraph::testing::ScratchDir dir("sub-targets");
+  const CasesByLocation gt = {{"Loc", {val_case("1")}}};
+  // Car 2 is left out and car 1 marked the interesting agent: the submission would decide the targets.
+  { std::ofstream(dir.path() / "Loc_sub.csv") << one_mode_file(full_track("1", "1", 11, 30, "1,1")); }
+  const std::string missing_agent = (dir.path() / "Loc_sub.csv").string() +
+                                    ":2: track_id: case 1: no prediction for agent '2', which the ground truth evaluates";
+  CHECK_THROWS_WITH_AS(score(gt, dir.path()), missing_agent.c_str(), InputError);
+  // Both fully observed cars predicted (flags say nothing about targets): both evaluated, car 3 is not.
+  { std::ofstream(dir.path() / "Loc_sub.csv") << one_mode_file(full_track("1", "1", 11, 30, "0,1") + full_track("1", "2", 11, 30, "0,0")); }
+  const std::vector<InteractionCaseMetrics> m = score(gt, dir.path());
+  REQUIRE(m.size() == 1);
+  CHECK(m[0].num_agents == 2);
+  CHECK_FALSE(m[0].ego_collision.has_value());  // no ego in val data, whatever the submission says
+}
+
+TEST_CASE("every ground-truth scenario needs its submission file, and every file a scenario") {
+  dyngraph::testing::ScratchDir dir("sub-files");
+  const CasesByLocation gt = {{"A", {val_case("1")}}, {"B", {val_case("1")}}};
+  const std::string rows = one_mode_file(full_track("1", "1") + full_track("1", "2"));
+  { std::ofstream(dir.path() / "A_sub.csv") << rows; }
+  const std::string missing_file =
+      (dir.path() / "B_sub.csv").string() + ": file name: no submission for ground-truth scenario 'B' (1 cases)";
+  CHECK_THROWS_WITH_AS(score(gt, dir.path()), missing_file.c_str(), InputError);
+  { std::ofstream(dir.path() / "B_sub.csv") << rows; }
+  CHECK(score(gt, dir.path()).size() == 2);
+  // An extra file is not mapped onto some scenario (it would count a scenario twice).
+  { std::ofstream(dir.path() / "anything_sub.csv") << rows; }
+  CHECK_THROWS_WITH_AS(score(gt, dir.path()),
+                       doctest::Contains("anything_sub.csv: file name: matches no ground-truth scenario"), InputError);
+  CHECK_THROWS_WITH_AS(score({{"A", {val_case("1")}}}, dir.path() / "anything_sub.csv"),
+                       doctest::Contains("anything_sub.csv: file name: matches no ground-truth scenario"), InputError);
+  CHECK(score({{"A", {val_case("1")}}}, dir.path() / "A_sub.csv").size() == 1);
+}
+
+TEST_CASE("predict never writes what metrics refuses: a case with no agent present at t = 0") {
+  Scenario empty_present = val_case("2");
+  for (Agent& a : empty_present.agents)
+    for (Index s = 5; s < empty_present.num_steps(); ++s) a.valid[static_cast<std::size_t>(s)] = 0;
+  const std::vector<Scenario> cases = {val_case("1"), empty_present};
+  std::vector<Prediction> preds;
+  for (const Scenario& s : cases) preds.push_back(ConstantVelocityPredictor{}.predict(s));
+  CHECK(preds[1].num_agents() == 0);  // nobody to predict: the file gets no rows for case 2
+  dyngraph::testing::ScratchDir dir("sub-empty");
+  write_interaction_submission(dir.path() / "Loc_sub.csv", cases, preds);
+  for (InteractionVariant v : {InteractionVariant::Official, InteractionVariant::Fjmp}) {
+    const std::vector<InteractionCaseMetrics> m = evaluate_interaction_submissions({{"Loc", cases}}, dir.path(), v);
+    REQUIRE(m.size() == 2);
+    CHECK(m[0].num_agents == (v == InteractionVariant::Official ? 2 : 3));  // fjmp: car 3 is seen at the present and the end
+    CHECK(m[1].num_agents == 0);
+    const InteractionSummary sum = summarize_interaction(m, v);
+    CHECK(sum.num_cases == 1);
+    CHECK(sum.num_cases_not_scored == 1);
+  }
+}
+
+TEST_CASE("two spellings of one id are an error, not two cases or a silent overwrite") {
+  const std::string rows = full_track("1", "1") + full_track("1.0", "2");
+  CHECK_THROWS_WITH_AS(parse_interaction_submission(one_mode_file(rows), "s.csv"),
+                       "s.csv:32: case_id: '1.0' and '1' name the same case", InputError);
+  CHECK_THROWS_WITH_AS(parse_interaction_submission(one_mode_file(full_track("1", "2") + full_track("1", "2.0")), "t.csv"),
+                       "t.csv:32: track_id: '2.0' and '2' name the same track of case 1", InputError);
+  // The same spelling again is just more rows of the case.
+  CHECK(parse_interaction_submission(one_mode_file(full_track("1.0", "2") + full_track("1.0", "3")), "u.csv").size() == 1);
+  dyngraph::testing::ScratchDir dir("sub-gt-ids");
+  { std::ofstream(dir.path() / "Loc_sub.csv") << one_mode_file(full_track("1", "1") + full_track("1", "2")); }
+  CHECK_THROWS_WITH_AS(score({{"Loc", {val_case("1"), val_case("1.0")}}}, dir.path()),
+                       "ground truth of Loc: case ids '1' and '1.0' name the same case", Error);
+}
+
+TEST_CASE("frame and timestamp bounds keep the clock arithmetic free of overflow; states obey the shared rule") {
+  auto one_row = [](const std::string& frame, const std::string& ts, const std::string& x = "1.5") {
+    return one_mode_file("1,1," + frame + "," + ts + ",1,0," + x + ",2,0.25\n");
+  };
+  CHECK_THROWS_WITH_AS(parse_interaction_submission(one_row("9223372036854775807", "1100"), "v.csv"),
+                       "v.csv:2: frame_id: 9223372036854775807 outside 0..1000000000000", InputError);
+  CHECK_THROWS_WITH_AS(parse_interaction_submission(one_row("11", "-9223372036854775808"), "v.csv"),
+                       "v.csv:2: timestamp_ms: -9223372036854775808 outside +-100000000000000", InputError);
+  CHECK_THROWS_WITH_AS(parse_interaction_submission(one_row("11", "9223372036854775807"), "v.csv"),
+                       doctest::Contains("v.csv:2: timestamp_ms: 9223372036854775807 outside"), InputError);
+  CHECK_THROWS_WITH_AS(parse_interaction_submission(one_row("11", "1100", "1e308"), "w.csv"),
+                       "w.csv:2: x1: 1e+308 is outside -1e7..1e7 m", InputError);
+  CHECK(parse_interaction_submission(one_row("1000000000000", "100000000000000"), "x.csv").size() == 1);
 }

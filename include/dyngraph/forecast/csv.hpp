@@ -14,29 +14,23 @@
 #include <cstdint>
 #include <deque>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <string_view>
 #include <system_error>
 #include <unordered_map>
 #include <vector>
 
+#include "dyngraph/forecast/state_limits.hpp"
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/input_file.hpp"
 
 namespace dyngraph::forecast {
 
-/// Reads a whole file into memory. Throws dyngraph::Error naming the path if it cannot be opened or read.
-inline std::string read_text_file(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error("cannot open " + path.string() + " for reading");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw Error("reading " + path.string() + " failed");
-  return std::move(ss).str();
-}
+/// Reads a whole file into memory (read_input_file: regular files only). Throws InputError naming the path if
+/// it is not a regular file or cannot be opened or read.
+inline std::string read_text_file(const std::filesystem::path& path) { return read_input_file(path); }
 
 /// Record-by-record reader. The first record is the header. Fields are views into the buffer (or, for quoted
 /// fields with doubled quotes, into per-record scratch storage): they stay valid until the next call of
@@ -205,6 +199,14 @@ inline double parse_csv_double(const CsvReader& r, std::size_t column) {
 /// As parse_csv_double, but an empty field gives NaN (optional numeric columns).
 inline double parse_csv_optional_double(const CsvReader& r, std::size_t column) {
   return r.field(column).empty() ? std::numeric_limits<double>::quiet_NaN() : parse_csv_double(r, column);
+}
+
+/// parse_csv_double for an agent-state column: InputError at the current record and column unless the value
+/// passes state_value_problem(quantity) (state_limits.hpp).
+inline double parse_csv_state_value(const CsvReader& r, std::size_t column, StateQuantity quantity) {
+  const double v = parse_csv_double(r, column);
+  if (auto problem = state_value_problem(quantity, v)) throw r.error(column, *problem);
+  return v;
 }
 
 /// Parses an integer. Accepts an integral decimal written with a fractional part of zeros ("7.0", as pandas

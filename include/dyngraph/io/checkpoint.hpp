@@ -26,6 +26,7 @@
 #include "dyngraph/autodiff/parameter.hpp"
 #include "dyngraph/io/safetensors.hpp"
 #include "dyngraph/optim/optimizer.hpp"
+#include "dyngraph/util/json_input.hpp"
 
 namespace dyngraph::io {
 
@@ -107,7 +108,8 @@ void save_checkpoint(const std::filesystem::path& path, const ad::ParameterStore
 /// name, shape and dtype, in both directions) and, if `optimizer` is non-null, restores its state, step
 /// count and learning rate (the file must hold state of the same optimizer kind, for parameters of the
 /// store, with parameter shapes). Returns the metadata. Throws InputError naming the file and the offending
-/// tensor or key; nothing is modified when it throws.
+/// tensor or key (also for optimizer state the optimizer would refuse: Optimizer::restore_problem); nothing is
+/// modified when it throws.
 template <class Scalar>
 CheckpointInfo load_checkpoint(const std::filesystem::path& path, ad::ParameterStore<Scalar>& store,
                                optim::Optimizer<Scalar>* optimizer) {
@@ -117,11 +119,7 @@ CheckpointInfo load_checkpoint(const std::filesystem::path& path, ad::ParameterS
         f, "__metadata__ 'format'",
         "expected '" + std::string(detail::checkpoint_format) + "', got '" + f.meta("format") + "'");
   CheckpointInfo info;
-  try {
-    info.config = nlohmann::json::parse(f.meta("config"));
-  } catch (const nlohmann::json::parse_error& e) {
-    detail::checkpoint_error(f, "__metadata__ 'config'", std::string("invalid JSON: ") + e.what());
-  }
+  info.config = parse_json_input(f.meta("config"), f.source, 0, "__metadata__ 'config'");
   info.step = detail::parse_int_meta(f, "step");
   info.epoch = detail::parse_int_meta(f, "epoch");
 
@@ -180,6 +178,10 @@ CheckpointInfo load_checkpoint(const std::filesystem::path& path, ad::ParameterS
       if (f.tensors.count(prefix + pname + "/step") == 0)
         detail::checkpoint_error(f, "tensor '" + prefix + pname + "/step'",
                                  "missing (the parameter has optimizer buffers)");
+    if (auto p = optimizer->restore_problem(state, steps, lr))
+      detail::checkpoint_error(f, p->where.empty() ? "__metadata__ 'optimizer." + p->what + "'"
+                                                   : "tensor '" + prefix + p->where + "/" + p->what + "'",
+                               p->problem);
     optimizer->restore(std::move(state), steps, lr);
   }
   for (ad::Parameter<Scalar>& p : store) p.value = f.tensors.at(p.name).template to_matrix<Scalar>();

@@ -22,7 +22,6 @@
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <map>
 #include <optional>
@@ -37,6 +36,8 @@
 
 #include "dyngraph/util/atomic_file.hpp"
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/input_file.hpp"
+#include "dyngraph/util/json_input.hpp"
 #include "dyngraph/util/types.hpp"
 
 namespace dyngraph::io {
@@ -75,24 +76,44 @@ constexpr DType dtype_of() {
   }
 }
 
+namespace detail {
+
+/// The element count of `shape`, or nullopt if a dimension is negative or the product of its non-zero
+/// dimensions exceeds 2^60 elements (so every partial product, such as Tensor::to_matrix's column count, and
+/// the byte count fit in int64 even when another dimension is 0).
+inline std::optional<std::uint64_t> element_count(const std::vector<std::int64_t>& shape) {
+  constexpr std::uint64_t limit = std::uint64_t{1} << 60;
+  std::uint64_t nonzero = 1;
+  bool empty = false;
+  for (const std::int64_t d : shape) {
+    if (d < 0) return std::nullopt;
+    if (d == 0) {
+      empty = true;
+      continue;
+    }
+    if (nonzero > limit / static_cast<std::uint64_t>(d)) return std::nullopt;
+    nonzero *= static_cast<std::uint64_t>(d);
+  }
+  return empty ? 0 : nonzero;
+}
+
+}  // namespace detail
+
 /// One tensor: dtype, shape (empty = a scalar) and the raw row-major little-endian bytes.
 /// Invariant: bytes().size() == num_elements() * dtype_size(dtype()).
 class Tensor {
 public:
   Tensor() = default;
 
-  /// Takes ownership of raw bytes. Throws dyngraph::Error if a dimension is negative or the byte count does
-  /// not match shape x dtype size.
+  /// Takes ownership of raw bytes. Throws dyngraph::Error if a dimension is negative, the shape is too large
+  /// (detail::element_count) or the byte count does not match shape x dtype size.
   Tensor(DType dtype, std::vector<std::int64_t> shape, std::vector<std::byte> bytes)
       : dtype_(dtype), shape_(std::move(shape)), bytes_(std::move(bytes)) {
-    std::int64_t n = 1;
-    for (const std::int64_t d : shape_) {
-      if (d < 0) throw Error("safetensors: negative dimension in a tensor shape");
-      n *= d;
-    }
-    if (static_cast<std::size_t>(n) * dtype_size(dtype_) != bytes_.size())
+    const std::optional<std::uint64_t> n = detail::element_count(shape_);
+    if (!n) throw Error("safetensors: negative dimension or more than 2^60 elements in a tensor shape");
+    if (*n * dtype_size(dtype_) != bytes_.size())
       throw Error("safetensors: " + std::to_string(bytes_.size()) + " bytes do not match the shape (" +
-                  std::to_string(n) + " elements of " + std::string(dtype_name(dtype_)) + ")");
+                  std::to_string(*n) + " elements of " + std::string(dtype_name(dtype_)) + ")");
   }
 
   /// A tensor of the given shape holding a copy of `values` (row-major). Throws if the sizes disagree.
@@ -268,12 +289,7 @@ inline TensorFile decode_safetensors(std::string_view image, std::string source)
              std::to_string(detail::max_safetensors_header_bytes) + " bytes");
   const std::string_view text = image.substr(8, n);
   if (text.empty() || text.front() != '{') fail(8, "header", "expected a JSON object starting with '{'");
-  nlohmann::json header;
-  try {
-    header = nlohmann::json::parse(text.begin(), text.end());
-  } catch (const nlohmann::json::parse_error& e) {
-    fail(8 + (e.byte > 0 ? e.byte - 1 : 0), "header", std::string("invalid JSON: ") + e.what());
-  }
+  const nlohmann::json header = parse_json_input(text, source, 8, "header");
   if (!header.is_object()) fail(8, "header", "expected a JSON object");
 
   TensorFile file;
@@ -313,16 +329,15 @@ inline TensorFile decode_safetensors(std::string_view image, std::string source)
       throw UnsupportedError(source, Loc::at_byte(8), field,
                              "unsupported dtype '" + dt + "' (supported: F32, F64, I64)");
     if (!info.contains("shape") || !info["shape"].is_array()) fail(8, field, "missing array field 'shape'");
-    std::uint64_t count = 1;
-    bool overflow = false;
     for (const auto& d : info["shape"]) {
       const auto dim = detail::json_unsigned(d);
       if (!dim || *dim > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
         fail(8, field, "shape entries must be non-negative integers");
       e.shape.push_back(static_cast<std::int64_t>(*dim));
-      if (*dim != 0 && count > std::numeric_limits<std::uint64_t>::max() / 8 / *dim) overflow = true;
-      count *= *dim;
     }
+    const std::optional<std::uint64_t> count = detail::element_count(e.shape);
+    if (!count)
+      fail(8, field, "shape " + detail::shape_string(e.shape) + " has more than 2^60 elements (ignoring zero dimensions)");
     if (!info.contains("data_offsets") || !info["data_offsets"].is_array() || info["data_offsets"].size() != 2)
       fail(8, field, "missing field 'data_offsets' (an array [begin, end])");
     const auto b = detail::json_unsigned(info["data_offsets"][0]);
@@ -334,7 +349,7 @@ inline TensorFile decode_safetensors(std::string_view image, std::string source)
       fail(data_start + std::min(e.begin, data_size), field,
            "data_offsets [" + std::to_string(e.begin) + ", " + std::to_string(e.end) + "] exceed the " +
                std::to_string(data_size) + "-byte data buffer (truncated or corrupt file)");
-    if (overflow || count * dtype_size(e.dtype) != e.end - e.begin)
+    if (*count * dtype_size(e.dtype) != e.end - e.begin)
       fail(data_start + e.begin, field,
            "shape " + detail::shape_string(e.shape) + " of " + dt + " does not match data_offsets [" +
                std::to_string(e.begin) + ", " + std::to_string(e.end) + "] (" + std::to_string(e.end - e.begin) +
@@ -369,14 +384,11 @@ inline void save_safetensors(const std::filesystem::path& path, const TensorFile
   write_file_atomically(path, encode_safetensors(file));
 }
 
-/// Reads and parses the file at `path` (whole file in memory). Throws dyngraph::Error if it cannot be read and
-/// InputError if it is malformed; TensorFile::source is the path.
+/// Reads and parses the file at `path` (whole file in memory; regular files only). Throws InputError if it
+/// cannot be read or is malformed; TensorFile::source is the path.
 inline TensorFile load_safetensors(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error("cannot open " + path.string());
-  std::string image((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw Error("cannot read " + path.string());
-  return decode_safetensors(image, path.string());
+  const std::string image = read_input_file(path);
+  return read_guarded(path.string(), [&] { return decode_safetensors(image, path.string()); });
 }
 
 }  // namespace dyngraph::io

@@ -12,7 +12,10 @@
 /// State buffers: "exp_avg" (m) and "exp_avg_sq" (v), shaped like the parameter.
 
 #include <cmath>
+#include <optional>
+#include <string>
 #include <string_view>
+#include <vector>
 
 #include "dyngraph/optim/optimizer.hpp"
 
@@ -61,6 +64,15 @@ void adam_update(ad::Parameter<Scalar>& p, std::int64_t t, RowMatrix<Scalar>& m,
   }
 }
 
+/// The buffers Adam and AdamW keep per parameter.
+inline std::vector<std::string> adam_buffer_names() { return {"exp_avg", "exp_avg_sq"}; }
+
+/// The second moment is a running mean of squares: a negative one would make sqrt(v) NaN.
+inline std::optional<std::string> adam_buffer_value_problem(const std::string& name, double value) {
+  if (name == "exp_avg_sq" && value < 0) return std::to_string(value) + " is negative (a mean of squares)";
+  return std::nullopt;
+}
+
 }  // namespace detail
 
 /// Adam with L2 weight decay added to the gradient (torch.optim.Adam).
@@ -72,6 +84,10 @@ public:
   const AdamOptions& options() const noexcept { return o_; }
 
 protected:
+  std::vector<std::string> buffer_names() const override { return detail::adam_buffer_names(); }
+  std::optional<std::string> buffer_value_problem(const std::string& name, Scalar value) const override {
+    return detail::adam_buffer_value_problem(name, static_cast<double>(value));
+  }
   void update(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s) override {
     ++s.step;
     detail::adam_update(p, s.step, this->buffer(s, "exp_avg", p), this->buffer(s, "exp_avg_sq", p), o_,
@@ -96,6 +112,10 @@ public:
   const AdamOptions& options() const noexcept { return o_; }
 
 protected:
+  std::vector<std::string> buffer_names() const override { return detail::adam_buffer_names(); }
+  std::optional<std::string> buffer_value_problem(const std::string& name, Scalar value) const override {
+    return detail::adam_buffer_value_problem(name, static_cast<double>(value));
+  }
   void update(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s) override {
     ++s.step;
     detail::adam_update(p, s.step, this->buffer(s, "exp_avg", p), this->buffer(s, "exp_avg_sq", p), o_,

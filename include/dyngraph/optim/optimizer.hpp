@@ -13,10 +13,14 @@
 /// Thread safety: an optimizer is single-threaded; step() writes parameter values and needs exclusive access
 /// to the store.
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "dyngraph/autodiff/parameter.hpp"
 #include "dyngraph/util/error.hpp"
@@ -64,12 +68,50 @@ public:
 
   /// Per-parameter state, by parameter name. Read by checkpoints; mutable access restores it.
   const State& state() const noexcept { return state_; }
-  /// Replaces the whole state (checkpoint restore). The caller checks names and shapes.
+
+  /// Why this optimizer could not continue from `state`, `steps` and `lr` (nullopt: it can). `where` is the
+  /// parameter name ("" for steps/lr) and `what` the buffer name, "step", "steps" or "lr". Refused: a learning
+  /// rate that is NaN, infinite or negative; a step count outside 0..kMaxSteps or a parameter's count above
+  /// the global one; a buffer this kind does not keep (buffer_names); a non-finite buffer value; and what the
+  /// kind itself rejects (buffer_value_problem, e.g. Adam's negative second moment).
+  struct StateProblem {
+    std::string where, what, problem;
+  };
+  std::optional<StateProblem> restore_problem(const State& state, std::int64_t steps, double lr) const {
+    if (!std::isfinite(lr) || lr < 0) return StateProblem{"", "lr", "learning rate " + std::to_string(lr) + ", expected finite and >= 0"};
+    if (steps < 0 || steps > kMaxSteps)
+      return StateProblem{"", "steps", std::to_string(steps) + " is outside 0.." + std::to_string(kMaxSteps)};
+    const std::vector<std::string> known = buffer_names();
+    for (const auto& [name, s] : state) {
+      if (s.step < 0 || s.step > steps)
+        return StateProblem{name, "step", std::to_string(s.step) + " is outside 0.." + std::to_string(steps) +
+                                              " (the optimizer's step count)"};
+      for (const auto& [buf, m] : s.buffers) {
+        if (std::find(known.begin(), known.end(), buf) == known.end())
+          return StateProblem{name, buf, "'" + std::string(kind()) + "' keeps no buffer of this name"};
+        for (Index i = 0; i < m.size(); ++i) {
+          if (!std::isfinite(static_cast<double>(m.data()[i])))
+            return StateProblem{name, buf, "element " + std::to_string(i) + " is not finite"};
+          if (auto p = buffer_value_problem(buf, m.data()[i]))
+            return StateProblem{name, buf, "element " + std::to_string(i) + ": " + *p};
+        }
+      }
+    }
+    return std::nullopt;
+  }
+
+  /// Replaces the whole state (checkpoint restore). The caller checks names and shapes. Throws dyngraph::Error
+  /// (and changes nothing) if restore_problem finds one.
   void restore(State state, std::int64_t steps, double lr) {
+    if (auto p = restore_problem(state, steps, lr))
+      throw Error("optimizer restore: " + (p->where.empty() ? "" : "'" + p->where + "' ") + p->what + ": " + p->problem);
     state_ = std::move(state);
     steps_ = steps;
     lr_ = lr;
   }
+
+  /// Largest step count a restored optimizer accepts (2^53: exact in double, far from int64 overflow).
+  static constexpr std::int64_t kMaxSteps = std::int64_t{1} << 53;
 
 protected:
   explicit Optimizer(double lr) : lr_(lr) {
@@ -77,6 +119,12 @@ protected:
   }
   /// Updates one parameter in place from p.grad (assigns p.value) and advances its state.
   virtual void update(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s) = 0;
+  /// The buffers this kind keeps per parameter (restore refuses others).
+  virtual std::vector<std::string> buffer_names() const = 0;
+  /// Why `value` cannot be an element of buffer `name` beyond being finite (nullopt: it can).
+  virtual std::optional<std::string> buffer_value_problem(const std::string& /*name*/, Scalar /*value*/) const {
+    return std::nullopt;
+  }
 
   /// The named buffer of `s`, created as zeros shaped like `p.value` on first use.
   static RowMatrix<Scalar>& buffer(ParameterState<Scalar>& s, const std::string& name, const ad::Parameter<Scalar>& p) {

@@ -10,7 +10,10 @@
 ///
 /// State buffer (only with momentum != 0): "momentum_buffer", shaped like the parameter.
 
+#include <optional>
+#include <string>
 #include <string_view>
+#include <vector>
 
 #include "dyngraph/optim/optimizer.hpp"
 
@@ -36,6 +39,10 @@ public:
   const SGDOptions& options() const noexcept { return o_; }
 
 protected:
+  std::vector<std::string> buffer_names() const override {
+    if (o_.momentum == 0) return {};
+    return {"momentum_buffer"};
+  }
   void update(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s) override {
     const Scalar lr = static_cast<Scalar>(this->learning_rate());
     const Scalar wd = static_cast<Scalar>(o_.weight_decay);

@@ -14,19 +14,23 @@
 /// Checked, each an InputError naming the file, the row and the column: all needed columns present with
 /// usable types and no nulls; timestep in 0..109 and each (track, timestep) once; `observed` true exactly for
 /// timesteps below 50; object_type and object_category known values, constant per track; scenario-level
-/// columns equal on every row; num_timestamps == 110; focal_track_id names a track of category FOCAL.
+/// columns equal on every row; num_timestamps == 110; focal_track_id names a track of category FOCAL; positions,
+/// velocities and headings plausible by the rule every reader shares (state_limits.hpp).
 /// Thread safety: pure functions.
 
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <unordered_map>
 #include <vector>
 
 #include "dyngraph/forecast/parquet/reader.hpp"
 #include "dyngraph/forecast/parquet/table.hpp"
 #include "dyngraph/forecast/scenario.hpp"
+#include "dyngraph/forecast/state_limits.hpp"
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/input_file.hpp"
 
 namespace dyngraph::forecast::av2 {
 
@@ -130,6 +134,15 @@ inline Scenario scenario_from_table(const parquet::Table& t) {
     const auto k = static_cast<std::size_t>(step);
     if (a.valid[k]) fail(r, "timestep", "track '" + a.id + "' has timestep " + std::to_string(step) + " twice");
     a.valid[k] = 1;
+    const struct {
+      std::string_view column;
+      StateQuantity quantity;
+      double value;
+    } values[] = {{"position_x", StateQuantity::Position, px[i]}, {"position_y", StateQuantity::Position, py[i]},
+                  {"velocity_x", StateQuantity::Velocity, vx[i]}, {"velocity_y", StateQuantity::Velocity, vy[i]},
+                  {"heading", StateQuantity::Heading, heading[i]}};
+    for (const auto& v : values)
+      if (auto problem = state_value_problem(v.quantity, v.value)) fail(r, v.column, *problem);
     AgentState& st = a.states[k];
     st.x = px[i];
     st.y = py[i];
@@ -148,7 +161,8 @@ inline Scenario scenario_from_table(const parquet::Table& t) {
 inline Scenario read_scenario(const std::filesystem::path& parquet_path) {
   parquet::ReadOptions opt;
   opt.columns = scenario_columns();
-  return scenario_from_table(parquet::read_parquet(parquet_path, opt));
+  const parquet::Table table = parquet::read_parquet(parquet_path, opt);
+  return read_guarded(parquet_path.string(), [&] { return scenario_from_table(table); });
 }
 
 }  // namespace dyngraph::forecast::av2

@@ -26,8 +26,6 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -41,6 +39,8 @@
 #include "dyngraph/forecast/interaction/lanelet2_line_types.hpp"
 #include "dyngraph/forecast/lane_map.hpp"
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/input_file.hpp"
+#include "dyngraph/util/json_input.hpp"
 
 namespace dyngraph::forecast::av2 {
 
@@ -250,19 +250,11 @@ inline LaneMap map_from_json(const nlohmann::json& doc, const std::string& name,
 /// Reads `log_map_archive_<id>.json`. LaneMap::name is the file name's <id> (the whole stem if it lacks the
 /// prefix). Throws InputError if the file cannot be read, is not JSON (with the byte offset) or is malformed.
 inline LaneMap read_map(const std::filesystem::path& path, MapStats* stats = nullptr) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string(), InputError::Location::none(), "file", "cannot open for reading");
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  nlohmann::json doc;
-  try {
-    doc = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(path.string(), InputError::Location::at_byte(e.byte), "json", e.what());
-  }
+  const nlohmann::json doc = parse_json_input(read_input_file(path), path.string());
   std::string name = path.stem().string();
   constexpr std::string_view prefix = "log_map_archive_";
   if (name.rfind(prefix, 0) == 0) name.erase(0, prefix.size());
-  return map_from_json(doc, name, path.string(), stats);
+  return read_guarded(path.string(), [&] { return map_from_json(doc, name, path.string(), stats); });
 }
 
 }  // namespace dyngraph::forecast::av2

@@ -25,6 +25,7 @@
 #include "dyngraph/forecast/interaction/track_columns.hpp"
 #include "dyngraph/forecast/scenario.hpp"
 #include "dyngraph/util/atomic_file.hpp"
+#include "dyngraph/util/input_file.hpp"
 
 namespace dyngraph::forecast::interaction {
 
@@ -165,7 +166,9 @@ inline ChallengeCsv parse_challenge_csv(std::string_view text, const std::string
 
 /// Reads a challenge CSV from disk; the location is taken from the file name.
 inline ChallengeCsv read_challenge_csv(const std::filesystem::path& path) {
-  return parse_challenge_csv(read_text_file(path), path.string(), location_from_challenge_file_name(path));
+  const std::string text = read_text_file(path);
+  return read_guarded(path.string(),
+                      [&] { return parse_challenge_csv(text, path.string(), location_from_challenge_file_name(path)); });
 }
 
 /// Formats cases as a challenge CSV (header, then per case, per agent, per valid step one row, steps in time

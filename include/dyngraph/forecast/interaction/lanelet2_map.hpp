@@ -34,6 +34,7 @@
 #include "dyngraph/forecast/interaction/osm_document.hpp"
 #include "dyngraph/forecast/lane_map.hpp"
 #include "dyngraph/util/atomic_file.hpp"
+#include "dyngraph/util/input_file.hpp"
 
 namespace dyngraph::forecast::interaction {
 
@@ -206,7 +207,9 @@ inline LaneMap parse_lanelet2_osm(std::string_view xml, const std::string& file,
 /// Reads a lanelet2 `.osm` file; LaneMap::name is the file stem (`DR_CHN_Merging_ZS0`).
 inline LaneMap read_lanelet2_osm(const std::filesystem::path& path,
                                  const geo::LocalProjector& projector = geo::LocalProjector()) {
-  return parse_lanelet2_osm(read_text_file(path), path.string(), path.stem().string(), projector);
+  const std::string text = read_text_file(path);
+  return read_guarded(path.string(),
+                      [&] { return parse_lanelet2_osm(text, path.string(), path.stem().string(), projector); });
 }
 
 /// The lanelet2 document of a LaneMap (see the file comment). Relation ids are lane and crosswalk ids; ways keep

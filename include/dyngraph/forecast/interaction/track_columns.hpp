@@ -6,6 +6,7 @@
 /// Units: metres, metres per second, radians, milliseconds.
 
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -61,9 +62,10 @@ struct TrackRow {
 };
 
 /// Parses the current record of `r`. frame_id must lie in [0, kMaxFrame] and timestamp_ms in
-/// [0, 100 kMaxFrame]; agent_type must be "car" or "pedestrian/bicycle"; x, y, vx, vy must be
-/// finite numbers; a car needs finite psi_rad, length and width (so the file needs those columns); for
-/// pedestrians/bicycles empty box fields give NaN. Throws InputError naming file, line and column.
+/// [0, 100 kMaxFrame]; agent_type must be "car" or "pedestrian/bicycle"; x, y, vx, vy, psi_rad, length and
+/// width must pass state_value_problem (state_limits.hpp: finite, |x| <= 1e7 m, boxes in (0, 100] m, ...); a
+/// car needs psi_rad, length and width (so the file needs those columns); for pedestrians/bicycles empty box
+/// fields give NaN. Throws InputError naming file, line and column.
 inline TrackRow parse_track_row(const CsvReader& r, const TrackColumns& c) {
   TrackRow row;
   row.track_id = r.field(c.track_id);
@@ -84,20 +86,20 @@ inline TrackRow parse_track_row(const CsvReader& r, const TrackColumns& c) {
   } else {
     throw r.error(c.agent_type, "'" + std::string(type) + "', expected \"car\" or \"pedestrian/bicycle\"");
   }
-  row.state.x = parse_csv_double(r, c.x);
-  row.state.y = parse_csv_double(r, c.y);
-  row.state.vx = parse_csv_double(r, c.vx);
-  row.state.vy = parse_csv_double(r, c.vy);
+  row.state.x = parse_csv_state_value(r, c.x, StateQuantity::Position);
+  row.state.y = parse_csv_state_value(r, c.y, StateQuantity::Position);
+  row.state.vx = parse_csv_state_value(r, c.vx, StateQuantity::Velocity);
+  row.state.vy = parse_csv_state_value(r, c.vy, StateQuantity::Velocity);
   if (c.has_box()) {
-    if (row.type == AgentType::Car) {
-      row.state.yaw = parse_csv_double(r, *c.psi_rad);
-      row.state.length = parse_csv_double(r, *c.length);
-      row.state.width = parse_csv_double(r, *c.width);
-    } else {
-      row.state.yaw = parse_csv_optional_double(r, *c.psi_rad);
-      row.state.length = parse_csv_optional_double(r, *c.length);
-      row.state.width = parse_csv_optional_double(r, *c.width);
-    }
+    // Pedestrians/bicycles may leave the box empty (NaN); a value that is written must be plausible.
+    const bool required = row.type == AgentType::Car;
+    auto box_value = [&](std::size_t column, StateQuantity q) {
+      return !required && r.field(column).empty() ? std::numeric_limits<double>::quiet_NaN()
+                                                  : parse_csv_state_value(r, column, q);
+    };
+    row.state.yaw = box_value(*c.psi_rad, StateQuantity::Heading);
+    row.state.length = box_value(*c.length, StateQuantity::BoxSize);
+    row.state.width = box_value(*c.width, StateQuantity::BoxSize);
   } else if (row.type == AgentType::Car) {
     throw r.error(c.agent_type, "a car needs psi_rad, length and width columns, which this file lacks");
   }

@@ -20,6 +20,7 @@
 #include "dyngraph/forecast/interaction/track_columns.hpp"
 #include "dyngraph/forecast/scenario.hpp"
 #include "dyngraph/util/atomic_file.hpp"
+#include "dyngraph/util/input_file.hpp"
 
 namespace dyngraph::forecast::interaction {
 
@@ -82,7 +83,8 @@ inline std::vector<RecordedTrack> parse_track_file(std::string_view text, const 
 
 /// Reads a track file from disk (see parse_track_file).
 inline std::vector<RecordedTrack> read_track_file(const std::filesystem::path& path) {
-  return parse_track_file(read_text_file(path), path.string());
+  const std::string text = read_text_file(path);
+  return read_guarded(path.string(), [&] { return parse_track_file(text, path.string()); });
 }
 
 /// The two raw layouts: vehicle_tracks (11 columns, with psi_rad, length, width) and pedestrian_tracks (8).

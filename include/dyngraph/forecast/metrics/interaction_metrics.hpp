@@ -15,6 +15,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "dyngraph/forecast/metrics/collision.hpp"
@@ -31,22 +32,32 @@ enum class InteractionVariant { Official, Fjmp };
 
 inline std::string_view to_string(InteractionVariant v) { return v == InteractionVariant::Official ? "official" : "fjmp"; }
 
-/// The scenario agents a variant evaluates, in scenario order. Official: to_predict and not ego (throws
-/// dyngraph::Error if there is none). Fjmp: vehicles valid at the present step and at the last step.
+/// The scenario agents a variant evaluates, in scenario order; the ground truth alone decides them (a submission
+/// never does). Official: the to_predict agents minus the ego; for ground truth without roles (train/val CSVs)
+/// every vehicle with ground truth at the present and every future step, as the challenge's targets are
+/// guaranteed fully observed. Fjmp: the vehicles valid at the present and the last step (only the to_predict
+/// ones when the case has roles). The result may be empty: such a case is not scored.
 inline std::vector<Index> interaction_evaluated_agents(const Scenario& gt, InteractionVariant variant) {
-  std::vector<Index> out;
   const Index present = gt.split.present_step(), last = gt.num_steps() - 1;
+  bool has_roles = false;
+  for (const Agent& a : gt.agents) has_roles = has_roles || a.roles.to_predict;
+  auto valid_throughout = [&](const Agent& a, Index from, Index to) {
+    for (Index s = from; s <= to; ++s)
+      if (!a.is_valid(s)) return false;
+    return true;
+  };
+  std::vector<Index> out;
   for (Index a = 0; a < gt.num_agents(); ++a) {
     const Agent& agent = gt.agents[static_cast<std::size_t>(a)];
-    if (variant == InteractionVariant::Official) {
-      if (agent.roles.to_predict && !agent.roles.is_ego) out.push_back(a);
-    } else if (is_vehicle(agent.type) && agent.is_valid(present) && agent.is_valid(last)) {
-      out.push_back(a);
-    }
+    bool evaluated = false;
+    if (variant == InteractionVariant::Official)
+      evaluated = has_roles ? agent.roles.to_predict && !agent.roles.is_ego
+                            : is_vehicle(agent.type) && valid_throughout(agent, present, last);
+    else
+      evaluated = (!has_roles || agent.roles.to_predict) && is_vehicle(agent.type) && agent.is_valid(present) &&
+                  agent.is_valid(last);
+    if (evaluated) out.push_back(a);
   }
-  if (variant == InteractionVariant::Official && out.empty())
-    throw Error("case '" + gt.id + "': no track_to_predict agent other than the interesting agent; the official "
-                "INTERACTION metrics need targets (use the fjmp variant for train/val data without roles)");
   return out;
 }
 
@@ -54,7 +65,7 @@ inline std::vector<Index> interaction_evaluated_agents(const Scenario& gt, Inter
 /// independently per metric, as both anchors do).
 struct InteractionCaseMetrics {
   std::string case_id;
-  Index num_agents = 0;  ///< N evaluated agents
+  Index num_agents = 0;  ///< N evaluated agents; 0: the case is not scored (its values are NaN, arrays empty)
   Index num_modes = 0;   ///< K
   Index best_mode = 0;   ///< argmin_k of mode_fde (first on ties)
   double min_joint_ade = 0, min_joint_fde = 0, min_joint_mr = 0;
@@ -85,8 +96,20 @@ inline double state_yaw(const AgentState& s) { return std::isnan(s.yaw) ? std::a
 
 }  // namespace detail
 
+/// The result for a case without evaluated agents: every value NaN, so it cannot pass for a perfect score.
+inline InteractionCaseMetrics unscored_interaction_case(std::string case_id, Index num_modes) {
+  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  InteractionCaseMetrics m;
+  m.case_id = std::move(case_id);
+  m.num_modes = num_modes;
+  m.min_joint_ade = m.min_joint_fde = m.min_joint_mr = nan;
+  m.cross_collision_rate = m.consistent_min_joint_mr = nan;
+  return m;
+}
+
 /// Evaluates one case. `pred` must be valid for `gt` (Prediction::validate) and contain every evaluated agent;
-/// extra agents (the ego, non-targets) are ignored. Predicted yaw comes from `pred.yaw`, or from the heuristic of
+/// extra agents (the ego, non-targets) are ignored. A case without evaluated agents gives
+/// unscored_interaction_case (num_agents 0). Predicted yaw comes from `pred.yaw`, or from the heuristic of
 /// yaw_from_positions.hpp when the prediction has none. Throws dyngraph::Error naming the case and agent when
 /// an agent is missing or, in the official variant, lacks ground truth at some future step.
 inline InteractionCaseMetrics evaluate_interaction_case(const Scenario& gt, const Prediction& pred,
@@ -95,6 +118,7 @@ inline InteractionCaseMetrics evaluate_interaction_case(const Scenario& gt, cons
   const std::vector<Index> agents = interaction_evaluated_agents(gt, variant);
   const Index N = static_cast<Index>(agents.size()), K = pred.num_modes, T = pred.num_steps;
   const Index first = gt.split.present_step() + 1;
+  if (N == 0) return unscored_interaction_case(gt.id, K);
   InteractionCaseMetrics m;
   m.case_id = gt.id;
   m.num_agents = N;
@@ -209,11 +233,14 @@ inline InteractionCaseMetrics evaluate_interaction_case(const Scenario& gt, cons
   return m;
 }
 
-/// Means over cases (each case weighs 1, as on the leaderboard). EgoCollisionRate is the mean over the cases
-/// that have an ego (num_cases_with_ego of them; 0 if none).
+/// Means over the scored cases (each weighs 1, as on the leaderboard); cases without evaluated agents are counted
+/// in num_cases_not_scored. EgoCollisionRate is the mean over the cases that have an ego (num_cases_with_ego of
+/// them; 0 if none).
 struct InteractionSummary {
   InteractionVariant variant = InteractionVariant::Official;
-  Index num_cases = 0, num_agents = 0, num_cases_with_ego = 0;
+  Index num_cases = 0;            ///< scored cases (the means are over these)
+  Index num_cases_not_scored = 0; ///< cases without an evaluated agent, left out of every mean
+  Index num_agents = 0, num_cases_with_ego = 0;
   double min_joint_ade = 0, min_joint_fde = 0, min_joint_mr = 0;
   double cross_collision_rate = 0, ego_collision_rate = 0, consistent_min_joint_mr = 0;
 };
@@ -222,8 +249,12 @@ inline InteractionSummary summarize_interaction(const std::vector<InteractionCas
                                                 InteractionVariant variant) {
   InteractionSummary s;
   s.variant = variant;
-  s.num_cases = static_cast<Index>(cases.size());
   for (const InteractionCaseMetrics& c : cases) {
+    if (c.num_agents == 0) {
+      ++s.num_cases_not_scored;
+      continue;
+    }
+    ++s.num_cases;
     s.num_agents += c.num_agents;
     s.min_joint_ade += c.min_joint_ade;
     s.min_joint_fde += c.min_joint_fde;

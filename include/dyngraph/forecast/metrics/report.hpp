@@ -38,6 +38,7 @@ inline nlohmann::json to_json(const InteractionCaseMetrics& c) {
 inline nlohmann::json to_json(const InteractionSummary& s) {
   return {{"variant", std::string(to_string(s.variant))},
           {"num_cases", s.num_cases},
+          {"num_cases_not_scored", s.num_cases_not_scored},
           {"num_agents", s.num_agents},
           {"num_cases_with_ego", s.num_cases_with_ego},
           {"minJointADE", s.min_joint_ade},
@@ -98,7 +99,9 @@ inline void table_row(std::ostream& os, const std::string& name, double value) {
 /// Prints the aggregate as an aligned two-column table (6 decimals).
 inline void print_table(std::ostream& os, const InteractionSummary& s) {
   os << "INTERACTION multi-agent (" << to_string(s.variant) << "): " << s.num_cases << " cases, " << s.num_agents
-     << " evaluated agents\n";
+     << " evaluated agents";
+  if (s.num_cases_not_scored > 0) os << " (" << s.num_cases_not_scored << " cases without evaluated agents, not scored)";
+  os << "\n";
   detail::table_row(os, "minJointADE", s.min_joint_ade);
   detail::table_row(os, "minJointFDE", s.min_joint_fde);
   detail::table_row(os, "minJointMR", s.min_joint_mr);

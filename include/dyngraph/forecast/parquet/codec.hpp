@@ -4,8 +4,8 @@
 /// streams are accepted on read, gzip is written) and ZSTD (libzstd frames). Other codecs throw
 /// UnsupportedError naming the column and the codec.
 ///
-/// Decompression never allocates more than the page header's uncompressed size, and the output must have
-/// exactly that size; where the compressed data states its size (snappy, gzip trailer, zstd frame header),
+/// Decompression never allocates more than the page header's uncompressed size, which must not exceed what
+/// the compressed bytes can expand to (max_decompressed_size), and the output must have exactly that size; where the compressed data states its size (snappy, gzip trailer, zstd frame header),
 /// a mismatch is reported before allocating. Thread safety: free functions without shared state.
 
 #include <cstdint>
@@ -41,6 +41,19 @@ inline bool is_supported(Codec c) {
   return c == Codec::Uncompressed || c == Codec::Snappy || c == Codec::Gzip || c == Codec::Zstd;
 }
 
+/// The most bytes `compressed_size` bytes of `codec` data can decompress to: deflate reaches at most 1032:1,
+/// snappy 22:1 (a 3-byte copy of 64 bytes), zstd 32768:1 (a 4-byte RLE block of 128 KiB). A page header that
+/// claims more is corrupt; checking it first keeps the allocation bounded by the input.
+inline std::uint64_t max_decompressed_size(Codec codec, std::size_t compressed_size) {
+  const std::uint64_t n = compressed_size;
+  switch (codec) {
+    case Codec::Snappy: return 22 * n + 32;
+    case Codec::Gzip: return 1032 * n + 64;
+    case Codec::Zstd: return 32768 * (n / 4 + 1);
+    default: return n;
+  }
+}
+
 /// Decompresses `src` into `out` (assigns; out.size() == expected_size afterwards).
 /// Throws InputError (ctx) when the data is corrupt or its size differs from expected_size, and
 /// UnsupportedError for a codec outside is_supported().
@@ -50,6 +63,10 @@ inline void decompress(Codec codec, std::string_view src, std::size_t expected_s
     ctx.fail(to_string(codec) + " page decompresses to " + std::to_string(got) + " bytes, header says " +
              std::to_string(expected_size));
   };
+  if (is_supported(codec) && expected_size > max_decompressed_size(codec, src.size()))
+    ctx.fail("uncompressed page size " + std::to_string(expected_size) + " is more than " + std::to_string(src.size()) +
+             " bytes of " + to_string(codec) + " data can hold (at most " +
+             std::to_string(max_decompressed_size(codec, src.size())) + ")");
   switch (codec) {
     case Codec::Uncompressed:
       if (src.size() != expected_size) size_mismatch(src.size());

@@ -201,6 +201,15 @@ inline std::int32_t read_i32_field(ThriftReader& r, ThriftType t, const char* fi
   r.expect(t, ThriftType::I32, field);
   return r.read_i32(field);
 }
+/// An i32 enum field of parquet.thrift: values outside lo..hi (the enum's defined range) are an InputError, so a
+/// corrupt byte cannot turn into a repetition type or codec no branch of the reader expects.
+template <class Enum>
+Enum read_enum_field(ThriftReader& r, ThriftType t, const char* field, std::int32_t lo, std::int32_t hi) {
+  const std::int32_t v = read_i32_field(r, t, field);
+  if (v < lo || v > hi)
+    r.fail(field, std::to_string(v) + " is not a defined value (" + std::to_string(lo) + ".." + std::to_string(hi) + ")");
+  return static_cast<Enum>(v);
+}
 inline std::int64_t read_i64_field(ThriftReader& r, ThriftType t, const char* field) {
   r.expect(t, ThriftType::I64, field);
   return r.read_i64(field);
@@ -226,12 +235,12 @@ inline SchemaElement read_schema_element(ThriftReader& r) {
   read_struct(r, [&](std::int16_t id, ThriftType t) {
     seen.mark(id);
     switch (id) {
-      case 1: e.type = static_cast<PhysicalType>(read_i32_field(r, t, "SchemaElement.type")); break;
+      case 1: e.type = read_enum_field<PhysicalType>(r, t, "SchemaElement.type", 0, 7); break;
       case 2: e.type_length = read_i32_field(r, t, "SchemaElement.type_length"); break;
-      case 3: e.repetition = static_cast<Repetition>(read_i32_field(r, t, "SchemaElement.repetition_type")); break;
+      case 3: e.repetition = read_enum_field<Repetition>(r, t, "SchemaElement.repetition_type", 0, 2); break;
       case 4: e.name = read_binary_field(r, t, "SchemaElement.name"); break;
       case 5: e.num_children = read_i32_field(r, t, "SchemaElement.num_children"); break;
-      case 6: e.converted_type = read_i32_field(r, t, "SchemaElement.converted_type"); break;
+      case 6: e.converted_type = read_enum_field<std::int32_t>(r, t, "SchemaElement.converted_type", 0, 21); break;
       default: r.skip(t);
     }
   });
@@ -245,7 +254,7 @@ inline ColumnMetaData read_column_metadata(ThriftReader& r) {
   read_struct(r, [&](std::int16_t id, ThriftType t) {
     seen.mark(id);
     switch (id) {
-      case 1: m.type = static_cast<PhysicalType>(read_i32_field(r, t, "ColumnMetaData.type")); break;
+      case 1: m.type = read_enum_field<PhysicalType>(r, t, "ColumnMetaData.type", 0, 7); break;
       case 2:
         read_list_field(r, t, ThriftType::I32, "ColumnMetaData.encodings", [&] {
           m.encodings.push_back(static_cast<Encoding>(r.read_i32("ColumnMetaData.encodings")));
@@ -255,7 +264,7 @@ inline ColumnMetaData read_column_metadata(ThriftReader& r) {
         read_list_field(r, t, ThriftType::Binary, "ColumnMetaData.path_in_schema",
                         [&] { m.path_in_schema.push_back(r.read_binary("ColumnMetaData.path_in_schema")); });
         break;
-      case 4: m.codec = static_cast<Codec>(read_i32_field(r, t, "ColumnMetaData.codec")); break;
+      case 4: m.codec = read_enum_field<Codec>(r, t, "ColumnMetaData.codec", 0, 7); break;
       case 5: m.num_values = read_i64_field(r, t, "ColumnMetaData.num_values"); break;
       case 6: m.total_uncompressed_size = read_i64_field(r, t, "ColumnMetaData.total_uncompressed_size"); break;
       case 7: m.total_compressed_size = read_i64_field(r, t, "ColumnMetaData.total_compressed_size"); break;
@@ -362,7 +371,7 @@ inline PageHeader read_page_header(ThriftReader& r) {
   read_struct(r, [&](std::int16_t id, ThriftType t) {
     seen.mark(id);
     switch (id) {
-      case 1: h.type = static_cast<PageType>(read_i32_field(r, t, "PageHeader.type")); break;
+      case 1: h.type = read_enum_field<PageType>(r, t, "PageHeader.type", 0, 3); break;
       case 2: h.uncompressed_page_size = read_i32_field(r, t, "PageHeader.uncompressed_page_size"); break;
       case 3: h.compressed_page_size = read_i32_field(r, t, "PageHeader.compressed_page_size"); break;
       case 5: {
@@ -373,14 +382,14 @@ inline PageHeader read_page_header(ThriftReader& r) {
           s.mark(fid);
           switch (fid) {
             case 1: d.num_values = read_i32_field(r, ft, "DataPageHeader.num_values"); break;
-            case 2: d.encoding = static_cast<Encoding>(read_i32_field(r, ft, "DataPageHeader.encoding")); break;
+            case 2: d.encoding = read_enum_field<Encoding>(r, ft, "DataPageHeader.encoding", 0, 9); break;
             case 3:
               d.definition_level_encoding =
-                  static_cast<Encoding>(read_i32_field(r, ft, "DataPageHeader.definition_level_encoding"));
+                  read_enum_field<Encoding>(r, ft, "DataPageHeader.definition_level_encoding", 0, 9);
               break;
             case 4:
               d.repetition_level_encoding =
-                  static_cast<Encoding>(read_i32_field(r, ft, "DataPageHeader.repetition_level_encoding"));
+                  read_enum_field<Encoding>(r, ft, "DataPageHeader.repetition_level_encoding", 0, 9);
               break;
             default: r.skip(ft);
           }
@@ -398,7 +407,7 @@ inline PageHeader read_page_header(ThriftReader& r) {
           s.mark(fid);
           switch (fid) {
             case 1: d.num_values = read_i32_field(r, ft, "DictionaryPageHeader.num_values"); break;
-            case 2: d.encoding = static_cast<Encoding>(read_i32_field(r, ft, "DictionaryPageHeader.encoding")); break;
+            case 2: d.encoding = read_enum_field<Encoding>(r, ft, "DictionaryPageHeader.encoding", 0, 9); break;
             case 3: d.is_sorted = read_bool_field(r, ft, "DictionaryPageHeader.is_sorted"); break;
             default: r.skip(ft);
           }
@@ -417,7 +426,7 @@ inline PageHeader read_page_header(ThriftReader& r) {
             case 1: d.num_values = read_i32_field(r, ft, "DataPageHeaderV2.num_values"); break;
             case 2: d.num_nulls = read_i32_field(r, ft, "DataPageHeaderV2.num_nulls"); break;
             case 3: d.num_rows = read_i32_field(r, ft, "DataPageHeaderV2.num_rows"); break;
-            case 4: d.encoding = static_cast<Encoding>(read_i32_field(r, ft, "DataPageHeaderV2.encoding")); break;
+            case 4: d.encoding = read_enum_field<Encoding>(r, ft, "DataPageHeaderV2.encoding", 0, 9); break;
             case 5:
               d.definition_levels_byte_length = read_i32_field(r, ft, "DataPageHeaderV2.definition_levels_byte_length");
               break;

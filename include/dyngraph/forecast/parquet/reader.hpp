@@ -12,11 +12,10 @@
 /// naming the file, the byte offset (of the footer, page header or page payload) and, where known, the column.
 /// Thread safety: the functions share no state; concurrent calls on different inputs are safe.
 
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <limits>
 #include <string>
 #include <string_view>
@@ -31,6 +30,7 @@
 #include "dyngraph/forecast/parquet/table.hpp"
 #include "dyngraph/forecast/parquet/thrift.hpp"
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/input_file.hpp"
 
 namespace dyngraph::forecast::parquet {
 
@@ -39,6 +39,11 @@ struct ReadOptions {
   std::vector<std::string> columns;
   /// Files claiming more rows throw InputError (a guard against corrupt row counts).
   Index max_rows = Index{1} << 27;
+  /// The decoded table may hold at most this many values (rows x selected columns) per byte of the file, or
+  /// min_cell_budget values if that is more: a count the file claims never sizes memory beyond a multiple of
+  /// its own size (an RLE run of a few bytes can claim 2^27 values). Raise it for extremely compressed tables.
+  std::int64_t max_cells_per_byte = 64;
+  std::int64_t min_cell_budget = std::int64_t{1} << 20;
   /// Pages claiming a larger uncompressed size throw InputError.
   std::int64_t max_page_bytes = std::int64_t{1} << 30;
 };
@@ -130,6 +135,19 @@ std::size_t decode_plain(std::string_view data, PhysicalType type, std::int32_t 
   }
 }
 
+/// Every byte of a page section must be consumed: leftovers mean the header, the encoding or the column's
+/// repetition does not describe the bytes (e.g. definition levels read as values after a flipped OPTIONAL).
+[[noreturn]] inline void unused_bytes(const PageContext& ctx, const char* section, std::size_t left) {
+  ctx.fail(std::string(section) + ": " + std::to_string(left) +
+           " bytes left unused after decoding the page's values (the header or encoding does not match the data)");
+}
+
+/// fastparquet ends every PLAIN data page with 8 zero bytes (the real AV2 files have them); that is the only
+/// leftover a page may have.
+inline bool is_writer_padding(std::string_view rest) {
+  return rest.size() <= 8 && rest.find_first_not_of('\0') == std::string_view::npos;
+}
+
 /// A selected leaf column: its schema element and its position among the leaves (= in a row group's chunks).
 struct ColumnPlan {
   const SchemaElement* schema = nullptr;
@@ -155,18 +173,15 @@ void read_chunk(std::string_view file_bytes, std::uint64_t data_end, const std::
   const std::uint64_t end = static_cast<std::uint64_t>(start) + static_cast<std::uint64_t>(m.total_compressed_size);
   const bool optional = col.repetition == Repetition::Optional;
 
-  out.reserve(out.size() + static_cast<std::size_t>(num_rows));  // num_rows is checked against the file's
   std::vector<T> dictionary, dense;
   bool have_dictionary = false;
   std::vector<std::uint32_t> levels, indices;
   std::string page;
   std::int64_t rows_done = 0;
   std::uint64_t pos = static_cast<std::uint64_t>(start);
-  while (rows_done < num_rows) {
-    if (pos >= end)
-      throw InputError(file, InputError::Location::at_byte(pos), "column '" + col.name + "'",
-                       "column chunk ends after " + std::to_string(rows_done) + " of " + std::to_string(num_rows) +
-                           " values");
+  // Every page of the chunk is read (its bytes must hold pages and nothing else), and together they hold
+  // exactly num_rows values: a page past num_rows is an error, not skipped.
+  while (pos < end) {
     ThriftReader tr(reinterpret_cast<const std::uint8_t*>(file_bytes.data()) + pos, static_cast<std::size_t>(end - pos),
                     file, pos);
     const PageHeader h = read_page_header(tr);
@@ -189,12 +204,15 @@ void read_chunk(std::string_view file_bytes, std::uint64_t data_end, const std::
         ctx.unsupported("dictionary page encoding " + to_string(d.encoding) + " is not supported");
       if (d.num_values < 0) ctx.fail("dictionary page with " + std::to_string(d.num_values) + " values");
       decompress(m.codec, raw, static_cast<std::size_t>(h.uncompressed_page_size), page, ctx);
-      decode_plain(page, col.type, col.type_length, col.converted_type, static_cast<std::size_t>(d.num_values),
-                   dictionary, ctx);
+      const std::size_t used = decode_plain(page, col.type, col.type_length, col.converted_type,
+                                            static_cast<std::size_t>(d.num_values), dictionary, ctx);
+      if (used != page.size()) unused_bytes(ctx, "dictionary page", page.size() - used);
       have_dictionary = true;
       continue;
     }
-    if (h.type != PageType::DataPage && h.type != PageType::DataPageV2) continue;  // index pages: nothing to read
+    if (h.type != PageType::DataPage && h.type != PageType::DataPageV2)
+      ctx.fail("page of type " + std::to_string(static_cast<int>(h.type)) +
+               " (INDEX_PAGE) inside a column chunk, expected data or dictionary pages");
 
     std::int64_t num_values = 0;
     Encoding encoding = Encoding::Plain;
@@ -238,7 +256,7 @@ void read_chunk(std::string_view file_bytes, std::uint64_t data_end, const std::
     }
     if (num_values < 0 || num_values > num_rows - rows_done)
       ctx.fail("page of " + std::to_string(num_values) + " values, but only " + std::to_string(num_rows - rows_done) +
-               " rows of the row group are left");
+               " rows of the row group are left (a page past num_rows)");
     const std::size_t n = static_cast<std::size_t>(num_values);
 
     // Definition levels (max level 1): 1 = present, 0 = null.
@@ -246,13 +264,15 @@ void read_chunk(std::string_view file_bytes, std::uint64_t data_end, const std::
     const std::size_t valid_begin = col.valid.size();
     if (optional) {
       levels.resize(n);
-      decode_rle_hybrid(level_bytes, 1, n, levels.data(), ctx, "definition levels");
+      const std::size_t used = decode_rle_hybrid(level_bytes, 1, n, levels.data(), ctx, "definition levels");
+      if (used != level_bytes.size()) unused_bytes(ctx, "definition levels", level_bytes.size() - used);
       present = 0;
       for (std::size_t i = 0; i < n; ++i) {
         col.valid.push_back(static_cast<std::uint8_t>(levels[i]));
         present += levels[i];
       }
     } else {
+      if (!level_bytes.empty()) ctx.fail("definition levels in a page of a REQUIRED column");
       col.valid.insert(col.valid.end(), n, 1);
     }
     if (expected_nulls && *expected_nulls != static_cast<std::int64_t>(n - present))
@@ -260,16 +280,21 @@ void read_chunk(std::string_view file_bytes, std::uint64_t data_end, const std::
                std::to_string(n - present));
 
     dense.clear();
-    dense.reserve(present);
     if (encoding == Encoding::Plain) {
-      decode_plain(value_bytes, col.type, col.type_length, col.converted_type, present, dense, ctx);
+      const std::size_t used = decode_plain(value_bytes, col.type, col.type_length, col.converted_type, present, dense, ctx);
+      if (used != value_bytes.size() && !is_writer_padding(value_bytes.substr(used)))
+        unused_bytes(ctx, "PLAIN values", value_bytes.size() - used);
     } else if (encoding == Encoding::PlainDictionary || encoding == Encoding::RleDictionary) {
       if (!have_dictionary) ctx.fail("dictionary-encoded page without a dictionary page");
+      if (present == 0 && !value_bytes.empty() && value_bytes.size() != 1)
+        unused_bytes(ctx, "dictionary indices", value_bytes.size());
       if (present > 0) {
         if (value_bytes.empty()) ctx.fail("dictionary-encoded page without the index bit width");
         const int width = static_cast<unsigned char>(value_bytes[0]);
         indices.resize(present);
-        decode_rle_hybrid(value_bytes.substr(1), width, present, indices.data(), ctx, "dictionary indices");
+        const std::size_t used =
+            decode_rle_hybrid(value_bytes.substr(1), width, present, indices.data(), ctx, "dictionary indices");
+        if (used != value_bytes.size() - 1) unused_bytes(ctx, "dictionary indices", value_bytes.size() - 1 - used);
         dense.reserve(present);
         for (std::size_t i = 0; i < present; ++i) {
           if (indices[i] >= dictionary.size())
@@ -285,8 +310,10 @@ void read_chunk(std::string_view file_bytes, std::uint64_t data_end, const std::
         const std::uint32_t len = load_u32(value_bytes.data());
         if (len > value_bytes.size() - 4)
           ctx.fail("RLE boolean data of " + std::to_string(len) + " bytes runs past the page end");
+        if (len != value_bytes.size() - 4) unused_bytes(ctx, "RLE booleans", value_bytes.size() - 4 - len);
         indices.resize(present);
-        decode_rle_hybrid(value_bytes.substr(4, len), 1, present, indices.data(), ctx, "RLE booleans");
+        const std::size_t used = decode_rle_hybrid(value_bytes.substr(4, len), 1, present, indices.data(), ctx, "RLE booleans");
+        if (used != len) unused_bytes(ctx, "RLE booleans", len - used);
         for (std::size_t i = 0; i < present; ++i) dense.push_back(indices[i] != 0);
       }
     } else {
@@ -309,6 +336,10 @@ void read_chunk(std::string_view file_bytes, std::uint64_t data_end, const std::
     }
     rows_done += num_values;
   }
+  if (rows_done != num_rows)
+    throw InputError(file, InputError::Location::at_byte(pos), "column '" + col.name + "'",
+                     "column chunk ends after " + std::to_string(rows_done) + " of " + std::to_string(num_rows) +
+                         " values");
 }
 
 }  // namespace detail
@@ -387,6 +418,20 @@ inline Table read_parquet_bytes(std::string_view bytes, const std::string& file,
     if (!found) meta_error("column '" + name + "'", "not in the file's schema");
   }
 
+  const std::int64_t file_bytes = static_cast<std::int64_t>(bytes.size());
+  const std::int64_t budget = std::max(options.min_cell_budget,
+                                       file_bytes > std::numeric_limits<std::int64_t>::max() / std::max<std::int64_t>(options.max_cells_per_byte, 1)
+                                           ? std::numeric_limits<std::int64_t>::max()
+                                           : file_bytes * options.max_cells_per_byte);
+  const std::int64_t cells = plan.empty() ? 0 : meta.num_rows;  // num_rows <= max_rows (2^27): no overflow below
+  if (cells > 0 && static_cast<std::int64_t>(plan.size()) > budget / cells)
+    meta_error("FileMetaData.num_rows",
+               std::to_string(meta.num_rows) + " rows x " + std::to_string(plan.size()) + " columns exceed the " +
+                   std::to_string(budget) + " values a " + std::to_string(file_bytes) +
+                   "-byte file may decode to (ReadOptions::max_cells_per_byte " +
+                   std::to_string(options.max_cells_per_byte) + ", min_cell_budget " +
+                   std::to_string(options.min_cell_budget) + ")");
+
   Table table;
   table.source = file;
   table.num_rows = meta.num_rows;
@@ -408,7 +453,7 @@ inline Table read_parquet_bytes(std::string_view bytes, const std::string& file,
       case 2: col.values = std::vector<double>{}; break;
       default: col.values = std::vector<std::string>{}; break;
     }
-    col.valid.reserve(static_cast<std::size_t>(meta.num_rows));
+    col.valid.reserve(static_cast<std::size_t>(meta.num_rows));  // within the cell budget checked above
     for (const RowGroup& g : meta.row_groups) {
       const ColumnChunk& chunk = g.columns[p.leaf];
       if (!chunk.meta_data) meta_error("column '" + col.name + "'", "column chunk without ColumnMetaData");
@@ -432,13 +477,11 @@ inline Table read_parquet_bytes(std::string_view bytes, const std::string& file,
   return table;
 }
 
-/// Reads a parquet file from disk. Throws InputError if it cannot be opened, or as read_parquet_bytes.
+/// Reads a parquet file from disk (read_input_file: regular files only). Throws InputError if it cannot be
+/// read, or as read_parquet_bytes (any other failure, such as std::bad_alloc, also as an InputError naming it).
 inline Table read_parquet(const std::filesystem::path& path, const ReadOptions& options = {}) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string(), InputError::Location::none(), "file", "cannot open for reading");
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw InputError(path.string(), InputError::Location::none(), "file", "read error");
-  return read_parquet_bytes(bytes, path.string(), options);
+  const std::string bytes = read_input_file(path);
+  return read_guarded(path.string(), [&] { return read_parquet_bytes(bytes, path.string(), options); });
 }
 
 }  // namespace dyngraph::forecast::parquet

@@ -24,6 +24,8 @@
 #include "dyngraph/forecast/scenario.hpp"
 #include "dyngraph/util/atomic_file.hpp"
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/input_file.hpp"
+#include "dyngraph/util/json_input.hpp"
 
 namespace dyngraph::forecast {
 
@@ -88,12 +90,7 @@ inline void write_av2_predictions(const std::filesystem::path& path, std::span<c
 /// version, missing keys, wrong types, non-finite numbers, tracks with other K or T than the scenario's first
 /// track, a probability count other than K, a repeated scenario or track id).
 inline std::vector<Av2PredictionScenario> parse_av2_predictions(std::string_view text, const std::string& file) {
-  nlohmann::json doc;
-  try {
-    doc = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(file, InputError::Location::at_byte(e.byte > 0 ? e.byte - 1 : 0), "json", e.what());
-  }
+  const nlohmann::json doc = parse_json_input(text, file);
   auto fail = [&](const std::string& pointer, const std::string& problem) -> InputError {
     return InputError(file, InputError::Location::none(), pointer, problem);
   };
@@ -168,7 +165,8 @@ inline std::vector<Av2PredictionScenario> parse_av2_predictions(std::string_view
 }
 
 inline std::vector<Av2PredictionScenario> read_av2_predictions(const std::filesystem::path& path) {
-  return parse_av2_predictions(read_text_file(path), path.string());
+  const std::string text = read_text_file(path);
+  return read_guarded(path.string(), [&] { return parse_av2_predictions(text, path.string()); });
 }
 
 /// The Prediction of one scenario for `gt` (same id, T = gt's future steps, every track an agent of gt).

@@ -5,8 +5,10 @@
 
 #include <charconv>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
+#include <unordered_map>
 
 namespace dyngraph::forecast {
 
@@ -23,5 +25,21 @@ inline std::string canonical_id(std::string_view id) {
   if (digits.empty() || ec != std::errc() || end != digits.data() + digits.size()) return std::string(id);
   return std::to_string(v);
 }
+
+/// Remembers the first spelling of each canonical id, to catch two spellings of one id ("1" and "1.0") that
+/// would otherwise silently become two cases or tracks, or overwrite each other when matched.
+class IdSpellings {
+public:
+  /// The earlier spelling that names the same id as `id` but differs from it, or nullopt (new id, or the same
+  /// spelling again).
+  std::optional<std::string> conflict(std::string_view id) {
+    const auto [it, inserted] = first_.try_emplace(canonical_id(id), id);
+    if (inserted || it->second == id) return std::nullopt;
+    return it->second;
+  }
+
+private:
+  std::unordered_map<std::string, std::string> first_;
+};
 
 }  // namespace dyngraph::forecast

@@ -61,28 +61,50 @@ inline CasesByLocation read_challenge_cases(const std::filesystem::path& path) {
   return out;
 }
 
-/// Scores the submission files of `pred_path` against `ground_truth`. A submission file is matched to the
-/// scenario named by its file name, or to the only scenario of the ground truth if there is just one. Ground
-/// truth without roles takes them from the submission (apply_submission_roles). Every case of a matched scenario
-/// must be predicted, and every predicted case must exist. Throws InputError naming the submission file (and
-/// line) or dyngraph::Error otherwise. Results in ground-truth order.
-inline std::vector<InteractionCaseMetrics> evaluate_interaction_submissions(CasesByLocation ground_truth,
+/// The submission files of `pred_path` by the ground-truth scenario they predict. A file must be named
+/// `<Scenario>_sub.csv` for a scenario of `ground_truth` (a directory's other files are ignored), and every
+/// scenario must have one. Throws InputError naming the file that matches no scenario, or the missing file.
+inline std::map<std::string, std::filesystem::path> match_submission_files(const CasesByLocation& ground_truth,
+                                                                           const std::filesystem::path& pred_path) {
+  std::map<std::string, std::filesystem::path> out;
+  for (const auto& file : input_files(pred_path, "_sub.csv")) {
+    const std::string location = location_from_submission_file_name(file);
+    if (!ground_truth.count(location) || file.filename() != interaction_submission_file_name(location))
+      throw InputError(file.string(), InputError::Location::none(), "file name",
+                       "matches no ground-truth scenario (expected <Scenario>_sub.csv for one of the " +
+                           std::to_string(ground_truth.size()) + " scenarios of the ground truth, e.g. " +
+                           interaction_submission_file_name(ground_truth.empty() ? "X" : ground_truth.begin()->first) +
+                           ")");
+    out.emplace(location, file);
+  }
+  for (const auto& [location, cases] : ground_truth)
+    if (!out.count(location))
+      throw InputError((pred_path / interaction_submission_file_name(location)).string(), InputError::Location::none(),
+                       "file name", "no submission for ground-truth scenario '" + location + "' (" +
+                                        std::to_string(cases.size()) + " cases)");
+  return out;
+}
+
+/// Scores the submission files of `pred_path` against `ground_truth`, driven by the ground truth: every scenario
+/// needs its `<Scenario>_sub.csv` (match_submission_files), every case with an evaluated agent
+/// (interaction_evaluated_agents: the ground truth alone decides who is evaluated) must be in it with a
+/// trajectory for each of those agents, and every case and track of the file must exist in the ground truth
+/// (extra tracks are ignored). A case without evaluated agents need not be predicted; it is returned unscored
+/// (num_agents 0). Throws InputError naming the submission file (and the case's first line) or dyngraph::Error
+/// otherwise. Results in ground-truth order.
+inline std::vector<InteractionCaseMetrics> evaluate_interaction_submissions(const CasesByLocation& ground_truth,
                                                                             const std::filesystem::path& pred_path,
                                                                             InteractionVariant variant) {
   std::vector<InteractionCaseMetrics> out;
-  for (const auto& file : input_files(pred_path, "_sub.csv")) {
-    std::string location = location_from_submission_file_name(file);
-    if (!ground_truth.count(location)) {
-      if (ground_truth.size() != 1)
-        throw InputError(file.string(), InputError::Location::none(), "file name",
-                         "no ground truth for scenario '" + location + "'");
-      location = ground_truth.begin()->first;
-    }
-    std::vector<Scenario>& cases = ground_truth[location];
+  for (const auto& [location, file] : match_submission_files(ground_truth, pred_path)) {
+    const std::vector<Scenario>& cases = ground_truth.at(location);
     std::map<std::string, std::size_t> by_id;
-    for (std::size_t i = 0; i < cases.size(); ++i) by_id.emplace(canonical_id(cases[i].id), i);
-    std::vector<const SubmissionCase*> matched(cases.size(), nullptr);
+    for (std::size_t i = 0; i < cases.size(); ++i)
+      if (!by_id.emplace(canonical_id(cases[i].id), i).second)
+        throw Error("ground truth of " + location + ": case ids '" + cases[by_id.at(canonical_id(cases[i].id))].id +
+                    "' and '" + cases[i].id + "' name the same case");
     const std::vector<SubmissionCase> subs = read_interaction_submission(file);
+    std::vector<const SubmissionCase*> matched(cases.size(), nullptr);
     for (const SubmissionCase& sub : subs) {
       auto it = by_id.find(canonical_id(sub.case_id));
       if (it == by_id.end())
@@ -91,11 +113,24 @@ inline std::vector<InteractionCaseMetrics> evaluate_interaction_submissions(Case
       matched[it->second] = &sub;
     }
     for (std::size_t i = 0; i < cases.size(); ++i) {
-      if (!matched[i])
-        throw InputError(file.string(), InputError::Location::none(), "case_id",
-                         "no prediction for ground-truth case " + cases[i].id + " of " + location);
-      if (variant == InteractionVariant::Official) apply_submission_roles(cases[i], *matched[i]);
-      out.push_back(evaluate_interaction_case(cases[i], to_prediction(*matched[i], cases[i]), variant));
+      const Scenario& gt = cases[i];
+      const std::vector<Index> evaluated = interaction_evaluated_agents(gt, variant);
+      if (!matched[i]) {
+        if (!evaluated.empty())
+          throw InputError(file.string(), InputError::Location::none(), "case_id",
+                           "no prediction for ground-truth case " + gt.id + " of " + location + " (" +
+                               std::to_string(evaluated.size()) + " evaluated agents)");
+        out.push_back(unscored_interaction_case(gt.id, 0));
+        continue;
+      }
+      const SubmissionCase& sub = *matched[i];
+      const Prediction pred = to_prediction(sub, gt);
+      for (Index a : evaluated)
+        if (pred.slot_of(a) < 0)
+          throw InputError(sub.file, InputError::Location::at_line(sub.first_line), "track_id",
+                           "case " + sub.case_id + ": no prediction for agent '" +
+                               gt.agents[static_cast<std::size_t>(a)].id + "', which the ground truth evaluates");
+      out.push_back(evaluate_interaction_case(gt, pred, variant));
     }
   }
   return out;

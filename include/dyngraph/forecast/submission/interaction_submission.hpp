@@ -20,12 +20,14 @@
 #include <vector>
 
 #include "dyngraph/forecast/csv.hpp"
+#include "dyngraph/forecast/interaction/track_columns.hpp"
 #include "dyngraph/forecast/metrics/yaw_from_positions.hpp"
 #include "dyngraph/forecast/prediction.hpp"
 #include "dyngraph/forecast/scenario.hpp"
 #include "dyngraph/forecast/submission/case_ids.hpp"
 #include "dyngraph/util/atomic_file.hpp"
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/input_file.hpp"
 
 namespace dyngraph::forecast {
 
@@ -127,9 +129,10 @@ inline void write_interaction_submission(const std::filesystem::path& path, std:
 /// Parses a submission CSV held in memory (`file` names it in errors). Cases in order of first appearance,
 /// tracks in order of first appearance within their case. Throws InputError naming file, line and column for:
 /// a missing column (case_id, track_id, frame_id, timestamp_ms, track_to_predict, interesting_agent, x1, y1,
-/// psi_rad1), a mode with only some of x/y/psi_rad or a gap in the mode numbers, a malformed or non-finite
-/// number, a flag that is not 0/1 or changes within a track, a repeated (case, track, frame), a timestamp off
-/// the 100 ms frame clock of its case, and a track whose frames are not the same consecutive range as the
+/// psi_rad1), a mode with only some of x/y/psi_rad or a gap in the mode numbers, a malformed number or one
+/// state_limits.hpp refuses (NaN, |x| > 1e7 m, |psi| > 4 pi), a frame_id outside 0..1e12 or a timestamp
+/// outside +-1e14 ms, a flag that is not 0/1 or changes within a track, a repeated (case, track, frame), two
+/// spellings of one case or track id ("1" and "1.0"), a timestamp off the 100 ms frame clock of its case, and a track whose frames are not the same consecutive range as the
 /// case's other tracks.
 inline std::vector<SubmissionCase> parse_interaction_submission(std::string_view text, const std::string& file) {
   CsvReader r(text, file);
@@ -172,9 +175,11 @@ inline std::vector<SubmissionCase> parse_interaction_submission(std::string_view
     std::int64_t clock_ms = 0;  // timestamp_ms - 100 * frame_id, constant within a case
     std::vector<TrackAcc> tracks;
     std::unordered_map<std::string, std::size_t> track_index;
+    IdSpellings track_spellings;
   };
   std::vector<CaseAcc> cases;
   std::unordered_map<std::string, std::size_t> case_index;
+  IdSpellings case_spellings;
   auto flag = [&](std::size_t col) {
     const std::int64_t v = parse_csv_int(r, col);
     if (v != 0 && v != 1) throw r.error(col, "'" + std::string(r.field(col)) + "', expected 0 or 1");
@@ -185,6 +190,13 @@ inline std::vector<SubmissionCase> parse_interaction_submission(std::string_view
     if (cid.empty()) throw r.error(case_col, "empty, expected a case id");
     if (tid.empty()) throw r.error(track_col, "empty, expected a track id");
     const std::int64_t frame = parse_csv_int(r, frame_col), ts = parse_csv_int(r, ts_col);
+    // Bounds far beyond any recording keep the clock arithmetic (100 * frame, ts - 100 * frame) exact.
+    constexpr std::int64_t max_ms = interaction::kMaxFrame * interaction::kFrameMilliseconds;
+    if (frame < 0 || frame > interaction::kMaxFrame)
+      throw r.error(frame_col, std::to_string(frame) + " outside 0.." + std::to_string(interaction::kMaxFrame));
+    if (ts < -max_ms || ts > max_ms) throw r.error(ts_col, std::to_string(ts) + " outside +-" + std::to_string(max_ms));
+    if (auto earlier = case_spellings.conflict(cid))
+      throw r.error(case_col, "'" + std::string(cid) + "' and '" + *earlier + "' name the same case");
     auto [cit, new_case] = case_index.try_emplace(std::string(cid), cases.size());
     if (new_case) {
       CaseAcc& c = cases.emplace_back();
@@ -197,6 +209,8 @@ inline std::vector<SubmissionCase> parse_interaction_submission(std::string_view
       throw r.error(ts_col, "expected " + std::to_string(c.clock_ms + 100 * frame) + " for frame " +
                                 std::to_string(frame) + " of case " + c.id + " (100 ms per frame), found " +
                                 std::to_string(ts));
+    if (auto earlier = c.track_spellings.conflict(tid))
+      throw r.error(track_col, "'" + std::string(tid) + "' and '" + *earlier + "' name the same track of case " + c.id);
     auto [tit, new_track] = c.track_index.try_emplace(std::string(tid), c.tracks.size());
     const bool to_predict = flag(predict_col), ego = flag(ego_col);
     if (new_track) {
@@ -211,8 +225,9 @@ inline std::vector<SubmissionCase> parse_interaction_submission(std::string_view
     std::vector<Row> values(static_cast<std::size_t>(K));
     for (Index k = 0; k < K; ++k) {
       const ModeColumns& mc = modes[static_cast<std::size_t>(k)];
-      values[static_cast<std::size_t>(k)] = {parse_csv_double(r, mc.x), parse_csv_double(r, mc.y),
-                                             parse_csv_double(r, mc.psi)};
+      values[static_cast<std::size_t>(k)] = {parse_csv_state_value(r, mc.x, StateQuantity::Position),
+                                             parse_csv_state_value(r, mc.y, StateQuantity::Position),
+                                             parse_csv_state_value(r, mc.psi, StateQuantity::Heading)};
     }
     if (!t.frames.emplace(frame, std::move(values)).second)
       throw r.error(frame_col, "duplicate (case_id, track_id, frame_id) = (" + c.id + ", " + t.id + ", " +
@@ -262,7 +277,8 @@ inline std::vector<SubmissionCase> parse_interaction_submission(std::string_view
 
 /// Reads a submission CSV from disk.
 inline std::vector<SubmissionCase> read_interaction_submission(const std::filesystem::path& path) {
-  return parse_interaction_submission(read_text_file(path), path.string());
+  const std::string text = read_text_file(path);
+  return read_guarded(path.string(), [&] { return parse_interaction_submission(text, path.string()); });
 }
 
 namespace detail {
@@ -314,28 +330,6 @@ inline Prediction to_prediction(const SubmissionCase& sub, const Scenario& gt) {
     }
   }
   return p;
-}
-
-/// For ground truth without roles (train/val CSVs): marks the submission's track_to_predict agents that have
-/// ground truth at the present and every future step as to_predict, and its interesting agent as ego. Does
-/// nothing if any agent of `gt` already has the to_predict role. Returns the number of targets marked.
-inline Index apply_submission_roles(Scenario& gt, const SubmissionCase& sub) {
-  for (const Agent& a : gt.agents)
-    if (a.roles.to_predict) return 0;
-  Index marked = 0;
-  for (const SubmissionTrack& t : sub.tracks) {
-    const Index ai = detail::agent_for_track(gt, t.track_id);
-    if (ai < 0) continue;
-    Agent& a = gt.agents[static_cast<std::size_t>(ai)];
-    bool complete = true;
-    for (Index s = gt.split.present_step(); s < gt.num_steps(); ++s) complete = complete && a.is_valid(s);
-    if (t.interesting_agent) a.roles.is_ego = true;
-    if (t.track_to_predict && complete) {
-      a.roles.to_predict = true;
-      ++marked;
-    }
-  }
-  return marked;
 }
 
 }  // namespace dyngraph::forecast
