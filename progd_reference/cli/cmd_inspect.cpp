@@ -18,6 +18,8 @@
 #include "dyngraph/forecast/interaction/challenge_csv.hpp"
 #include "dyngraph/forecast/interaction/lanelet2_map.hpp"
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/input_file.hpp"
+#include "dyngraph/util/json_input.hpp"
 
 namespace {
 
@@ -225,9 +227,11 @@ bool inspect_file(std::ostream& os, const fs::path& path, const fs::path& shown,
     if (stats.dangling_references > 0)
       os << "  dangling references dropped: " << stats.dangling_references << "\n";
   } else if (name == "synthetic_manifest.json") {
-    const auto j = nlohmann::json::parse(read_text_file(path));
-    os << shown.string() << ": synthetic data set manifest, seed " << j.value("seed", 0ull) << ", "
-       << j.value("cases", 0ll) << " cases requested\n";
+    const auto j = parse_json_input(read_text_file(path), path.string());
+    read_guarded(path.string(), [&] {
+      os << shown.string() << ": synthetic data set manifest, seed " << j.value("seed", 0ull) << ", "
+         << j.value("cases", 0ll) << " cases requested\n";
+    });
   } else {
     return false;
   }

@@ -2,6 +2,7 @@
 // encodings, and malformed tables.
 #include <cmath>
 #include <map>
+#include <limits>
 #include <string>
 
 #include <doctest/doctest.h>
@@ -187,6 +188,24 @@ TEST_CASE("malformed scenario tables are rejected with the row and column") {
   SUBCASE("scenario-level column that changes") {
     std::get<std::vector<std::string>>(column(t, "city").values)[9] = "pittsburgh";
     check_rejected(t, "row 9, column 'city'", "differs");
+  }
+  SUBCASE("NaN, infinite and absurd states: the rule every reader shares (state_limits.hpp)") {
+    auto d = [&](const char* name) -> std::vector<double>& {
+      return std::get<std::vector<double>>(column(t, name).values);
+    };
+    d("position_x")[4] = std::numeric_limits<double>::quiet_NaN();
+    check_rejected(t, "row 4, column 'position_x'", "nan is not finite");
+    d("position_x")[4] = 0.0;
+    d("position_y")[6] = 1e308;
+    check_rejected(t, "row 6, column 'position_y'", "1e+308 is outside -1e7..1e7 m");
+    d("position_y")[6] = 0.0;
+    d("heading")[8] = -std::numeric_limits<double>::infinity();
+    check_rejected(t, "row 8, column 'heading'", "-inf is not finite");
+    d("heading")[8] = 100.0;
+    check_rejected(t, "row 8, column 'heading'", "100 is outside -4 pi..4 pi rad");
+    d("heading")[8] = 0.0;
+    d("velocity_x")[2] = 5e3;
+    check_rejected(t, "row 2, column 'velocity_x'", "5000 is outside -1000..1000 m/s");
   }
   SUBCASE("missing column") {
     t.columns.erase(t.columns.begin() + 5);  // position_x

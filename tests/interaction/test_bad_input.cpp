@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include <sys/stat.h>
+
 #include "dyngraph/forecast/interaction.hpp"
 #include "bad_input_corpus.hpp"
 
@@ -50,6 +52,14 @@ TEST_CASE("malformed track files") {
       {"unterminated_quote.csv", kVehHeader + "\"1,1,100,car,1,2,3,4,0,4,1.8\n", 2, "record", "unterminated"},
       {"stray_quote.csv", kVehHeader + "1\"x,1,100,car,1,2,3,4,0,4,1.8\n", 2, "record", "quote inside"},
       {"empty_id.csv", kVehHeader + ",1,100,car,1,2,3,4,0,4,1.8\n", 2, "track_id", "empty"},
+      // The plausibility rule every reader shares (state_limits.hpp), the same as AV2 parquet's.
+      {"huge_x.csv", kVehHeader + "1,1,100,car,1e308,2,3,4,0,4,1.8\n", 2, "x", "1e+308 is outside -1e7..1e7 m"},
+      {"fast.csv", kVehHeader + "1,1,100,car,1,2,3000,4,0,4,1.8\n", 2, "vx", "3000 is outside -1000..1000 m/s"},
+      {"heading.csv", kVehHeader + "1,1,100,car,1,2,3,4,20,4,1.8\n", 2, "psi_rad", "20 is outside -4 pi..4 pi rad"},
+      {"zero_length.csv", kVehHeader + "1,1,100,car,1,2,3,4,0,0,1.8\n", 2, "length", "0 is not a box size in (0, 100] m"},
+      {"negative_width.csv", kVehHeader + "1,1,100,car,1,2,3,4,0,4,-1.8\n", 2, "width", "-1.8 is not a box size"},
+      {"pedestrian_box.csv", kVehHeader + "P1,1,100,pedestrian/bicycle,1,2,3,4,,-1,\n", 2, "length",
+       "-1 is not a box size"},
   };
   dyngraph::testing::check_bad_files(corpus, [](const std::filesystem::path& p) { read_track_file(p); });
 }
@@ -85,4 +95,13 @@ TEST_CASE("malformed challenge CSVs") {
 TEST_CASE("a file that does not exist is a dyngraph::Error naming the path") {
   CHECK_THROWS_WITH_AS(read_track_file("no/such/vehicle_tracks_000.csv"),
                        doctest::Contains("no/such/vehicle_tracks_000.csv"), dyngraph::Error);
+}
+
+TEST_CASE("a FIFO or a directory is refused at once instead of blocking or reading garbage") {
+  dyngraph::testing::ScratchDir dir("interaction-fifo");
+  const auto fifo = dir.path() / "vehicle_tracks_000.csv";
+  REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);  // nobody writes to it: opening it for reading would block forever
+  const std::string fifo_error = fifo.string() + ": file: not a regular file (a directory, FIFO, socket or device); expected a file";
+  CHECK_THROWS_WITH_AS(read_track_file(fifo), fifo_error.c_str(), dyngraph::InputError);
+  CHECK_THROWS_WITH_AS(read_challenge_csv(dir.path()), doctest::Contains("not a regular file"), dyngraph::InputError);
 }

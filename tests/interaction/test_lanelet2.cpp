@@ -343,3 +343,33 @@ TEST_CASE("malformed lanelet2 maps: file, line and element named") {
   };
   dyngraph::testing::check_bad_files(corpus, [](const std::filesystem::path& p) { read_lanelet2_osm(p); });
 }
+
+TEST_CASE("lanelets sharing end nodes: links stay linear in the map, a hostile pile-up is refused by name") {
+  // n lanelets, all with the same two bound ways (A -> B): each ends where all of them start.
+  auto pile = [](int n) {
+    MapBuilder m;
+    m.node(1, 0, 0);
+    m.node(2, 10, 0);
+    m.node(3, 0, 3);
+    m.node(4, 10, 3);
+    m.node(5, 20, 0);
+    m.node(6, 20, 3);
+    m.way(10, {3, 4}, "line_thin", "dashed");
+    m.way(11, {1, 2}, "road_border");
+    for (int i = 0; i < n; ++i) m.lanelet(100 + i, 10, 11);
+    return m.xml();
+  };
+  const std::size_t limit = kMaxLaneletsSharingStart;
+  const LaneMap ok = parse_lanelet2_osm(pile(static_cast<int>(limit)), "pile.osm", "pile");
+  CHECK(ok.lanes.size() == limit);
+  CHECK(ok.lanes[0].successors.empty());  // they end at nodes 2 and 4, nothing starts there
+  try {
+    parse_lanelet2_osm(pile(20000), "pile.osm", "pile");
+    FAIL("accepted 20,000 lanelets on one node pair");
+  } catch (const dyngraph::InputError& e) {
+    CHECK(e.file() == "pile.osm");
+    CHECK(e.field() == "relation " + std::to_string(100 + limit));
+    CHECK(e.problem().find("more than 64 lanelets start at nodes 3 and 1 (kMaxLaneletsSharingStart") != std::string::npos);
+    CHECK(e.line().has_value());
+  }
+}

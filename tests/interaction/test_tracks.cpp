@@ -109,6 +109,31 @@ TEST_CASE("cut_into_cases: 40-frame windows of the real recording") {
   CHECK(cut_into_cases(tracks, {TimeSplit::interaction(), 20, ""}).size() == 4);
 }
 
+TEST_CASE("cut_into_cases jumps over gaps: tracks at frames 1 and 1e12 give two cases, not 2.5e10 windows") {
+  auto track = [](std::string id, std::int64_t first, std::size_t frames) {
+    RecordedTrack t;
+    t.id = std::move(id);
+    t.type = AgentType::Car;
+    t.first_frame = first;
+    t.first_timestamp_ms = 100 * first;
+    t.states.assign(frames, AgentState{0, 0, 1, 0, 0, 4, 1.8});
+    return t;
+  };
+  const std::int64_t far = 1'000'000'000'000;
+  const std::vector<RecordedTrack> tracks = {track("1", 1, 40), track("2", far, 60), track("3", far + 200, 5)};
+  const std::vector<Scenario> cases = cut_into_cases(tracks, {TimeSplit::interaction(), 40, "Gap"});
+  // Windows start on the grid 1 + 40 k (present frame = start + 9). Track 2 is present from the window at
+  // 1e12 + 1 (the first grid start >= 1e12 - 9) and at 1e12 + 41; the next window that could see track 3 starts
+  // at 1e12 + 201 and runs past the recording's last frame 1e12 + 204.
+  REQUIRE(cases.size() == 3);
+  CHECK(cases[0].first_frame == 1);
+  CHECK(cases[1].first_frame == far + 1);
+  CHECK(cases[2].first_frame == far + 41);
+  CHECK(cases[1].agents.size() == 1);
+  CHECK(cases[1].first_timestamp_s == doctest::Approx(100.0 * static_cast<double>(far + 1) / 1000.0));
+  CHECK(cases[2].id == "3");
+}
+
 TEST_CASE("pedestrian track files: 8 columns by name, string ids, NaN boxes") {
   const std::string text =
       "frame_id,track_id,agent_type,timestamp_ms,x,y,vx,vy\n"

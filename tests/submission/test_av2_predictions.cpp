@@ -51,6 +51,13 @@ TEST_CASE("AV2 predictions JSON errors name the file and the field") {
                        doctest::Contains("/scenarios/0/tracks/0/x/0: expected 2 steps"), InputError);
   CHECK_THROWS_WITH_AS(parse_av2_predictions(head + R"("tracks":[]}]})", "p.json"),
                        "p.json: /scenarios/0/probabilities: missing", InputError);
+  // The state rule every reader shares, JSON number overflow, and a key twice (the last would win).
+  CHECK_THROWS_WITH_AS(parse_av2_predictions(head + R"("probabilities":[1],"tracks":[{"track_id":"a","x":[[1,2e300]],"y":[[1,2]]}]}]})", "p.json"),
+                       doctest::Contains("e+300 is outside -1e7..1e7 m"), InputError);
+  CHECK_THROWS_WITH_AS(parse_av2_predictions(head + R"("probabilities":[1e309],"tracks":[]}]})", "p.json"),
+                       doctest::Contains("p.json: json: invalid JSON: "), InputError);
+  CHECK_THROWS_WITH_AS(parse_av2_predictions(head + R"("probabilities":[1],"probabilities":[0.5],"tracks":[]}]})", "p.json"),
+                       "p.json: json: invalid JSON: key 'probabilities' appears twice in one object", InputError);
   const auto ok = parse_av2_predictions(head + R"("probabilities":[1],"tracks":[{"track_id":"zz","x":[[1,2]],"y":[[1,2]]}]}]})", "p.json");
   CHECK_THROWS_WITH_AS(to_prediction(ok[0], av2_case(), "p.json"), doctest::Contains("matched with 0a1e"), InputError);
 }

@@ -1,7 +1,15 @@
 #include <doctest/doctest.h>
 
+#include <filesystem>
 #include <fstream>
+#include <new>
 #include <sstream>
+#include <string>
+#include <vector>
+
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include "dyngraph/util.hpp"
 #include "test_support.hpp"
@@ -43,4 +51,49 @@ TEST_CASE("write_file_atomically reports an unwritable target and keeps the old 
   std::string s;
   in >> s;
   CHECK(s == "old");
+}
+
+TEST_CASE("write_file_atomically removes the partial temporaries of a killed earlier writer, and nothing else") {
+  dyngraph::testing::ScratchDir dir("atomic-debris");
+  // A writer killed with -9 leaves `.m.bin.tmp-<its pid>-<random>`. Make a real dead pid: a child that exits.
+  const pid_t child = ::fork();
+  REQUIRE(child >= 0);
+  if (child == 0) ::_exit(0);
+  int status = 0;
+  REQUIRE(::waitpid(child, &status, 0) == child);
+  const std::string dead = std::to_string(child), alive = std::to_string(::getppid());
+  const std::vector<std::string> orphans = {".m.bin.tmp-" + dead + "-12345", ".m.bin.tmp-" + dead + "-9"};
+  const std::vector<std::string> kept = {
+      ".m.bin.tmp-" + alive + "-777",   // a live writer's file
+      ".other.bin.tmp-" + dead + "-1",  // another target's
+      ".m.bin.tmp-" + dead + "-1x",     // not our pattern
+      ".m.bin.tmp" + dead,              // not our pattern
+      "m.bin.tmp-" + dead + "-1",       // not hidden: not ours
+      "notes.txt"};
+  for (const auto& n : orphans) std::ofstream(dir.path() / n) << "partial";
+  for (const auto& n : kept) std::ofstream(dir.path() / n) << "keep";
+  dyngraph::write_file_atomically(dir.path() / "m.bin", "complete");
+  for (const auto& n : orphans) CHECK_MESSAGE(!std::filesystem::exists(dir.path() / n), n);
+  for (const auto& n : kept) CHECK_MESSAGE(std::filesystem::exists(dir.path() / n), n);
+  std::size_t files = 0;
+  for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(dir.path())) ++files;
+  CHECK(files == kept.size() + 1);  // and the write itself left no temporary
+}
+
+TEST_CASE("read_input_file refuses what is not a regular file, and read_guarded names the file") {
+  dyngraph::testing::ScratchDir dir("input-file");
+  const auto fifo = dir.path() / "pipe";
+  REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+  const std::string fifo_error = fifo.string() + ": file: not a regular file (a directory, FIFO, socket or device); expected a file";
+  CHECK_THROWS_WITH_AS(dyngraph::read_input_file(fifo), fifo_error.c_str(), dyngraph::InputError);
+  CHECK_THROWS_WITH_AS(dyngraph::read_input_file(dir.path() / "none"), doctest::Contains("no such file"), dyngraph::InputError);
+  CHECK_THROWS_WITH_AS(dyngraph::read_guarded("f.bin", []() -> int { throw std::bad_alloc(); }),
+                       doctest::Contains("f.bin: out of memory while reading"), dyngraph::InputError);
+  CHECK_THROWS_WITH_AS(dyngraph::read_guarded("f.bin", []() -> int { return std::stoi("x"); }),
+                       doctest::Contains("f.bin: unreadable: stoi"), dyngraph::InputError);
+  CHECK_THROWS_WITH_AS(dyngraph::parse_json_input("[1e309]", "n.json"), doctest::Contains("n.json: json: invalid JSON: "),
+                       dyngraph::InputError);
+  CHECK_THROWS_WITH_AS(dyngraph::parse_json_input(R"({"a": {"b": 1, "b": 2}})", "d.json"),
+                       "d.json: json: invalid JSON: key 'b' appears twice in one object", dyngraph::InputError);
+  CHECK(dyngraph::parse_json_input(R"({"a": {"b": 1}, "b": [{"b": 2}, {"b": 3}]})", "ok.json")["b"][1]["b"] == 3);
 }

@@ -14,7 +14,6 @@
 #include <cstdint>
 #include <deque>
 #include <filesystem>
-#include <limits>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -194,11 +193,6 @@ inline double parse_csv_double(const CsvReader& r, std::size_t column) {
     throw r.error(column, "'" + std::string(s) + "' is not a number");
   if (!std::isfinite(v)) throw r.error(column, "'" + std::string(s) + "' is not finite, expected a finite number");
   return v;
-}
-
-/// As parse_csv_double, but an empty field gives NaN (optional numeric columns).
-inline double parse_csv_optional_double(const CsvReader& r, std::size_t column) {
-  return r.field(column).empty() ? std::numeric_limits<double>::quiet_NaN() : parse_csv_double(r, column);
 }
 
 /// parse_csv_double for an agent-state column: InputError at the current record and column unless the value

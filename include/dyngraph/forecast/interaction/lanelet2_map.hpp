@@ -84,9 +84,14 @@ inline const char* subtype_for_lane_type(LaneType t) {
 }
 }  // namespace detail
 
+/// Most lanelets that may start at one pair of bound nodes (lanelet2 `follows`: each lanelet ending there links
+/// to all of them). Real splits have 2-5; the limit keeps successor links linear in the number of lanelets.
+inline constexpr std::size_t kMaxLaneletsSharingStart = 64;
+
 /// Builds the LaneMap of a parsed lanelet2 document (see the file comment). `name` becomes LaneMap::name.
 /// Throws InputError naming the file, the relation's line and "relation ID left|right" for a lanelet without
-/// exactly one left and one right way member, or with a bound of fewer than 2 distinct points; the returned map
+/// exactly one left and one right way member, or with a bound of fewer than 2 distinct points, and for more
+/// than kMaxLaneletsSharingStart lanelets starting at the same two nodes; the returned map
 /// is validated (LaneMap::validate()).
 inline LaneMap lane_map_from_osm(const OsmDocument& doc, const geo::LocalProjector& projector, std::string name) {
   std::unordered_map<std::int64_t, Eigen::Vector2d> xy;
@@ -102,6 +107,7 @@ inline LaneMap lane_map_from_osm(const OsmDocument& doc, const geo::LocalProject
   map.name = std::move(name);
   struct Built {
     detail::OrientedBound left, right;
+    std::uint64_t line = 0;  ///< the relation's line
   };
   std::vector<Built> built;
   for (const OsmRelation& rel : doc.relations) {
@@ -158,14 +164,22 @@ inline LaneMap lane_map_from_osm(const OsmDocument& doc, const geo::LocalProject
       throw InputError(doc.file, InputError::Location::at_line(rel.line), what, e.what());
     }
     map.lanes.push_back(std::move(lane));
-    built.push_back({std::move(left), std::move(right)});
+    built.push_back({std::move(left), std::move(right), rel.line});
   }
 
   // follows: successors start at the nodes where a lane's bounds end.
   std::map<std::pair<std::int64_t, std::int64_t>, std::vector<std::size_t>> by_start;
   std::map<std::pair<std::int64_t, bool>, std::vector<std::size_t>> by_right_way;  // (way id, reversed)
   for (std::size_t i = 0; i < built.size(); ++i) {
-    by_start[{built[i].left.front_node, built[i].right.front_node}].push_back(i);
+    std::vector<std::size_t>& starting_here = by_start[{built[i].left.front_node, built[i].right.front_node}];
+    starting_here.push_back(i);
+    // Each lanelet ending at these nodes links to every lanelet starting here: bounding the group bounds the
+    // links by kMaxLaneletsSharingStart x lanelets (20,000 lanelets on one node pair would make 4e8).
+    if (starting_here.size() > kMaxLaneletsSharingStart)
+      throw InputError(doc.file, InputError::Location::at_line(built[i].line), "relation " + std::to_string(map.lanes[i].id),
+                       "more than " + std::to_string(kMaxLaneletsSharingStart) + " lanelets start at nodes " +
+                           std::to_string(built[i].left.front_node) + " and " + std::to_string(built[i].right.front_node) +
+                           " (kMaxLaneletsSharingStart; a road splits into a few lanes, not hundreds)");
     by_right_way[{built[i].right.way->id, built[i].right.reversed}].push_back(i);
   }
   for (std::size_t i = 0; i < built.size(); ++i) {

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -146,7 +147,9 @@ struct CaseCutOptions {
 /// Cuts tracks (from one recording, frames on one clock) into cases of split.total_steps() frames, starting at
 /// the smallest frame and advancing by stride_frames while the whole window lies inside the recording. A case
 /// holds every track with at least one state in its window (invalid steps elsewhere) and is kept only if some
-/// agent is valid at the present step. Case ids are "1", "2", ... in time order; the map is left null.
+/// agent is valid at the present step (windows without one are skipped without being built, so time and memory
+/// are bounded by the tracks and the cases, not by gaps between frame numbers). Case ids are "1", "2", ... in
+/// time order; the map is left null.
 /// Throws dyngraph::Error if stride_frames < 1.
 inline std::vector<Scenario> cut_into_cases(std::span<const RecordedTrack> tracks, const CaseCutOptions& options = {}) {
   if (options.stride_frames < 1) throw Error("cut_into_cases: stride_frames must be at least 1");
@@ -158,8 +161,24 @@ inline std::vector<Scenario> cut_into_cases(std::span<const RecordedTrack> track
     hi = std::max(hi, t.last_frame());
   }
   const Index steps = options.split.total_steps();
+  const std::int64_t present = options.split.present_step();
   const auto step_ms = static_cast<std::int64_t>(std::llround(options.split.dt * 1000.0));
-  for (std::int64_t start = lo; start + steps - 1 <= hi; start += options.stride_frames) {
+  // The first window start on the stride grid, at or after `from`, in which some track can be present: gaps
+  // in the recording are jumped over, so the work is bounded by the tracks and the kept cases (frames 1 and
+  // 1e12 would otherwise mean 2.5e10 empty windows).
+  auto next_start = [&](std::int64_t from) -> std::optional<std::int64_t> {
+    std::optional<std::int64_t> target;
+    for (const RecordedTrack& t : tracks) {
+      if (t.last_frame() < from + present) continue;  // over before any later window's present frame
+      const std::int64_t earliest = std::max(from, t.first_frame - present);
+      if (!target || earliest < *target) target = earliest;
+    }
+    if (!target) return std::nullopt;
+    const std::int64_t behind = *target - from;
+    return from + (behind + options.stride_frames - 1) / options.stride_frames * options.stride_frames;
+  };
+  for (std::optional<std::int64_t> s = next_start(lo); s && *s + steps - 1 <= hi; s = next_start(*s + options.stride_frames)) {
+    const std::int64_t start = *s;
     Scenario sc;
     sc.location = options.location;
     sc.split = options.split;

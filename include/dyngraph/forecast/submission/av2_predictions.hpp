@@ -17,11 +17,13 @@
 #include <filesystem>
 #include <span>
 #include <string>
+#include <unordered_set>
 #include <vector>
 
 #include "dyngraph/forecast/csv.hpp"
 #include "dyngraph/forecast/prediction.hpp"
 #include "dyngraph/forecast/scenario.hpp"
+#include "dyngraph/forecast/state_limits.hpp"
 #include "dyngraph/util/atomic_file.hpp"
 #include "dyngraph/util/error.hpp"
 #include "dyngraph/util/input_file.hpp"
@@ -87,7 +89,7 @@ inline void write_av2_predictions(const std::filesystem::path& path, std::span<c
 
 /// Parses a predictions document held in memory (`file` names it in errors). Throws InputError naming the
 /// file, the byte offset for malformed JSON, and the JSON pointer of the field otherwise (wrong format tag or
-/// version, missing keys, wrong types, non-finite numbers, tracks with other K or T than the scenario's first
+/// version, missing keys or a key twice, wrong types, non-finite numbers, positions state_limits.hpp refuses, tracks with other K or T than the scenario's first
 /// track, a probability count other than K, a repeated scenario or track id).
 inline std::vector<Av2PredictionScenario> parse_av2_predictions(std::string_view text, const std::string& file) {
   const nlohmann::json doc = parse_json_input(text, file);
@@ -106,6 +108,11 @@ inline std::vector<Av2PredictionScenario> parse_av2_predictions(std::string_view
     if (!std::isfinite(d)) throw fail(pointer, "not finite");
     return d;
   };
+  auto position = [&](const nlohmann::json& v, const std::string& pointer) {
+    const double d = number(v, pointer);
+    if (auto problem = state_value_problem(StateQuantity::Position, d)) throw fail(pointer, *problem);
+    return d;
+  };
   auto string_of = [&](const nlohmann::json& v, const std::string& pointer) {
     if (!v.is_string()) throw fail(pointer, "expected a string, found " + std::string(v.type_name()));
     return v.get<std::string>();
@@ -118,13 +125,14 @@ inline std::vector<Av2PredictionScenario> parse_av2_predictions(std::string_view
     throw fail("/format", std::string("expected \"") + kAv2PredictionsFormat + "\"");
   if (number(member(doc, "", "version"), "/version") != 1) throw fail("/version", "expected 1");
   std::vector<Av2PredictionScenario> out;
+  std::unordered_set<std::string> scenario_ids;  // repeats are found in linear time, whatever the file's size
   const nlohmann::json& scenarios = array_of(member(doc, "", "scenarios"), "/scenarios");
   for (std::size_t si = 0; si < scenarios.size(); ++si) {
     const std::string sp = "/scenarios/" + std::to_string(si);
     Av2PredictionScenario s;
     s.scenario_id = string_of(member(scenarios[si], sp, "scenario_id"), sp + "/scenario_id");
-    for (const Av2PredictionScenario& prev : out)
-      if (prev.scenario_id == s.scenario_id) throw fail(sp + "/scenario_id", "scenario '" + s.scenario_id + "' repeated");
+    if (!scenario_ids.insert(s.scenario_id).second)
+      throw fail(sp + "/scenario_id", "scenario '" + s.scenario_id + "' repeated");
     const nlohmann::json& probs = array_of(member(scenarios[si], sp, "probabilities"), sp + "/probabilities");
     s.probabilities.resize(static_cast<Index>(probs.size()));
     for (std::size_t k = 0; k < probs.size(); ++k)
@@ -132,11 +140,12 @@ inline std::vector<Av2PredictionScenario> parse_av2_predictions(std::string_view
     s.num_modes = static_cast<Index>(probs.size());
     if (s.num_modes == 0) throw fail(sp + "/probabilities", "empty, expected one probability per world");
     const nlohmann::json& tracks = array_of(member(scenarios[si], sp, "tracks"), sp + "/tracks");
+    std::unordered_set<std::string> track_ids;
     for (std::size_t ti = 0; ti < tracks.size(); ++ti) {
       const std::string tp = sp + "/tracks/" + std::to_string(ti);
       const std::string id = string_of(member(tracks[ti], tp, "track_id"), tp + "/track_id");
-      for (const std::string& prev : s.track_ids)
-        if (prev == id) throw fail(tp + "/track_id", "track '" + id + "' repeated in scenario '" + s.scenario_id + "'");
+      if (!track_ids.insert(id).second)
+        throw fail(tp + "/track_id", "track '" + id + "' repeated in scenario '" + s.scenario_id + "'");
       const nlohmann::json& xs = array_of(member(tracks[ti], tp, "x"), tp + "/x");
       const nlohmann::json& ys = array_of(member(tracks[ti], tp, "y"), tp + "/y");
       if (static_cast<Index>(xs.size()) != s.num_modes || static_cast<Index>(ys.size()) != s.num_modes)
@@ -152,8 +161,8 @@ inline std::vector<Av2PredictionScenario> parse_av2_predictions(std::string_view
                              " steps in x and y as in the first trajectory of the scenario");
         if (k == 0) pos.resize(s.num_modes * s.num_steps, 2);
         for (Index t = 0; t < s.num_steps; ++t) {
-          pos(k * s.num_steps + t, 0) = number(xk[static_cast<std::size_t>(t)], xp + "/" + std::to_string(t));
-          pos(k * s.num_steps + t, 1) = number(yk[static_cast<std::size_t>(t)], yp + "/" + std::to_string(t));
+          pos(k * s.num_steps + t, 0) = position(xk[static_cast<std::size_t>(t)], xp + "/" + std::to_string(t));
+          pos(k * s.num_steps + t, 1) = position(yk[static_cast<std::size_t>(t)], yp + "/" + std::to_string(t));
         }
       }
       s.track_ids.push_back(id);
