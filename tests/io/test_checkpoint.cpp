@@ -49,6 +49,14 @@ void train_step(ParameterStore<float>& s, optim::Optimizer<float>& opt, const op
   opt.step(s);
 }
 
+/// Saves the model (seed 1) after `steps` steps of `adam` as a checkpoint with the optimizer's state.
+void save_trained_checkpoint(const std::filesystem::path& path, optim::Adam<float>& adam, int steps) {
+  ParameterStore<float> saved;
+  add_model(saved, 1.0f);
+  for (int i = 0; i < steps; ++i) train_step(saved, adam, optim::Schedule());
+  io::save_checkpoint(path, saved, &adam, {});
+}
+
 bool bit_identical(const ParameterStore<float>& a, const ParameterStore<float>& b) {
   for (const auto& p : a) {
     const auto& q = b.at(p.name).value;
@@ -128,11 +136,8 @@ TEST_CASE("checkpoint: the file is a plain safetensors state dict with documente
 TEST_CASE("checkpoint: mismatches are reported by name and leave the model untouched") {
   testing::ScratchDir dir("checkpoint-bad");
   const auto path = dir.path() / "m.safetensors";
-  ParameterStore<float> saved;
-  add_model(saved, 1.0f);
   optim::Adam<float> adam;
-  train_step(saved, adam, optim::Schedule());
-  io::save_checkpoint(path, saved, &adam, {});
+  save_trained_checkpoint(path, adam, 1);
 
   auto expect_error = [&](ParameterStore<float>& target, optim::Optimizer<float>* opt, const std::string& text) {
     const RowMatrix<float> before = target.at("hidden.bias").value;
@@ -194,12 +199,8 @@ TEST_CASE("checkpoint: mismatches are reported by name and leave the model untou
 TEST_CASE("checkpoint: optimizer state the optimizer itself would refuse is an error, not NaN weights later") {
   testing::ScratchDir dir("checkpoint-state");
   const auto path = dir.path() / "m.safetensors";
-  ParameterStore<float> saved;
-  add_model(saved, 1.0f);
   optim::Adam<float> adam;
-  train_step(saved, adam, optim::Schedule());
-  train_step(saved, adam, optim::Schedule());
-  io::save_checkpoint(path, saved, &adam, {});
+  save_trained_checkpoint(path, adam, 2);
   const io::TensorFile good = io::load_safetensors(path);
 
   // Rewrites the checkpoint with one change, loads it into a fresh Adam and returns the error text.
