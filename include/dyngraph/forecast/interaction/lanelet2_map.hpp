@@ -34,6 +34,7 @@
 #include "dyngraph/forecast/interaction/osm_document.hpp"
 #include "dyngraph/forecast/lane_map.hpp"
 #include "dyngraph/util/atomic_file.hpp"
+#include "dyngraph/util/input_file.hpp"
 
 namespace dyngraph::forecast::interaction {
 
@@ -83,9 +84,14 @@ inline const char* subtype_for_lane_type(LaneType t) {
 }
 }  // namespace detail
 
+/// Most lanelets that may start at one pair of bound nodes (lanelet2 `follows`: each lanelet ending there links
+/// to all of them). Real splits have 2-5; the limit keeps successor links linear in the number of lanelets.
+inline constexpr std::size_t kMaxLaneletsSharingStart = 64;
+
 /// Builds the LaneMap of a parsed lanelet2 document (see the file comment). `name` becomes LaneMap::name.
 /// Throws InputError naming the file, the relation's line and "relation ID left|right" for a lanelet without
-/// exactly one left and one right way member, or with a bound of fewer than 2 distinct points; the returned map
+/// exactly one left and one right way member, or with a bound of fewer than 2 distinct points, and for more
+/// than kMaxLaneletsSharingStart lanelets starting at the same two nodes; the returned map
 /// is validated (LaneMap::validate()).
 inline LaneMap lane_map_from_osm(const OsmDocument& doc, const geo::LocalProjector& projector, std::string name) {
   std::unordered_map<std::int64_t, Eigen::Vector2d> xy;
@@ -101,6 +107,7 @@ inline LaneMap lane_map_from_osm(const OsmDocument& doc, const geo::LocalProject
   map.name = std::move(name);
   struct Built {
     detail::OrientedBound left, right;
+    std::uint64_t line = 0;  ///< the relation's line
   };
   std::vector<Built> built;
   for (const OsmRelation& rel : doc.relations) {
@@ -157,14 +164,22 @@ inline LaneMap lane_map_from_osm(const OsmDocument& doc, const geo::LocalProject
       throw InputError(doc.file, InputError::Location::at_line(rel.line), what, e.what());
     }
     map.lanes.push_back(std::move(lane));
-    built.push_back({std::move(left), std::move(right)});
+    built.push_back({std::move(left), std::move(right), rel.line});
   }
 
   // follows: successors start at the nodes where a lane's bounds end.
   std::map<std::pair<std::int64_t, std::int64_t>, std::vector<std::size_t>> by_start;
   std::map<std::pair<std::int64_t, bool>, std::vector<std::size_t>> by_right_way;  // (way id, reversed)
   for (std::size_t i = 0; i < built.size(); ++i) {
-    by_start[{built[i].left.front_node, built[i].right.front_node}].push_back(i);
+    std::vector<std::size_t>& starting_here = by_start[{built[i].left.front_node, built[i].right.front_node}];
+    starting_here.push_back(i);
+    // Each lanelet ending at these nodes links to every lanelet starting here: bounding the group bounds the
+    // links by kMaxLaneletsSharingStart x lanelets (20,000 lanelets on one node pair would make 4e8).
+    if (starting_here.size() > kMaxLaneletsSharingStart)
+      throw InputError(doc.file, InputError::Location::at_line(built[i].line), "relation " + std::to_string(map.lanes[i].id),
+                       "more than " + std::to_string(kMaxLaneletsSharingStart) + " lanelets start at nodes " +
+                           std::to_string(built[i].left.front_node) + " and " + std::to_string(built[i].right.front_node) +
+                           " (kMaxLaneletsSharingStart; a road splits into a few lanes, not hundreds)");
     by_right_way[{built[i].right.way->id, built[i].right.reversed}].push_back(i);
   }
   for (std::size_t i = 0; i < built.size(); ++i) {
@@ -206,7 +221,9 @@ inline LaneMap parse_lanelet2_osm(std::string_view xml, const std::string& file,
 /// Reads a lanelet2 `.osm` file; LaneMap::name is the file stem (`DR_CHN_Merging_ZS0`).
 inline LaneMap read_lanelet2_osm(const std::filesystem::path& path,
                                  const geo::LocalProjector& projector = geo::LocalProjector()) {
-  return parse_lanelet2_osm(read_text_file(path), path.string(), path.stem().string(), projector);
+  const std::string text = read_text_file(path);
+  return read_guarded(path.string(),
+                      [&] { return parse_lanelet2_osm(text, path.string(), path.stem().string(), projector); });
 }
 
 /// The lanelet2 document of a LaneMap (see the file comment). Relation ids are lane and crosswalk ids; ways keep
