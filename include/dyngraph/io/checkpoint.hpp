@@ -103,15 +103,14 @@ void save_checkpoint(const std::filesystem::path& path, const ad::ParameterStore
   save_safetensors(path, f);
 }
 
-/// Loads a checkpoint written by save_checkpoint into `store` (whose parameters must match the file's by
-/// name, shape and dtype, in both directions) and, if `optimizer` is non-null, restores its state, step
-/// count and learning rate (the file must hold state of the same optimizer kind, for parameters of the
-/// store, with parameter shapes). Returns the metadata. Throws InputError naming the file and the offending
-/// tensor or key; nothing is modified when it throws.
+/// Loads a checkpoint already decoded from safetensors (decode_safetensors; TensorFile::source names it in
+/// errors) into `store` (whose parameters must match the file's by name, shape and dtype, in both directions)
+/// and, if `optimizer` is non-null, restores its state, step count and learning rate (the file must hold state
+/// of the same optimizer kind, for parameters of the store, with parameter shapes). Returns the metadata.
+/// Throws InputError naming the file and the offending tensor or key; nothing is modified when it throws.
 template <class Scalar>
-CheckpointInfo load_checkpoint(const std::filesystem::path& path, ad::ParameterStore<Scalar>& store,
+CheckpointInfo load_checkpoint(const TensorFile& f, ad::ParameterStore<Scalar>& store,
                                optim::Optimizer<Scalar>* optimizer) {
-  const TensorFile f = load_safetensors(path);
   if (f.meta("format") != detail::checkpoint_format)
     detail::checkpoint_error(
         f, "__metadata__ 'format'",
@@ -184,6 +183,14 @@ CheckpointInfo load_checkpoint(const std::filesystem::path& path, ad::ParameterS
   }
   for (ad::Parameter<Scalar>& p : store) p.value = f.tensors.at(p.name).template to_matrix<Scalar>();
   return info;
+}
+
+/// Loads the checkpoint file at `path` (written by save_checkpoint): load_safetensors, then load_checkpoint
+/// of the decoded file, with the same checks and guarantees.
+template <class Scalar>
+CheckpointInfo load_checkpoint(const std::filesystem::path& path, ad::ParameterStore<Scalar>& store,
+                               optim::Optimizer<Scalar>* optimizer) {
+  return load_checkpoint(load_safetensors(path), store, optimizer);
 }
 
 }  // namespace dyngraph::io

@@ -20,6 +20,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <unordered_map>
 #include <vector>
 
@@ -142,6 +143,14 @@ inline Scenario scenario_from_table(const parquet::Table& t) {
   if (f->roles.category != TrackCategory::Focal)
     fail(0, "focal_track_id", "track '" + focal[0] + "' does not have object_category 3 (FOCAL_TRACK)");
   return s;
+}
+
+/// Parses the bytes of a `scenario_<id>.parquet` held in memory (only the needed columns); `file` names it in
+/// errors. The map is left null.
+inline Scenario parse_scenario(std::string_view bytes, const std::string& file) {
+  parquet::ReadOptions opt;
+  opt.columns = scenario_columns();
+  return scenario_from_table(parquet::read_parquet_bytes(bytes, file, opt));
 }
 
 /// Reads `scenario_<id>.parquet` (only the needed columns). The map is left null.

@@ -247,22 +247,29 @@ inline LaneMap map_from_json(const nlohmann::json& doc, const std::string& name,
   return map;
 }
 
+/// Parses an AV2 map JSON document held in memory; `file` names it in errors, `name` becomes LaneMap::name.
+/// Throws InputError if the text is not JSON (with the byte offset) or the map is malformed.
+inline LaneMap parse_map(std::string_view text, const std::string& file, const std::string& name,
+                         MapStats* stats = nullptr) {
+  nlohmann::json doc;
+  try {
+    doc = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw InputError(file, InputError::Location::at_byte(e.byte), "json", e.what());
+  }
+  return map_from_json(doc, name, file, stats);
+}
+
 /// Reads `log_map_archive_<id>.json`. LaneMap::name is the file name's <id> (the whole stem if it lacks the
 /// prefix). Throws InputError if the file cannot be read, is not JSON (with the byte offset) or is malformed.
 inline LaneMap read_map(const std::filesystem::path& path, MapStats* stats = nullptr) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path.string(), InputError::Location::none(), "file", "cannot open for reading");
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  nlohmann::json doc;
-  try {
-    doc = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(path.string(), InputError::Location::at_byte(e.byte), "json", e.what());
-  }
   std::string name = path.stem().string();
   constexpr std::string_view prefix = "log_map_archive_";
   if (name.rfind(prefix, 0) == 0) name.erase(0, prefix.size());
-  return map_from_json(doc, name, path.string(), stats);
+  return parse_map(text, path.string(), name, stats);
 }
 
 }  // namespace dyngraph::forecast::av2
