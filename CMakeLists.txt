@@ -12,11 +12,18 @@ option(DYNGRAPH_BUILD_EXAMPLES "Build the examples" ${DYNGRAPH_TOP_LEVEL})
 option(DYNGRAPH_BUILD_BENCHMARKS "Build the Google Benchmark programs" ${DYNGRAPH_TOP_LEVEL})
 option(DYNGRAPH_BUILD_PROGD "Build the ProgD reference model and the progd command" ${DYNGRAPH_TOP_LEVEL})
 option(DYNGRAPH_WERROR "Treat warnings in project code as errors" OFF)
+option(DYNGRAPH_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer (./dev sanitize)" OFF)
+option(DYNGRAPH_BUILD_FUZZERS "Build the libFuzzer targets of tests/fuzz (needs clang; ./dev fuzz)" OFF)
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(dyngraphDependencies)
+if(DYNGRAPH_SANITIZE)
+  # Any report aborts the program (-fno-sanitize-recover), so a sanitizer finding fails its test.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
+endif()
 
 # --- dyngraph::dyngraph: graph core, autodiff, layers, message passing (header-only deps only)
 add_library(dyngraph INTERFACE)
