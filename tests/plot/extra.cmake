@@ -1,8 +1,8 @@
-# Renders a progd plot figure with headless chromium when chromium is installed (it is not in CI: the test then
-# reports skipped through SKIP_RETURN_CODE 77).
+# Renders a progd plot figure with a real SVG renderer (rsvg-convert from librsvg2-bin, which ./dev installs)
+# and checks the pixels where the figure draws agent boxes and prediction endpoints. A missing renderer fails.
 if(DYNGRAPH_BUILD_PROGD)
-  add_test(NAME plot_chromium_render
-    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/plot/render_with_chromium.sh $<TARGET_FILE:progd>
-            ${CMAKE_CURRENT_SOURCE_DIR}/submission/data/TestMerge_val.csv ${CMAKE_CURRENT_BINARY_DIR}/plot_chromium_render)
-  set_tests_properties(plot_chromium_render PROPERTIES SKIP_RETURN_CODE 77)
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+  add_test(NAME plot_svg_render
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/plot/render_check.py $<TARGET_FILE:progd>
+            ${CMAKE_CURRENT_SOURCE_DIR}/submission/data/TestMerge_val.csv ${CMAKE_CURRENT_BINARY_DIR}/plot_svg_render)
 endif()
