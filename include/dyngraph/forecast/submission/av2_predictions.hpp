@@ -93,6 +93,8 @@ inline std::vector<Av2PredictionScenario> parse_av2_predictions(std::string_view
     doc = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError(file, InputError::Location::at_byte(e.byte > 0 ? e.byte - 1 : 0), "json", e.what());
+  } catch (const nlohmann::json::exception& e) {  // out_of_range: a number such as 1e999 overflows a double
+    throw InputError(file, InputError::Location::none(), "json", e.what());
   }
   auto fail = [&](const std::string& pointer, const std::string& problem) -> InputError {
     return InputError(file, InputError::Location::none(), pointer, problem);
