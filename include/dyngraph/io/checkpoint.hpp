@@ -118,7 +118,7 @@ CheckpointInfo load_checkpoint(const TensorFile& f, ad::ParameterStore<Scalar>& 
   CheckpointInfo info;
   try {
     info.config = nlohmann::json::parse(f.meta("config"));
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // a syntax error, or a number such as 1e999 out of range
     detail::checkpoint_error(f, "__metadata__ 'config'", std::string("invalid JSON: ") + e.what());
   }
   info.step = detail::parse_int_meta(f, "step");

@@ -256,6 +256,8 @@ inline LaneMap parse_map(std::string_view text, const std::string& file, const s
     doc = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError(file, InputError::Location::at_byte(e.byte), "json", e.what());
+  } catch (const nlohmann::json::exception& e) {  // out_of_range: a number such as 1e999 overflows a double
+    throw InputError(file, InputError::Location::none(), "json", e.what());
   }
   return map_from_json(doc, name, file, stats);
 }
