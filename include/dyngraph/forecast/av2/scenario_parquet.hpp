@@ -157,6 +157,14 @@ inline Scenario scenario_from_table(const parquet::Table& t) {
   return s;
 }
 
+/// Parses the bytes of a `scenario_<id>.parquet` held in memory (only the needed columns); `file` names it in
+/// errors. The map is left null.
+inline Scenario parse_scenario(std::string_view bytes, const std::string& file) {
+  parquet::ReadOptions opt;
+  opt.columns = scenario_columns();
+  return scenario_from_table(parquet::read_parquet_bytes(bytes, file, opt));
+}
+
 /// Reads `scenario_<id>.parquet` (only the needed columns). The map is left null.
 inline Scenario read_scenario(const std::filesystem::path& parquet_path) {
   parquet::ReadOptions opt;
