@@ -12,6 +12,7 @@ option(DYNGRAPH_BUILD_EXAMPLES "Build the examples" ${DYNGRAPH_TOP_LEVEL})
 option(DYNGRAPH_BUILD_BENCHMARKS "Build the Google Benchmark programs" ${DYNGRAPH_TOP_LEVEL})
 option(DYNGRAPH_BUILD_PROGD "Build the ProgD reference model and the progd command" ${DYNGRAPH_TOP_LEVEL})
 option(DYNGRAPH_WERROR "Treat warnings in project code as errors" OFF)
+option(DYNGRAPH_NATIVE_ARCH "Build the project's own programs (progd, tests, benchmarks, examples) for this machine's ISA" OFF)
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -50,6 +51,14 @@ target_compile_options(dyngraph_warnings INTERFACE -Wall -Wextra -Wpedantic
   $<$<BOOL:${DYNGRAPH_WERROR}>:-Werror>
   # GCC 12 reports -Wrestrict inside libstdc++'s std::string operator+ at -O2/-O3 (GCC bug 105329).
   $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict>)
+# Every project program links dyngraph_warnings, so each of its translation units gets the same ISA flags (Eigen's
+# kernels differ per ISA; mixing them in one program breaks the one-definition rule). Never exported: a consumer
+# picks its own ISA (docs/performance.md).
+if(DYNGRAPH_NATIVE_ARCH)
+  target_compile_options(dyngraph_warnings INTERFACE -march=native
+    # GCC 12 reports -Wmaybe-uninitialized inside its own AVX-512 intrinsics (_mm256_undefined_pd, GCC bug 105593).
+    $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-maybe-uninitialized>)
+endif()
 
 # --- install + CMake package
 install(TARGETS dyngraph dyngraph_forecast dyngraph_progd EXPORT dyngraphTargets)
