@@ -102,7 +102,7 @@ def sinusoid(positions, dim):
     pos = torch.tensor(positions, dtype=torch.float64)[:, None]
     j = torch.arange(dim)
     angle = pos / torch.pow(10000.0, (j - j % 2).double() / dim)
-    return torch.where(j % 2 == 0, torch.sin(angle), torch.cos(angle)).float()
+    return torch.where(j % 2 == 0, torch.sin(angle), torch.cos(angle)).to(torch.get_default_dtype())
 
 
 def transformer_encoder_layer(P, x, batch, length, name, heads, key_padding=None):
@@ -134,7 +134,7 @@ def relative_geometry(src_xy, dst_xy, src, dst, dst_heading, scale):
         h = dst_heading.double()[dst]
         c, s = h[:, :1], h[:, 1:]
         d = torch.cat([c * d[:, :1] + s * d[:, 1:], -s * d[:, :1] + c * d[:, 1:]], dim=1)
-    return (torch.cat([d, dist], dim=1) / scale).float()
+    return (torch.cat([d, dist], dim=1) / scale).to(torch.get_default_dtype())
 
 
 def segment_softmax(scores, dst, n):
@@ -147,9 +147,23 @@ def segment_softmax(scores, dst, n):
 
 
 def scatter_max(messages, dst, n):
-    """Max of the messages per destination (0 for a destination without edges)."""
-    out = torch.zeros(n, messages.shape[1])
-    return out.scatter_reduce(0, dst[:, None].expand_as(messages), messages, "amax", include_self=False)
+    """Max of the messages per destination and channel (0 for a destination without edges). The gradient goes
+    to the first edge attaining the maximum in destination-major order (docs/progd.md: exact ties do occur, e.g.
+    between overlapping lanes, and a tie is a choice of subgradient)."""
+    e, c = messages.shape
+    if e == 0:
+        return torch.zeros(n, c)
+    index = dst[:, None].expand(e, c)
+    with torch.no_grad():
+        rank = torch.empty_like(dst)
+        rank[torch.argsort(dst, stable=True)] = torch.arange(e)  # position in destination-major order
+        top = torch.zeros(n, c).scatter_reduce(0, index, messages, "amax", include_self=False)
+        position = torch.where(messages == top[dst], rank[:, None].expand(e, c), torch.full((e, c), e))
+        first = torch.full((n, c), e).scatter_reduce(0, index, position, "amin", include_self=True)
+        edge_of_rank = torch.argsort(dst, stable=True)
+        has_edge = first < e
+        winner = edge_of_rank[first.clamp(max=e - 1)]
+    return messages.gather(0, winner) * has_edge
 
 
 class Graph:
@@ -372,7 +386,7 @@ def decoder(P, batch, h, lanes):
     else:
         tokens = h_k.repeat_interleave(Tf, dim=0)
     present = batch.t["agents.position"][batch.t["targets.rows"][batch.source]]  # c_i0, float64
-    origin = present.float()
+    origin = present.to(torch.get_default_dtype())
     marginal = mlp(P, tokens, "decoder.marginal_head.mlp", 2).reshape(R, 2 * Tf) + tile_origin(origin, Tf)
     wide = tokens.reshape(R, Tf * width)
     graphs = d["graphs"] != "none"
@@ -458,7 +472,7 @@ def loss(batch, out):
     def masked_mean(pred_rows, steps):
         target = torch.stack([gt[agents][:, 2 * s : 2 * s + 2] for s in steps], dim=1).reshape(len(agents), -1)
         ok = torch.stack([valid[agents][:, s] for s in steps], dim=1).repeat_interleave(2, dim=1)
-        err = F.smooth_l1_loss(pred_rows, target.float(), reduction="none", beta=1.0)
+        err = F.smooth_l1_loss(pred_rows, target.to(pred_rows.dtype), reduction="none", beta=1.0)
         count = int(ok.sum())
         return (err * ok.float()).sum() / count if count else err.sum() * 0.0
 
