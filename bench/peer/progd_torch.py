@@ -551,12 +551,11 @@ def main(argv):
 
 
 def blas_backend():
-    """The BLAS torch calls (from its build configuration), e.g. 'open' for OpenBLAS."""
-    cfg = torch.__config__.show()
-    for line in cfg.splitlines():
-        if "BLAS_INFO" in line:
-            return line.split("=")[-1].strip().rstrip(",")
-    return "unknown"
+    """The BLAS library this process has loaded (torch's generic BLAS resolves through the system's alternatives,
+    e.g. to OpenBLAS)."""
+    with open("/proc/self/maps") as f:
+        libs = {line.split()[-1].rsplit("/", 1)[-1] for line in f if "blas" in line.lower()}
+    return ",".join(sorted(libs)) or "none"
 
 
 if __name__ == "__main__":

@@ -7,6 +7,7 @@
 
 #include "cli/args.hpp"
 #include "cli/command.hpp"
+#include "cli/model_config.hpp"
 #include "dyngraph/forecast/baselines.hpp"
 #include "dyngraph/forecast/submission.hpp"
 #include "progd/config.hpp"
@@ -28,10 +29,7 @@ std::unique_ptr<Predictor> make_predictor(const progd::cli::Args& args) {
     return std::make_unique<KinematicPredictor>(options);
   }
   if (model == "progd") {
-    const std::filesystem::path config_arg = args.get("config");
-    const progd::Config config = std::filesystem::is_regular_file(config_arg)
-                                     ? progd::config_from_json_text(read_text_file(config_arg), config_arg.string())
-                                     : progd::preset(config_arg.string());
+    const progd::Config config = progd::cli::config_argument(args.get("config"));
     const std::string weights = args.get("weights");
     if (weights.empty()) {
       std::cerr << "progd predict: no --weights given: ProgD runs with freshly initialised (untrained) weights\n";

@@ -1,0 +1,124 @@
+// progd bench: times ProgD inference (or a training step) on a synthetic scene of a chosen size and writes the
+// figures as JSON, so they can be checked from outside (bench/peer/progd_vs_torch.py runs it beside PyTorch).
+#include <Eigen/Core>
+#include <algorithm>
+#include <chrono>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "cli/args.hpp"
+#include "cli/bench_scene.hpp"
+#include "cli/command.hpp"
+#include "cli/model_config.hpp"
+#include "cli/model_flops.hpp"
+#include "dyngraph/io/checkpoint.hpp"
+#include "dyngraph/parallel/allocator.hpp"
+#include "dyngraph/util/atomic_file.hpp"
+#include "progd/batch_tensors.hpp"
+
+namespace {
+
+namespace fc = dyngraph::forecast;
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+// Single-thread GFLOP/s of a rows x d times d x d product (the machine's ceiling for the model's GEMMs).
+double gemm_gflops(dyngraph::Index rows, dyngraph::Index d) {
+  const dyngraph::RowMatrix<float> a = dyngraph::RowMatrix<float>::Random(rows, d), w = dyngraph::RowMatrix<float>::Random(d, d);
+  dyngraph::RowMatrix<float> y(rows, d);
+  double best = 1e30;
+  for (int r = 0; r < 7; ++r) {
+    const auto start = Clock::now();
+    for (int i = 0; i < 20; ++i) y.noalias() = a * w.transpose();
+    best = std::min(best, ms_since(start) / 20);
+  }
+  return 2.0 * static_cast<double>(rows * d * d) / (best * 1e6);
+}
+
+int run(const std::vector<std::string>& argv) {
+  progd::cli::Args args("progd bench [--preset PRESET|FILE] [--agents N] [--interesting n] [--lanes L] [--threads T]\n"
+                        "                   [--repeat R] [--train] [--weights FILE] [--json FILE]\n"
+                        "                   [--export-inputs FILE] [--save-weights FILE]",
+                        "Times ProgD on a synthetic straight-road scene of N agents (n to predict) and L lane nodes:\n"
+                        "the median, min and max of R passes after one warm-up, per scenario. --threads T runs T\n"
+                        "copies of the scene at once, one per thread (throughput: the time per round divided by T).\n"
+                        "Writes {\"median_ms\", \"min_ms\", \"max_ms\", \"gflop\", \"gflops\", \"gemm_gflops\", \"threads\"}.");
+  args.option("preset", "a preset (interaction, av2, small) or a JSON config file", "interaction")
+      .option("agents", "agents in the scene", "15")
+      .option("interesting", "agents to predict", "6")
+      .option("lanes", "lane nodes", "400")
+      .option("threads", "worker threads (scenes in parallel)", "1")
+      .option("repeat", "timed passes", "20")
+      .option("weights", "a safetensors checkpoint (default: freshly initialised weights)", "")
+      .option("json", "write the figures here", "")
+      .option("export-inputs", "also write the scene's model inputs (progd/batch_tensors.hpp)", "")
+      .option("save-weights", "also write the weights used as a checkpoint", "")
+      .flag("train", "time a training step (forward, loss, backward) instead of inference");
+  if (!args.parse(argv)) return 0;
+  const progd::Config config = progd::cli::config_argument(args.get("preset"));
+  const long long threads = args.get_int("threads"), repeat = args.get_int("repeat");
+  if (threads < 1 || repeat < 1) throw progd::cli::UsageError("--threads and --repeat must be >= 1");
+  dyngraph::parallel::keep_freed_memory_in_process();
+  const fc::Scenario scenario =
+      progd::cli::bench_scenario(args.get_int("agents"), args.get_int("interesting"), args.get_int("lanes"));
+  fc::LaneGraphCache cache;
+  const progd::SceneBatch<float> batch = progd::make_scene_batch<float>(
+      {fc::make_scene_inputs(scenario, cache, {config.observed_steps, config.future_steps, config.candidates})}, config);
+  dyngraph::ad::ParameterStore<float> store;
+  const progd::Model<float> model(store, config);
+  if (!args.get("weights").empty()) dyngraph::io::load_checkpoint<float>(args.get("weights"), store, nullptr);
+  if (!args.get("export-inputs").empty())
+    dyngraph::io::save_safetensors(args.get("export-inputs"), progd::batch_tensors(batch, config));
+  if (!args.get("save-weights").empty())
+    dyngraph::io::save_checkpoint<float>(args.get("save-weights"), store, nullptr, {.config = progd::to_json(config)});
+  const bool train = args.flag_set("train");
+
+  double flops = 0;
+  {
+    dyngraph::ad::Tape<float> tape;
+    dyngraph::ad::NoGradGuard<float> no_grad(tape);
+    flops = progd::cli::forward_flops(config, batch, model.forward(tape, batch, {.record_snapshots = true}).snapshots);
+  }
+  auto pass = [&] {
+    dyngraph::ad::Tape<float> tape;
+    if (train) {
+      tape.backward(model.loss(batch, model.forward(tape, batch)).total);
+      return;
+    }
+    dyngraph::ad::NoGradGuard<float> no_grad(tape);
+    (void)model.forward(tape, batch);
+  };
+  std::vector<double> times;
+  for (long long r = 0; r <= repeat; ++r) {
+    const auto start = Clock::now();
+    std::vector<std::thread> workers;
+    for (long long t = 1; t < threads; ++t) workers.emplace_back(pass);
+    pass();
+    for (auto& w : workers) w.join();
+    if (r > 0) times.push_back(ms_since(start) / static_cast<double>(threads));  // r = 0 warms up
+  }
+  std::sort(times.begin(), times.end());
+  const double median = times[times.size() / 2], gflop = flops * 1e-9 * (train ? 3.0 : 1.0);
+  char json[512];
+  std::snprintf(json, sizeof json,
+                "{\"median_ms\": %.4f, \"min_ms\": %.4f, \"max_ms\": %.4f, \"gflop\": %.5f, \"gflops\": %.2f, "
+                "\"gemm_gflops\": %.2f, \"threads\": %lld, \"train\": %s, \"agents\": %lld, \"targets\": %lld, "
+                "\"lane_nodes\": %lld}",
+                median, times.front(), times.back(), gflop, gflop / (median * 1e-3) * static_cast<double>(threads),
+                gemm_gflops(std::max<dyngraph::Index>(batch.num_lanes(), 64), config.hidden), threads,
+                train ? "true" : "false", static_cast<long long>(batch.num_agents()),
+                static_cast<long long>(batch.num_targets()), static_cast<long long>(batch.num_lanes()));
+  std::cout << json << "\n";
+  if (!args.get("json").empty()) dyngraph::write_file_atomically(args.get("json"), std::string(json) + "\n");
+  return 0;
+}
+
+const progd::cli::Registration reg{{"bench", "time ProgD on a synthetic scene of a chosen size (JSON figures)", run}};
+
+}  // namespace

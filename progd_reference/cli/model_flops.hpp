@@ -1,0 +1,78 @@
+#pragma once
+// The floating-point work of one ProgD forward pass, counted from the sizes of a batch and of the decoder
+// snapshots it built (progd bench reports GFLOP/s from it). Counts 2 flops per multiply-add of every matrix
+// product (Linear layers, attention scores and weighted sums, per-edge message layers), which is where the
+// model's time goes; elementwise work, LayerNorm and softmax are left out. Messages follow the model's split form
+// (first message layer once per node for the node terms, per edge for the geometry).
+#include "progd/model.hpp"
+
+namespace progd::cli {
+
+namespace detail {
+
+// A 2-layer MLP in -> hidden -> out on `rows` rows.
+inline double mlp_flops(double rows, double in, double hidden, double out) { return 2 * rows * (in * hidden + hidden * out); }
+
+// One HeteroConv relation with `edges` edges from n_src to n_dst nodes (width d), plus its update MLP.
+inline double relation_flops(double edges, double n_src, double n_dst, double d) {
+  if (edges == 0) return 0;
+  return 2 * (n_dst * d * d + n_src * d * d + edges * 3 * d + edges * d * d) + mlp_flops(n_dst, d, d, d);
+}
+
+// A graph Transformer layer over n destinations, `senders` sender nodes and `edges` in-edges (self-loops added).
+inline double graph_transformer_flops(double n, double senders, double edges, double d, double ff) {
+  const double e = edges + n;
+  return 2 * (n * d * d + 2 * senders * d * d + 2 * e * 3 * d + 2 * e * d + n * d * d) + mlp_flops(n, d, ff, d);
+}
+
+// A Transformer encoder layer over `sequences` sequences of `length` tokens.
+inline double encoder_layer_flops(double sequences, double length, double d, double ff) {
+  const double tokens = sequences * length;
+  return 2 * (tokens * 4 * d * d + 2 * sequences * length * length * d) + mlp_flops(tokens, d, ff, d);
+}
+
+template <class Schema, class Scalar>
+double total_edges(const dyngraph::HeteroGraph<Schema, Scalar>& g) {
+  double e = 0;
+  Schema::for_each_relation([&](auto tag) { e += static_cast<double>(g.template edges<typename decltype(tag)::type>().num_edges()); });
+  return e;
+}
+
+}  // namespace detail
+
+/// Flops of a forward pass of a model with config `c` on batch `b`, whose decoder recorded `snapshots`
+/// (DecoderOutputs::snapshots of a forward with record_snapshots).
+inline double forward_flops(const Config& c, const SceneBatch<float>& b,
+                            const dyngraph::SnapshotSequence<DecoderSchema, float>& snapshots) {
+  using namespace detail;
+  const double d = static_cast<double>(c.hidden), N = static_cast<double>(b.num_agents());
+  const double L = static_cast<double>(b.num_lanes()), Q = static_cast<double>(b.polyline_offsets.back());
+  const double T = static_cast<double>(c.observed_steps), Tf = static_cast<double>(c.future_steps);
+  const double tau = static_cast<double>(c.steps_per_snapshot), R = static_cast<double>(b.replication.num_rows());
+  double f = mlp_flops(N * T, dyngraph::forecast::kAgentStepFeatureCount, d, d);
+  f += static_cast<double>(c.agent_encoder.layers) * encoder_layer_flops(N, T, d, static_cast<double>(c.agent_encoder.feedforward));
+  const double ff = static_cast<double>(c.road_gcn.feedforward);
+  f += mlp_flops(L, dyngraph::forecast::kLaneNodeFeatureCount, d, d) + 2 * L * 2 * d * d;
+  f += 3 * graph_transformer_flops(L, L, total_edges(b.lane_graph), d, ff);
+  f += graph_transformer_flops(Q, Q, total_edges(b.polyline_graph), d, ff);
+  const auto& g = b.fusion_graph;
+  const auto edges = [](const auto& r) { return static_cast<double>(r.num_edges()); };
+  f += static_cast<double>(c.fusion.layers) *
+       (mlp_flops(N + L, d, d, d) + relation_flops(edges(g.edges<AgentToAgent>()), N, N, d) +
+        relation_flops(edges(g.edges<LaneToAgent>()), L, N, d) + relation_flops(edges(g.edges<AgentToLane>()), N, L, d) +
+        relation_flops(edges(g.edges<LanePredecessor>()), L, L, d) + relation_flops(edges(g.edges<LaneSuccessor>()), L, L, d) +
+        relation_flops(edges(g.edges<LaneLeft>()), L, L, d) + relation_flops(edges(g.edges<LaneRight>()), L, L, d));
+  if (c.decoder.temporal_module)
+    f += 2 * R * d * Tf * d + encoder_layer_flops(R, Tf, d, static_cast<double>(c.decoder.feedforward));
+  f += mlp_flops(R * Tf, d, d, 2);
+  const double P = static_cast<double>(c.num_snapshots());
+  f += P * (2 * R * tau * d * d + 2 * R * (2 * d * d + d * 2 * tau));  // enter + joint head
+  if (c.decoder.multiscale) f += P * (mlp_flops(R, d, d, 4) + mlp_flops(R, 4, d, d));
+  for (const auto& snap : snapshots) {  // one HeteroConv per recorded graph (G_p: coarse layer, G'_p: refine layer)
+    f += mlp_flops(R, d, d, d) + relation_flops(edges(snap.edges<AgentToAgent>()), R, R, d) +
+         relation_flops(edges(snap.edges<LaneToAgent>()), L, R, d);
+  }
+  return f + mlp_flops(static_cast<double>(b.num_scenarios() * c.modes), d, d, 1);
+}
+
+}  // namespace progd::cli
