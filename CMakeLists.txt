@@ -44,15 +44,33 @@ target_include_directories(dyngraph_progd INTERFACE
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(dyngraph_progd INTERFACE dyngraph_forecast)
 
+# --- dyngraph::compiled (optional): the float and double instantiations of the Scalar templates (tape, operations,
+# layers, optimizers, checkpoints) compiled once into a static library. Linking it defines DYNGRAPH_COMPILED, which
+# turns the instantiation lists at the end of those headers into `extern template` declarations (see
+# include/dyngraph/util/explicit_instantiation.hpp); without it the headers work header-only as before.
+file(GLOB dyngraph_compiled_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/compiled/*.cpp)
+add_library(dyngraph_compiled STATIC ${dyngraph_compiled_sources})
+add_library(dyngraph::compiled ALIAS dyngraph_compiled)
+set_target_properties(dyngraph_compiled PROPERTIES EXPORT_NAME compiled POSITION_INDEPENDENT_CODE ON)
+target_link_libraries(dyngraph_compiled PUBLIC dyngraph)
+target_compile_definitions(dyngraph_compiled PUBLIC DYNGRAPH_COMPILED)
+if(NOT DYNGRAPH_TOP_LEVEL)
+  set_target_properties(dyngraph_compiled PROPERTIES EXCLUDE_FROM_ALL ON)  # built only when a target links it
+endif()
+
 # Warnings for project-owned code (tests, examples, benchmarks, progd); never pushed onto consumers.
 add_library(dyngraph_warnings INTERFACE)
 target_compile_options(dyngraph_warnings INTERFACE -Wall -Wextra -Wpedantic
   $<$<BOOL:${DYNGRAPH_WERROR}>:-Werror>
   # GCC 12 reports -Wrestrict inside libstdc++'s std::string operator+ at -O2/-O3 (GCC bug 105329).
   $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict>)
+target_link_libraries(dyngraph_compiled PRIVATE $<BUILD_INTERFACE:dyngraph_warnings>)
 
 # --- install + CMake package
 install(TARGETS dyngraph dyngraph_forecast dyngraph_progd EXPORT dyngraphTargets)
+if(DYNGRAPH_TOP_LEVEL)
+  install(TARGETS dyngraph_compiled EXPORT dyngraphTargets)
+endif()
 install(DIRECTORY include/dyngraph DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY progd_reference/include/progd DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 set(DYNGRAPH_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/dyngraph)

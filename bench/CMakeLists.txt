@@ -1,5 +1,6 @@
 # Each bench/bench_*.cpp is one Google Benchmark program. ./dev bench builds and runs them all.
 find_package(benchmark REQUIRED)
+add_subdirectory(build_cost)
 add_custom_target(dyngraph_benchmarks)
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
 foreach(src IN LISTS bench_sources)

@@ -4,5 +4,6 @@
 #include "dyngraph/util/angle.hpp"
 #include "dyngraph/util/atomic_file.hpp"
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 #include "dyngraph/util/types.hpp"
 #include "dyngraph/util/xml.hpp"

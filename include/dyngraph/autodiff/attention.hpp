@@ -19,6 +19,7 @@
 
 #include "dyngraph/autodiff/mask.hpp"
 #include "dyngraph/autodiff/tape.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::ad {
 
@@ -136,5 +137,11 @@ Var<Scalar> scaled_dot_product_attention(Var<Scalar> q, Var<Scalar> k, Var<Scala
     });
   return t.var(out);
 }
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_AD_ATTENTION(PREFIX, Scalar) \
+  PREFIX template Var<Scalar> scaled_dot_product_attention<Scalar>(Var<Scalar>, Var<Scalar>, Var<Scalar>, AttentionLayout, const AttentionMasks&);
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_ATTENTION)
 
 }  // namespace dyngraph::ad

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "dyngraph/autodiff/tape.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::ad {
 namespace detail {
@@ -168,5 +169,21 @@ template <class Scalar>
 Var<Scalar> operator*(Var<Scalar> a, Scalar s) {
   return scale(a, s);
 }
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_AD_ELEMENTWISE(PREFIX, Scalar) \
+  PREFIX template Var<Scalar> add<Scalar>(Var<Scalar>, Var<Scalar>); \
+  PREFIX template Var<Scalar> sub<Scalar>(Var<Scalar>, Var<Scalar>); \
+  PREFIX template Var<Scalar> mul<Scalar>(Var<Scalar>, Var<Scalar>); \
+  PREFIX template Var<Scalar> div<Scalar>(Var<Scalar>, Var<Scalar>); \
+  PREFIX template Var<Scalar> scale<Scalar>(Var<Scalar>, Scalar); \
+  PREFIX template Var<Scalar> add_scalar<Scalar>(Var<Scalar>, Scalar); \
+  PREFIX template Var<Scalar> operator+<Scalar>(Var<Scalar>, Var<Scalar>); \
+  PREFIX template Var<Scalar> operator-<Scalar>(Var<Scalar>, Var<Scalar>); \
+  PREFIX template Var<Scalar> operator-<Scalar>(Var<Scalar>); \
+  PREFIX template Var<Scalar> operator*<Scalar>(Scalar, Var<Scalar>); \
+  PREFIX template Var<Scalar> operator*<Scalar>(Var<Scalar>, Scalar);
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_ELEMENTWISE)
 
 }  // namespace dyngraph::ad

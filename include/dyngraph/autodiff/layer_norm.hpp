@@ -8,6 +8,7 @@
 #include <string>
 
 #include "dyngraph/autodiff/tape.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::ad {
 
@@ -76,5 +77,11 @@ Var<Scalar> layer_norm(Var<Scalar> x, Var<Scalar> gamma, Var<Scalar> beta, Scala
     });
   return t.var(out);
 }
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_AD_LAYER_NORM(PREFIX, Scalar) \
+  PREFIX template Var<Scalar> layer_norm<Scalar>(Var<Scalar>, Var<Scalar>, Var<Scalar>, Scalar);
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_LAYER_NORM)
 
 }  // namespace dyngraph::ad

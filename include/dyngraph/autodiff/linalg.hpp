@@ -6,6 +6,7 @@
 #include <string>
 
 #include "dyngraph/autodiff/tape.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::ad {
 namespace detail {
@@ -89,5 +90,14 @@ template <class Scalar>
 Var<Scalar> linear(Var<Scalar> x, Var<Scalar> weight) {
   return matmul_nt(x, weight);
 }
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_AD_LINALG(PREFIX, Scalar) \
+  PREFIX template Var<Scalar> matmul<Scalar>(Var<Scalar>, Var<Scalar>); \
+  PREFIX template Var<Scalar> matmul_nt<Scalar>(Var<Scalar>, Var<Scalar>); \
+  PREFIX template Var<Scalar> linear<Scalar>(Var<Scalar>, Var<Scalar>, Var<Scalar>); \
+  PREFIX template Var<Scalar> linear<Scalar>(Var<Scalar>, Var<Scalar>);
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_LINALG)
 
 }  // namespace dyngraph::ad

@@ -11,6 +11,7 @@
 
 #include "dyngraph/autodiff/elementwise.hpp"
 #include "dyngraph/autodiff/segment.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::ad {
 
@@ -111,5 +112,14 @@ Var<Scalar> winner_take_all(Var<Scalar> costs) {
     });
   return t.var(out);
 }
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_AD_LOSS(PREFIX, Scalar) \
+  PREFIX template Var<Scalar> smooth_l1<Scalar>(Var<Scalar>, Var<Scalar>, Scalar); \
+  PREFIX template Var<Scalar> cross_entropy<Scalar>(Var<Scalar>, std::span<const Index>); \
+  PREFIX template std::vector<Index> argmin_rows<Scalar>(const RowMatrix<Scalar>&); \
+  PREFIX template Var<Scalar> winner_take_all<Scalar>(Var<Scalar>);
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_LOSS)
 
 }  // namespace dyngraph::ad

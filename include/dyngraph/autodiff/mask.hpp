@@ -7,6 +7,7 @@
 #include <string>
 
 #include "dyngraph/autodiff/elementwise.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::ad {
 
@@ -43,5 +44,11 @@ Var<Scalar> masked_fill(Var<Scalar> a, const Mask& mask, Scalar value) {
     });
   return t.var(out);
 }
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_AD_MASK(PREFIX, Scalar) \
+  PREFIX template Var<Scalar> masked_fill<Scalar>(Var<Scalar>, const Mask&, Scalar);
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_MASK)
 
 }  // namespace dyngraph::ad

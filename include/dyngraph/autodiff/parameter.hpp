@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 #include "dyngraph/util/types.hpp"
 
 namespace dyngraph::ad {
@@ -171,5 +172,12 @@ private:
   std::vector<std::unique_ptr<ParameterType>> params_;
   std::unordered_map<std::string, Index> by_name_;
 };
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_AD_PARAMETER(PREFIX, Scalar) \
+  PREFIX template struct Parameter<Scalar>; \
+  PREFIX template class ParameterStore<Scalar>;
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_PARAMETER)
 
 }  // namespace dyngraph::ad

@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "dyngraph/autodiff/tape.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::ad {
 namespace detail {
@@ -117,5 +118,17 @@ Var<Scalar> masked_mean(Var<Scalar> a, std::type_identity_t<RowMatrix<Scalar>> w
   }
   return t.var(out);
 }
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_AD_REDUCE(PREFIX, Scalar) \
+  PREFIX template Var<Scalar> row_sums<Scalar>(Var<Scalar>); \
+  PREFIX template Var<Scalar> col_sums<Scalar>(Var<Scalar>); \
+  PREFIX template Var<Scalar> sum<Scalar>(Var<Scalar>); \
+  PREFIX template Var<Scalar> row_means<Scalar>(Var<Scalar>); \
+  PREFIX template Var<Scalar> col_means<Scalar>(Var<Scalar>); \
+  PREFIX template Var<Scalar> mean<Scalar>(Var<Scalar>); \
+  PREFIX template Var<Scalar> masked_mean<Scalar>(Var<Scalar>, std::type_identity_t<RowMatrix<Scalar>>);
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_REDUCE)
 
 }  // namespace dyngraph::ad

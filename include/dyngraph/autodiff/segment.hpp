@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "dyngraph/autodiff/tape.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::ad {
 namespace detail {
@@ -267,5 +268,16 @@ Var<Scalar> segment_softmax(Var<Scalar> scores, std::span<const Index> segment, 
     });
   return t.var(out);
 }
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_AD_SEGMENT(PREFIX, Scalar) \
+  PREFIX template Var<Scalar> gather_rows<Scalar>(Var<Scalar>, std::span<const Index>); \
+  PREFIX template Var<Scalar> gather_add_rows<Scalar>(Var<Scalar>, std::span<const Index>, Var<Scalar>, std::span<const Index>); \
+  PREFIX template Var<Scalar> scatter_add_rows<Scalar>(Var<Scalar>, std::span<const Index>, Index); \
+  PREFIX template Var<Scalar> scatter_mean_rows<Scalar>(Var<Scalar>, std::span<const Index>, Index); \
+  PREFIX template Var<Scalar> scatter_max_rows<Scalar>(Var<Scalar>, std::span<const Index>, Index); \
+  PREFIX template Var<Scalar> segment_softmax<Scalar>(Var<Scalar>, std::span<const Index>, Index);
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_SEGMENT)
 
 }  // namespace dyngraph::ad

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "dyngraph/autodiff/tape.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::ad {
 
@@ -151,5 +152,17 @@ template <class Scalar>
 Var<Scalar> slice_cols(Var<Scalar> a, Index col0, Index cols) {
   return slice(a, 0, a.rows(), col0, cols);
 }
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_AD_SHAPE(PREFIX, Scalar) \
+  PREFIX template Var<Scalar> transpose<Scalar>(Var<Scalar>); \
+  PREFIX template Var<Scalar> reshape<Scalar>(Var<Scalar>, Index, Index); \
+  PREFIX template Var<Scalar> concat_rows<Scalar>(const std::vector<Var<Scalar>>&); \
+  PREFIX template Var<Scalar> concat_cols<Scalar>(const std::vector<Var<Scalar>>&); \
+  PREFIX template Var<Scalar> slice<Scalar>(Var<Scalar>, Index, Index, Index, Index); \
+  PREFIX template Var<Scalar> slice_rows<Scalar>(Var<Scalar>, Index, Index); \
+  PREFIX template Var<Scalar> slice_cols<Scalar>(Var<Scalar>, Index, Index);
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_SHAPE)
 
 }  // namespace dyngraph::ad

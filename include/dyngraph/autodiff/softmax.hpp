@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "dyngraph/autodiff/tape.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::ad {
 
@@ -84,5 +85,12 @@ Var<Scalar> log_softmax_rows(Var<Scalar> a) {
     });
   return t.var(out);
 }
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_AD_SOFTMAX(PREFIX, Scalar) \
+  PREFIX template Var<Scalar> softmax_rows<Scalar>(Var<Scalar>); \
+  PREFIX template Var<Scalar> log_softmax_rows<Scalar>(Var<Scalar>);
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_SOFTMAX)
 
 }  // namespace dyngraph::ad

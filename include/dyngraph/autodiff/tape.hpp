@@ -25,6 +25,7 @@
 
 #include "dyngraph/autodiff/parameter.hpp"
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 #include "dyngraph/util/types.hpp"
 
 namespace dyngraph::ad {
@@ -300,5 +301,15 @@ template <class Scalar>
 void backward(Var<Scalar> out, const RowMatrix<Scalar>& cotangent, BackwardOptions opt = {}) {
   out.tape->backward(out, cotangent, opt);
 }
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_AD_TAPE(PREFIX, Scalar) \
+  PREFIX template struct Var<Scalar>; \
+  PREFIX template class Tape<Scalar>; \
+  PREFIX template class NoGradGuard<Scalar>; \
+  PREFIX template void backward<Scalar>(Var<Scalar>, BackwardOptions); \
+  PREFIX template void backward<Scalar>(Var<Scalar>, const RowMatrix<Scalar>&, BackwardOptions);
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_TAPE)
 
 }  // namespace dyngraph::ad

@@ -8,6 +8,7 @@
 #include <type_traits>
 
 #include "dyngraph/autodiff/tape.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::ad {
 
@@ -37,5 +38,11 @@ Var<Scalar> add_tiled_rows(Var<Scalar> x, const std::type_identity_t<RowMatrix<S
     t.set_backward(out, [ix = x.id, out](Tape<Scalar>& tp) { tp.grad_acc(ix).noalias() += tp.grad(out); });
   return t.var(out);
 }
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_AD_TILE(PREFIX, Scalar) \
+  PREFIX template Var<Scalar> add_tiled_rows<Scalar>(Var<Scalar>, const std::type_identity_t<RowMatrix<Scalar>>&);
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_TILE)
 
 }  // namespace dyngraph::ad

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "dyngraph/autodiff/elementwise.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::ad {
 
@@ -77,5 +78,18 @@ Var<Scalar> square(Var<Scalar> a) {
   return detail::unary_elementwise(
       a, "square", [](Scalar x) { return x * x; }, [](Scalar x, Scalar) { return Scalar(2) * x; });
 }
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_AD_UNARY(PREFIX, Scalar) \
+  PREFIX template Var<Scalar> relu<Scalar>(Var<Scalar>); \
+  PREFIX template Var<Scalar> gelu<Scalar>(Var<Scalar>); \
+  PREFIX template Var<Scalar> tanh<Scalar>(Var<Scalar>); \
+  PREFIX template Var<Scalar> sigmoid<Scalar>(Var<Scalar>); \
+  PREFIX template Var<Scalar> exp<Scalar>(Var<Scalar>); \
+  PREFIX template Var<Scalar> log<Scalar>(Var<Scalar>); \
+  PREFIX template Var<Scalar> sqrt<Scalar>(Var<Scalar>); \
+  PREFIX template Var<Scalar> square<Scalar>(Var<Scalar>);
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_UNARY)
 
 }  // namespace dyngraph::ad

@@ -26,6 +26,7 @@
 #include "dyngraph/autodiff/parameter.hpp"
 #include "dyngraph/io/safetensors.hpp"
 #include "dyngraph/optim/optimizer.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::io {
 
@@ -185,5 +186,12 @@ CheckpointInfo load_checkpoint(const std::filesystem::path& path, ad::ParameterS
   for (ad::Parameter<Scalar>& p : store) p.value = f.tensors.at(p.name).template to_matrix<Scalar>();
   return info;
 }
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_IO_CHECKPOINT(PREFIX, Scalar) \
+  PREFIX template void save_checkpoint<Scalar>(const std::filesystem::path&, const ad::ParameterStore<Scalar>&, const optim::Optimizer<Scalar>*, const CheckpointInfo&); \
+  PREFIX template CheckpointInfo load_checkpoint<Scalar>(const std::filesystem::path&, ad::ParameterStore<Scalar>&, optim::Optimizer<Scalar>*);
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_IO_CHECKPOINT)
 
 }  // namespace dyngraph::io

@@ -25,6 +25,7 @@
 #include "dyngraph/autodiff/tape.hpp"
 #include "dyngraph/core/relation_store.hpp"
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::mp {
 
@@ -139,5 +140,11 @@ ad::Var<Scalar> aggregate_neighbors(ad::Var<Scalar> y, const RelationStore<Scala
     });
   return t.var(out);
 }
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_MP_AGGREGATION(PREFIX, Scalar) \
+  PREFIX template ad::Var<Scalar> aggregate_neighbors<Scalar>(ad::Var<Scalar>, const RelationStore<Scalar>&, Aggregation);
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_MP_AGGREGATION)
 
 }  // namespace dyngraph::mp

@@ -14,6 +14,7 @@
 
 #include "dyngraph/autodiff/tape.hpp"
 #include "dyngraph/core/hetero_graph.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::mp {
 
@@ -163,5 +164,12 @@ inline std::string parameter_safe_name(std::string name) {
   }
   return out;
 }
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_MP_NODE_FEATURES(PREFIX, Scalar) \
+  PREFIX template RowMatrix<Scalar> relative_positions<Scalar>(const RelationStore<Scalar>&, const Coordinates&, const Coordinates&, const RowMatrix<Scalar>*, double); \
+  PREFIX template RowMatrix<Scalar> has_in_edges<Scalar>(const RelationStore<Scalar>&);
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_MP_NODE_FEATURES)
 
 }  // namespace dyngraph::mp

@@ -12,6 +12,7 @@
 #include <span>
 
 #include "dyngraph/autodiff/segment.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::mp {
 
@@ -28,5 +29,12 @@ template <class Scalar>
 ad::Var<Scalar> unpool_rows(ad::Var<Scalar> pooled, std::span<const Index> group) {
   return ad::gather_rows(pooled, group);
 }
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_MP_POOLING(PREFIX, Scalar) \
+  PREFIX template ad::Var<Scalar> pool_rows<Scalar>(ad::Var<Scalar>, std::span<const Index>, Index, Pool); \
+  PREFIX template ad::Var<Scalar> unpool_rows<Scalar>(ad::Var<Scalar>, std::span<const Index>);
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_MP_POOLING)
 
 }  // namespace dyngraph::mp

@@ -13,6 +13,7 @@
 #include "dyngraph/autodiff/elementwise.hpp"
 #include "dyngraph/nn/init.hpp"
 #include "dyngraph/nn/module.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::nn {
 
@@ -38,5 +39,11 @@ public:
 private:
   double p_;
 };
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_NN_DROPOUT(PREFIX, Scalar) \
+  PREFIX template class Dropout<Scalar>;
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_NN_DROPOUT)
 
 }  // namespace dyngraph::nn

@@ -9,6 +9,7 @@
 #include "dyngraph/autodiff/segment.hpp"
 #include "dyngraph/nn/init.hpp"
 #include "dyngraph/nn/module.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::nn {
 
@@ -28,5 +29,11 @@ public:
 private:
   Parameter<Scalar>* weight_ = nullptr;
 };
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_NN_EMBEDDING(PREFIX, Scalar) \
+  PREFIX template class Embedding<Scalar>;
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_NN_EMBEDDING)
 
 }  // namespace dyngraph::nn

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <random>
 
+#include "dyngraph/util/explicit_instantiation.hpp"
 #include "dyngraph/util/types.hpp"
 
 namespace dyngraph::nn {
@@ -41,5 +42,12 @@ inline double default_uniform_bound(Index fan_in) { return fan_in > 0 ? 1.0 / st
 inline double xavier_uniform_bound(Index fan_in, Index fan_out) {
   return fan_in + fan_out > 0 ? std::sqrt(6.0 / double(fan_in + fan_out)) : 0.0;
 }
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_NN_INIT(PREFIX, Scalar) \
+  PREFIX template RowMatrix<Scalar> uniform_init<Scalar>(Index, Index, double, Rng&); \
+  PREFIX template RowMatrix<Scalar> normal_init<Scalar>(Index, Index, double, Rng&);
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_NN_INIT)
 
 }  // namespace dyngraph::nn

@@ -7,6 +7,7 @@
 
 #include "dyngraph/autodiff/layer_norm.hpp"
 #include "dyngraph/nn/module.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::nn {
 
@@ -35,5 +36,11 @@ private:
   Parameter<Scalar>* weight_ = nullptr;
   Parameter<Scalar>* bias_ = nullptr;
 };
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_NN_LAYER_NORM(PREFIX, Scalar) \
+  PREFIX template class LayerNorm<Scalar>;
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_NN_LAYER_NORM)
 
 }  // namespace dyngraph::nn

@@ -9,6 +9,7 @@
 #include "dyngraph/autodiff/linalg.hpp"
 #include "dyngraph/nn/init.hpp"
 #include "dyngraph/nn/module.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::nn {
 
@@ -49,5 +50,11 @@ private:
 /// (fan_in = in * kernel_size = in), so it is a Linear under Conv1d's names.
 template <class Scalar>
 using Conv1dK1 = Linear<Scalar>;
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_NN_LINEAR(PREFIX, Scalar) \
+  PREFIX template class Linear<Scalar>;
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_NN_LINEAR)
 
 }  // namespace dyngraph::nn

@@ -8,6 +8,7 @@
 
 #include "dyngraph/nn/layer_norm.hpp"
 #include "dyngraph/nn/linear.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::nn {
 
@@ -53,5 +54,11 @@ private:
   std::vector<Linear<Scalar>> layers_;
   std::vector<LayerNorm<Scalar>> norms_;
 };
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_NN_MLP(PREFIX, Scalar) \
+  PREFIX template class MLP<Scalar>;
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_NN_MLP)
 
 }  // namespace dyngraph::nn

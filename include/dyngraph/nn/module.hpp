@@ -15,6 +15,7 @@
 #include "dyngraph/autodiff/parameter.hpp"
 #include "dyngraph/autodiff/tape.hpp"
 #include "dyngraph/autodiff/unary.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::nn {
 
@@ -60,5 +61,12 @@ Var<Scalar> activate(Activation a, Var<Scalar> x) {
   }
   return x;
 }
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_NN_MODULE(PREFIX, Scalar) \
+  PREFIX template class Module<Scalar>; \
+  PREFIX template Var<Scalar> activate<Scalar>(Activation, Var<Scalar>);
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_NN_MODULE)
 
 }  // namespace dyngraph::nn

@@ -14,6 +14,7 @@
 #include "dyngraph/autodiff/shape.hpp"
 #include "dyngraph/nn/init.hpp"
 #include "dyngraph/nn/linear.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::nn {
 
@@ -70,5 +71,11 @@ private:
   Parameter<Scalar>* out_w_ = nullptr;
   Parameter<Scalar>* out_b_ = nullptr;
 };
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_NN_MULTI_HEAD_ATTENTION(PREFIX, Scalar) \
+  PREFIX template class MultiHeadAttention<Scalar>;
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_NN_MULTI_HEAD_ATTENTION)
 
 }  // namespace dyngraph::nn

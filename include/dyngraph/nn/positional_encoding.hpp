@@ -14,6 +14,7 @@
 #include "dyngraph/autodiff/tile.hpp"
 #include "dyngraph/nn/init.hpp"
 #include "dyngraph/nn/module.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::nn {
 
@@ -92,5 +93,14 @@ public:
 private:
   Parameter<Scalar>* weight_ = nullptr;
 };
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_NN_POSITIONAL_ENCODING(PREFIX, Scalar) \
+  PREFIX template RowMatrix<Scalar> sinusoidal_encoding<Scalar>(std::span<const double>, Index, double); \
+  PREFIX template class SinusoidalTable<Scalar>; \
+  PREFIX template Var<Scalar> add_sinusoidal_encoding<Scalar>(Tape<Scalar>&, Var<Scalar>, std::span<const double>, double); \
+  PREFIX template class LearnedPositionalEncoding<Scalar>;
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_NN_POSITIONAL_ENCODING)
 
 }  // namespace dyngraph::nn

@@ -16,6 +16,7 @@
 #include "dyngraph/nn/layer_norm.hpp"
 #include "dyngraph/nn/linear.hpp"
 #include "dyngraph/nn/multi_head_attention.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::nn {
 
@@ -77,5 +78,11 @@ private:
   LayerNorm<Scalar> norm2_;
   Dropout<Scalar> dropout_;  // torch's dropout, dropout1 and dropout2 share p and hold no state
 };
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_NN_TRANSFORMER_ENCODER_LAYER(PREFIX, Scalar) \
+  PREFIX template class TransformerEncoderLayer<Scalar>;
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_NN_TRANSFORMER_ENCODER_LAYER)
 
 }  // namespace dyngraph::nn

@@ -15,6 +15,7 @@
 #include <string_view>
 
 #include "dyngraph/optim/optimizer.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::optim {
 
@@ -105,5 +106,12 @@ protected:
 private:
   AdamOptions o_;
 };
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_OPTIM_ADAM(PREFIX, Scalar) \
+  PREFIX template class Adam<Scalar>; \
+  PREFIX template class AdamW<Scalar>;
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_OPTIM_ADAM)
 
 }  // namespace dyngraph::optim

@@ -8,6 +8,7 @@
 
 #include "dyngraph/autodiff/parameter.hpp"
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::optim {
 
@@ -33,5 +34,12 @@ double clip_grad_norm(ad::ParameterStore<Scalar>& store, double max_norm) {
     for (ad::Parameter<Scalar>& p : store) p.grad *= static_cast<Scalar>(coef);
   return norm;
 }
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_OPTIM_CLIP(PREFIX, Scalar) \
+  PREFIX template double global_grad_norm<Scalar>(const ad::ParameterStore<Scalar>&); \
+  PREFIX template double clip_grad_norm<Scalar>(ad::ParameterStore<Scalar>&, double);
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_OPTIM_CLIP)
 
 }  // namespace dyngraph::optim

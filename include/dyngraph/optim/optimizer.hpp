@@ -20,6 +20,7 @@
 
 #include "dyngraph/autodiff/parameter.hpp"
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 #include "dyngraph/util/types.hpp"
 
 namespace dyngraph::optim {
@@ -90,5 +91,12 @@ private:
   std::int64_t steps_ = 0;
   State state_;
 };
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_OPTIM_OPTIMIZER(PREFIX, Scalar) \
+  PREFIX template struct ParameterState<Scalar>; \
+  PREFIX template class Optimizer<Scalar>;
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_OPTIM_OPTIMIZER)
 
 }  // namespace dyngraph::optim

@@ -13,6 +13,7 @@
 #include <string_view>
 
 #include "dyngraph/optim/optimizer.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::optim {
 
@@ -61,5 +62,11 @@ protected:
 private:
   SGDOptions o_;
 };
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_OPTIM_SGD(PREFIX, Scalar) \
+  PREFIX template class SGD<Scalar>;
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_OPTIM_SGD)
 
 }  // namespace dyngraph::optim

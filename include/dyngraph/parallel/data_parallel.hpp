@@ -27,6 +27,7 @@
 #include "dyngraph/autodiff/parameter.hpp"
 #include "dyngraph/autodiff/tape.hpp"
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::parallel {
 
@@ -111,5 +112,11 @@ private:
   };
   std::vector<std::unique_ptr<Worker>> workers_;
 };
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_PARALLEL_DATA_PARALLEL(PREFIX, Scalar) \
+  PREFIX template class DataParallel<Scalar>;
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_PARALLEL_DATA_PARALLEL)
 
 }  // namespace dyngraph::parallel
