@@ -4,6 +4,7 @@
 #include "dyngraph/util/angle.hpp"
 #include "dyngraph/util/atomic_file.hpp"
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 #include "dyngraph/util/input_file.hpp"
 #include "dyngraph/util/json_input.hpp"
 #include "dyngraph/util/types.hpp"

@@ -27,6 +27,7 @@
 #include "dyngraph/autodiff/parameter.hpp"
 #include "dyngraph/io/safetensors.hpp"
 #include "dyngraph/optim/optimizer.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 #include "dyngraph/util/json_input.hpp"
 
 namespace dyngraph::io {
@@ -199,5 +200,13 @@ CheckpointInfo load_checkpoint(const std::filesystem::path& path, ad::ParameterS
                                optim::Optimizer<Scalar>* optimizer) {
   return load_checkpoint(load_safetensors(path), store, optimizer);
 }
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_IO_CHECKPOINT(PREFIX, Scalar) \
+  PREFIX template void save_checkpoint<Scalar>(const std::filesystem::path&, const ad::ParameterStore<Scalar>&, const optim::Optimizer<Scalar>*, const CheckpointInfo&); \
+  PREFIX template CheckpointInfo load_checkpoint<Scalar>(const TensorFile&, ad::ParameterStore<Scalar>&, optim::Optimizer<Scalar>*); \
+  PREFIX template CheckpointInfo load_checkpoint<Scalar>(const std::filesystem::path&, ad::ParameterStore<Scalar>&, optim::Optimizer<Scalar>*);
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_IO_CHECKPOINT)
 
 }  // namespace dyngraph::io
