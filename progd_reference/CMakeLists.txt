@@ -1,8 +1,11 @@
 # The `progd` command line (the model itself is the header-only target dyngraph::progd, defined at the top level
-# so that it is installed with the package).
+# so that it is installed with the package). Options are parsed with CLI11 (Debian libcli11-dev, header-only);
+# only the command needs it, not the installed targets.
 # cli/cmd_*.cpp each define one subcommand and register it (see cli/command.hpp), so adding a subcommand means
 # adding one file.
+find_package(CLI11 2.1 CONFIG REQUIRED)
 file(GLOB progd_cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(progd ${progd_cli_sources})
 target_include_directories(progd PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(progd PRIVATE dyngraph::progd dyngraph_warnings)
+target_compile_definitions(progd PRIVATE PROGD_VERSION="${PROJECT_VERSION}")
+target_link_libraries(progd PRIVATE dyngraph::progd CLI11::CLI11 dyngraph_warnings)

@@ -236,16 +236,14 @@ bool inspect_file(std::ostream& os, const fs::path& path, const fs::path& shown,
 }
 
 int run(const std::vector<std::string>& argv) {
-  progd::cli::Args args("progd inspect --path PATH",
+  progd::cli::Args args("progd inspect PATH  (or: progd inspect --path PATH)",
                         "Prints a readable summary of PATH: a data set directory (every .osm, challenge .csv, AV2\n"
                         ".parquet and log_map_archive_*.json below it, then totals), a lanelet2 map (.osm), an\n"
                         "INTERACTION challenge CSV (or submission CSV), an Argoverse 2 scenario parquet or static map\n"
                         "JSON: counts, lane lengths and marks, agent types, steps, roles. In a directory, a file that\n"
                         "cannot be read is reported and skipped.");
-  args.option("path", "file or directory to summarise");
-  std::vector<std::string> rest = argv;
-  if (!rest.empty() && rest[0].rfind("--", 0) != 0) rest.insert(rest.begin(), "--path");  // `progd inspect PATH`
-  if (!args.parse(rest)) return 0;
+  args.option("path", "file or directory to summarise").positional("path");
+  if (!args.parse(argv)) return 0;
   const fs::path path = args.get("path");
   if (!fs::exists(path)) throw progd::cli::UsageError("no such file or directory: " + path.string());
   Totals totals;

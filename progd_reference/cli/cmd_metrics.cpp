@@ -21,11 +21,12 @@ int run(const std::vector<std::string>& argv) {
                         "submission CSV <Scenario>_sub.csv (or a directory of them).\n"
                         "av2: GT is a scenario parquet, a scenario directory or a directory of them, PRED an AV2\n"
                         "predictions JSON (or a directory of them). Metrics per docs/metrics.md.");
-  args.option("format", "interaction or av2")
+  args.choice("format", "data set format", {"interaction", "av2"})
       .option("gt", "ground-truth file or directory")
       .option("pred", "prediction file or directory")
       .option("json", "also write per-case and aggregate results as JSON to this file", "")
-      .option("variant", "interaction only: official (INTERPRET challenge) or fjmp (all cars, pooled ADE)", "official")
+      .choice("variant", "interaction only: official (INTERPRET challenge) or fjmp (all cars, pooled ADE)",
+              {"official", "fjmp"}, "official")
       .flag("ade-independent", "av2 only: minJADE as min over worlds instead of in the best-FDE world")
       .flag("strict-probabilities", "av2 only: reject probabilities that do not sum to 1 instead of normalising");
   if (!args.parse(argv)) return 0;
@@ -44,10 +45,8 @@ int run(const std::vector<std::string>& argv) {
     }
     return 0;
   }
-  if (format != "interaction") throw progd::cli::UsageError("unknown --format '" + format + "', expected interaction or av2");
-  const std::string v = args.get("variant");
-  if (v != "official" && v != "fjmp") throw progd::cli::UsageError("unknown --variant '" + v + "', expected official or fjmp");
-  const InteractionVariant variant = v == "official" ? InteractionVariant::Official : InteractionVariant::Fjmp;
+  const InteractionVariant variant =
+      args.get("variant") == "official" ? InteractionVariant::Official : InteractionVariant::Fjmp;
   const std::vector<InteractionCaseMetrics> cases =
       evaluate_interaction_submissions(read_challenge_cases(args.get("gt")), args.get("pred"), variant);
   const InteractionSummary summary = summarize_interaction(cases, variant);

@@ -1,4 +1,4 @@
-// progd predict: run a predictor (a baseline or ProgD) over a data set and write submission files.
+// progd predict: run a predictor (a baseline, ProgD or a trained run) over a data set and write submission files.
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -6,86 +6,52 @@
 #include <vector>
 
 #include "cli/args.hpp"
+#include "cli/cases.hpp"
 #include "cli/command.hpp"
-#include "dyngraph/forecast/baselines.hpp"
+#include "cli/models.hpp"
 #include "dyngraph/forecast/submission.hpp"
-#include "progd/config.hpp"
-#include "progd/predictor.hpp"
 
 namespace {
 
 using namespace dyngraph::forecast;
 
-std::unique_ptr<Predictor> make_predictor(const progd::cli::Args& args) {
-  const std::string model = args.get("model");
-  if (model == "cv") return std::make_unique<ConstantVelocityPredictor>();
-  if (model == "kinematic") {
-    KinematicOptions options;
-    const long long modes = args.get_int("modes");
-    if (modes < 1 || modes > static_cast<long long>(options.hypotheses.size()))
-      throw progd::cli::UsageError("--modes must be 1.." + std::to_string(options.hypotheses.size()) + " for the kinematic model");
-    options.hypotheses.resize(static_cast<std::size_t>(modes));
-    return std::make_unique<KinematicPredictor>(options);
-  }
-  if (model == "progd") {
-    const std::filesystem::path config_arg = args.get("config");
-    const progd::Config config = std::filesystem::is_regular_file(config_arg)
-                                     ? progd::config_from_json_text(read_text_file(config_arg), config_arg.string())
-                                     : progd::preset(config_arg.string());
-    const std::string weights = args.get("weights");
-    if (weights.empty()) {
-      std::cerr << "progd predict: no --weights given: ProgD runs with freshly initialised (untrained) weights\n";
-      return std::make_unique<progd::Predictor>(config);
-    }
-    return std::make_unique<progd::Predictor>(config, weights);
-  }
-  throw progd::cli::UsageError("unknown --model '" + model + "', expected cv, kinematic or progd");
-}
-
 int run(const std::vector<std::string>& argv) {
-  progd::cli::Args args("progd predict --model cv|kinematic|progd --data GT --out DIR [--format interaction|av2] [--modes K]\n"
-                        "                     [--config PRESET|FILE] [--weights FILE]",
+  progd::cli::Args args("progd predict --model cv|kinematic|progd|RUN_DIR --data GT --out DIR [--format interaction|av2]\n"
+                        "                     [--modes K] [--config PRESET|FILE] [--weights FILE] [--threads N]",
                         "Predicts every case of the data; only the observed steps are used.\n"
                         "interaction: GT is a challenge CSV (train/val or test) or a directory of them; writes one\n"
-                        "submission CSV per scenario, DIR/<Scenario>_sub.csv.\n"
+                        "submission CSV per scenario, DIR/<Scenario>_sub.csv (the format has no mode probabilities).\n"
                         "av2: GT is a scenario parquet, a scenario directory or a directory of them; writes\n"
-                        "DIR/av2_predictions.json (format in docs/metrics.md).");
-  args.option("model", "cv (constant velocity, 1 mode), kinematic (joint speed/yaw-rate hypotheses) or progd")
-      .option("data", "ground-truth file or directory")
-      .option("out", "output directory")
-      .option("format", "interaction or av2", "interaction")
-      .option("modes", "number of kinematic modes, 1..6", "6")
-      .option("config", "progd: a preset (interaction, av2, small) or a JSON config file (docs/progd.md)", "small")
-      .option("weights", "progd: a safetensors checkpoint of the model's parameters", "");
+                        "DIR/av2_predictions.json with each scenario's world probabilities (format in docs/metrics.md).\n"
+                        "ProgD models read the lanelet2 map maps/<Scenario>.osm beside the data or in an ancestor.");
+  progd::cli::declare_model_options(args);
+  args.option("data", "ground-truth file or directory").option("out", "output directory");
+  progd::cli::declare_format_option(args);
+  progd::cli::declare_threads_option(args);
   if (!args.parse(argv)) return 0;
-  const std::unique_ptr<Predictor> model = make_predictor(args);
+  const std::unique_ptr<Predictor> model = progd::cli::make_predictor(args);
+  const DatasetFormat format = progd::cli::format_of(args);
+  const std::vector<progd::cli::CaseGroup> groups =
+      progd::cli::read_case_groups(args.get("data"), format, progd::cli::model_uses_maps(args.get("model")));
   const std::filesystem::path out = args.get("out");
-  const std::string format = args.get("format");
-  if (format == "av2") {
-    const std::vector<Scenario> scenarios = read_av2_scenarios(args.get("data"));
-    std::vector<Prediction> predictions;
-    for (const Scenario& s : scenarios) predictions.push_back(model->predict(s));
-    write_av2_predictions(out / "av2_predictions.json", scenarios, predictions);
-    std::cout << (out / "av2_predictions.json").string() << ": " << scenarios.size() << " scenarios (" << model->name()
-              << ")\n";
-    return 0;
-  }
-  if (format != "interaction") throw progd::cli::UsageError("unknown --format '" + format + "', expected interaction or av2");
-  const CasesByLocation data = read_challenge_cases(args.get("data"));
   std::size_t total = 0;
-  for (const auto& [location, cases] : data) {
-    std::vector<Prediction> predictions;
-    predictions.reserve(cases.size());
-    for (const Scenario& s : cases) predictions.push_back(model->predict(s));
-    const std::filesystem::path file = out / interaction_submission_file_name(location);
-    write_interaction_submission(file, cases, predictions);
-    std::cout << file.string() << ": " << cases.size() << " cases (" << model->name() << ")\n";
-    total += cases.size();
+  for (const progd::cli::CaseGroup& g : groups) {
+    const std::vector<Prediction> predictions = progd::cli::predict_cases(*model, g.cases, progd::cli::thread_count(args));
+    const std::filesystem::path file = progd::cli::submission_file(out, g, format);
+    if (format == DatasetFormat::av2)
+      write_av2_predictions(file, g.cases, predictions);
+    else
+      write_interaction_submission(file, g.cases, predictions);
+    std::cout << file.string() << ": " << g.cases.size() << (format == DatasetFormat::av2 ? " scenarios (" : " cases (")
+              << model->name() << ")\n";
+    total += g.cases.size();
   }
-  std::cout << "predicted " << total << " cases in " << data.size() << " scenario(s)\n";
+  if (format == DatasetFormat::interaction)
+    std::cout << "predicted " << total << " cases in " << groups.size() << " scenario(s)\n";
   return 0;
 }
 
-const progd::cli::Registration reg{{"predict", "run a predictor (cv, kinematic, progd) and write submission files", run}};
+const progd::cli::Registration reg{
+    {"predict", "run a predictor (cv, kinematic, progd or a trained run) and write submission files", run}};
 
 }  // namespace

@@ -10,10 +10,10 @@ if(DYNGRAPH_BUILD_EXAMPLES)
     PASS_REGULAR_EXPRESSION "carried state rows: 2 3 0\nbatch of 2 graphs: 6 agents, 6 lane->agent edges; agent row 4 is from graph 1")
 endif()
 if(DYNGRAPH_BUILD_EXAMPLES)
-  # The main job (./dev demo) end to end: 30 future steps at 10 steps per snapshot give 3 snapshots.
-  add_test(NAME example_dyngraph_demo
-    COMMAND dyngraph_demo --seed 3 --out ${CMAKE_CURRENT_BINARY_DIR}/dyngraph_demo_data)
-  set_tests_properties(example_dyngraph_demo PROPERTIES PASS_REGULAR_EXPRESSION "batch +3 snapshots -> one graph")
+  # The graph tour (./dev tour) end to end: 30 future steps at 10 steps per snapshot give 3 snapshots.
+  add_test(NAME example_scene_graph_tour
+    COMMAND scene_graph_tour --seed 3 --out ${CMAKE_CURRENT_BINARY_DIR}/scene_graph_tour_data)
+  set_tests_properties(example_scene_graph_tour PROPERTIES PASS_REGULAR_EXPRESSION "batch +3 snapshots -> one graph")
 endif()
 if(DYNGRAPH_BUILD_EXAMPLES)
   # Hand-derived in the comments of examples/edges_tour.cpp.

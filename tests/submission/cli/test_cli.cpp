@@ -7,35 +7,19 @@
 #include <nlohmann/json.hpp>
 #include <pugixml.hpp>
 
-#include <cstdlib>
 #include <fstream>
-#include <sstream>
 #include <string>
 
+#include "progd_runner.hpp"
 #include "test_support.hpp"
 
 namespace {
 
+using progd_test::progd;
+using progd_test::read_json;
+using progd_test::Run;
+
 const std::string kData = std::string(DYNGRAPH_TEST_SOURCE_DIR) + "/submission/data/TestMerge_val.csv";
-
-struct Run {
-  int status;
-  std::string output;
-};
-
-Run progd(const std::string& args, const std::filesystem::path& log) {
-  const std::string cmd = std::string("\"") + PROGD_EXECUTABLE + "\" " + args + " > \"" + log.string() + "\" 2>&1";
-  const int status = std::system(cmd.c_str());
-  std::ifstream in(log);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return {status, ss.str()};
-}
-
-nlohmann::json read_json(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  return nlohmann::json::parse(in);
-}
 
 // Hand-computed: case 1 scores 0; case 2 has targets car 1 (exact) and car 2 (errors 0.005 j^2, j = 1..30).
 constexpr double kCase2Ade = 0.005 * 9455.0 / 60.0;  // sum j^2 = 9455 over 2 agents x 30 steps
@@ -122,9 +106,10 @@ TEST_CASE("progd metrics fails with a clear message on a missing case and on bad
   CHECK(r.status != 0);
   CHECK(r.output.find("no prediction for ground-truth case 2 of TestMerge") != std::string::npos);
   r = progd("metrics --format nope --gt a --pred b", dir.path() / "log3");
-  CHECK(r.status != 0);
-  CHECK(r.output.find("unknown --format 'nope'") != std::string::npos);
+  CHECK(r.status == 2);
+  CHECK(r.output.find("--format: unknown value 'nope', expected one of interaction|av2") != std::string::npos);
   r = progd("predict --model lstm --data a --out b", dir.path() / "log4");
+  CHECK(r.status == 2);
   CHECK(r.output.find("unknown --model 'lstm'") != std::string::npos);
 }
 

@@ -1,4 +1,4 @@
-// ./dev demo: a dynamic heterogeneous graph built from a traffic scene, printed as a readable summary.
+// ./dev tour: a dynamic heterogeneous graph built from a traffic scene, printed as a readable summary.
 //
 // 1. Generate a small synthetic INTERACTION-style data set on disk and read one case back through the real
 //    loaders (challenge CSV + lanelet2 .osm with its UTM projection).
@@ -8,7 +8,7 @@
 //    interval start, agent->agent edges within a radius, lane->agent edges restricted to the candidates.
 // 4. Show agents coming and going, degrees, Boost.Graph connected components, and the batch of all snapshots.
 //
-// usage: dyngraph_demo [--seed S] [--out DIR]
+// usage: scene_graph_tour [--seed S] [--out DIR]
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -169,7 +169,7 @@ int main(int argc, char** argv) {
     for (const auto& r : SceneSchema::metadata().relations) std::cout << r[0] << "-" << r[1] << "->" << r[2] << "  ";
     std::cout << "\n";
   } catch (const std::exception& e) {
-    std::cerr << "dyngraph_demo: " << e.what() << "\n";
+    std::cerr << "scene_graph_tour: " << e.what() << "\n";
     return 1;
   }
 }
