@@ -21,7 +21,6 @@
 
 namespace {
 
-using progd_test::progd;
 using progd_test::quoted;
 using progd_test::read_json;
 using progd_test::Run;
@@ -78,12 +77,12 @@ std::pair<std::string, std::set<std::string>> first_case(const fs::path& csv, co
 TEST_CASE("progd eval, predict and plot with a run folder on a generated INTERACTION set") {
   dyngraph::testing::ScratchDir dir("progd-run-interaction");
   const fs::path data = dir.path() / "data", val = data / "val", run = dir.path() / "run";
-  Run r = progd("generate --out " + quoted(data) + " --cases 16 --seed 4 --kinds intersection,merge --split-val 0.5",
+  Run r = progd_test::progd("generate --out " + quoted(data) + " --cases 16 --seed 4 --kinds intersection,merge --split-val 0.5",
                 dir.path() / "log");
   REQUIRE_MESSAGE(r.status == 0, r.output);
   write_run_dir(run, tiny(10, 30));
 
-  r = progd("eval --data " + quoted(val) + " --model " + quoted(run) + " --threads 2 --json " +
+  r = progd_test::progd("eval --data " + quoted(val) + " --model " + quoted(run) + " --threads 2 --json " +
                 quoted(dir.path() / "eval.json"),
             dir.path() / "log");
   REQUIRE_MESSAGE(r.status == 0, r.output);
@@ -96,11 +95,11 @@ TEST_CASE("progd eval, predict and plot with a run folder on a generated INTERAC
   for (const std::string model : {"progd", "cv", "kinematic"}) {
     CAPTURE(model);
     const fs::path pred = dir.path() / ("pred-" + model);
-    r = progd("predict --model " + (model == "progd" ? quoted(run) : model) + " --data " + quoted(val) + " --out " +
+    r = progd_test::progd("predict --model " + (model == "progd" ? quoted(run) : model) + " --data " + quoted(val) + " --out " +
                   quoted(pred),
               dir.path() / "log");
     REQUIRE_MESSAGE(r.status == 0, r.output);
-    r = progd("metrics --format interaction --gt " + quoted(val) + " --pred " + quoted(pred) + " --json " +
+    r = progd_test::progd("metrics --format interaction --gt " + quoted(val) + " --pred " + quoted(pred) + " --json " +
                   quoted(pred / "metrics.json"),
               dir.path() / "log");
     REQUIRE_MESSAGE(r.status == 0, r.output);
@@ -110,7 +109,7 @@ TEST_CASE("progd eval, predict and plot with a run folder on a generated INTERAC
 
   // The run's model is its best checkpoint: the same files as --model progd with the run's config and best
   // weights, on one thread or two.
-  r = progd("predict --model progd --config " + quoted(run / "config.json") + " --weights " +
+  r = progd_test::progd("predict --model progd --config " + quoted(run / "config.json") + " --weights " +
                 quoted(run / "best.safetensors") + " --threads 1 --data " + quoted(val) + " --out " +
                 quoted(dir.path() / "pred-weights"),
             dir.path() / "log");
@@ -125,7 +124,7 @@ TEST_CASE("progd eval, predict and plot with a run folder on a generated INTERAC
   // plot --model: the modes of the case over the map, and mode 2's decoder snapshots G1, G'1, ..., G'3.
   const auto [id, tracks] = first_case(val / "SYN_Intersection_val.csv", dir.path() / "pred-progd" / "SYN_Intersection_sub.csv");
   REQUIRE(!tracks.empty());
-  r = progd("plot --data " + quoted(val / "SYN_Intersection_val.csv") + " --case " + id + " --model " + quoted(run) +
+  r = progd_test::progd("plot --data " + quoted(val / "SYN_Intersection_val.csv") + " --case " + id + " --model " + quoted(run) +
                 " --modes 3 --out " + quoted(dir.path() / "f.svg") + " --graph-out " + quoted(dir.path() / "g.svg") +
                 " --graph-mode 2",
             dir.path() / "log");
@@ -147,15 +146,15 @@ TEST_CASE("progd eval and predict with a run folder on the real Argoverse 2 scen
   dyngraph::testing::ScratchDir dir("progd-run-av2");
   const fs::path run = dir.path() / "run";
   write_run_dir(run, tiny(50, 60));
-  Run r = progd("eval --format av2 --data " + quoted(av2) + " --model " + quoted(run) + " --json " +
+  Run r = progd_test::progd("eval --format av2 --data " + quoted(av2) + " --model " + quoted(run) + " --json " +
                     quoted(dir.path() / "eval.json"),
                 dir.path() / "log");
   REQUIRE_MESSAGE(r.status == 0, r.output);
   CHECK(r.output.find("Argoverse 2 multi-world: 1 scenarios, 2 scored actors") != std::string::npos);
-  r = progd("predict --format av2 --model " + quoted(run) + " --data " + quoted(av2) + " --out " + quoted(dir.path() / "p"),
+  r = progd_test::progd("predict --format av2 --model " + quoted(run) + " --data " + quoted(av2) + " --out " + quoted(dir.path() / "p"),
             dir.path() / "log");
   REQUIRE_MESSAGE(r.status == 0, r.output);
-  r = progd("metrics --format av2 --gt " + quoted(av2) + " --pred " + quoted(dir.path() / "p" / "av2_predictions.json") +
+  r = progd_test::progd("metrics --format av2 --gt " + quoted(av2) + " --pred " + quoted(dir.path() / "p" / "av2_predictions.json") +
                 " --strict-probabilities --json " + quoted(dir.path() / "m.json"),
             dir.path() / "log");
   REQUIRE_MESSAGE(r.status == 0, r.output);
