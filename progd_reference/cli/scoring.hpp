@@ -4,7 +4,6 @@
 // shortest round-trip form), read back with the submission reader and scored with the metrics library, so
 // `progd eval` and `predict` + `metrics` agree to the bit. Also the side-by-side table of several models.
 #include <cstdio>
-#include <map>
 #include <ostream>
 #include <span>
 #include <string>
@@ -25,19 +24,11 @@ inline nlohmann::json score_interaction(const std::vector<CaseGroup>& groups,
   using namespace dyngraph::forecast;
   std::vector<InteractionCaseMetrics> scored;
   for (std::size_t g = 0; g < groups.size(); ++g) {
-    std::vector<Scenario> cases = groups[g].cases;  // roles are applied to a copy
     const std::string file = interaction_submission_file_name(groups[g].location);
-    const std::vector<SubmissionCase> subs =
-        parse_interaction_submission(format_interaction_submission(cases, predictions[g]), file);
-    std::map<std::string, const SubmissionCase*> by_id;
-    for (const SubmissionCase& sub : subs) by_id.emplace(canonical_id(sub.case_id), &sub);
-    for (Scenario& gt : cases) {
-      const auto it = by_id.find(canonical_id(gt.id));
-      if (it == by_id.end())
-        throw dyngraph::Error(file + ": the prediction of case " + gt.id + " has no rows (no agent to predict)");
-      if (variant == InteractionVariant::Official) apply_submission_roles(gt, *it->second);
-      scored.push_back(evaluate_interaction_case(gt, to_prediction(*it->second, gt), variant));
-    }
+    const std::vector<InteractionCaseMetrics> group_scores = evaluate_interaction_submission(
+        groups[g].cases, parse_interaction_submission(format_interaction_submission(groups[g].cases, predictions[g]), file),
+        groups[g].location, file, variant);
+    scored.insert(scored.end(), group_scores.begin(), group_scores.end());
   }
   return metrics_report_json("interaction", summarize_interaction(scored, variant), scored);
 }
@@ -87,7 +78,11 @@ inline void print_comparison(std::ostream& os, const std::vector<std::string>& n
     left.resize(26, ' ');
     os << left;
     for (const nlohmann::json& r : reports) {
-      std::snprintf(cell, sizeof cell, "%12.6f", r["summary"][key].get<double>());
+      const nlohmann::json& v = r["summary"][key];  // null when no case was scored
+      if (v.is_null())
+        std::snprintf(cell, sizeof cell, "%12s", "n/a");
+      else
+        std::snprintf(cell, sizeof cell, "%12.6f", v.get<double>());
       os << cell;
     }
     os << "\n";

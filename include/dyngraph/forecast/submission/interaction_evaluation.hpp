@@ -85,53 +85,65 @@ inline std::map<std::string, std::filesystem::path> match_submission_files(const
   return out;
 }
 
-/// Scores the submission files of `pred_path` against `ground_truth`, driven by the ground truth: every scenario
-/// needs its `<Scenario>_sub.csv` (match_submission_files), every case with an evaluated agent
-/// (interaction_evaluated_agents: the ground truth alone decides who is evaluated) must be in it with a
-/// trajectory for each of those agents, and every case and track of the file must exist in the ground truth
-/// (extra tracks are ignored). A case without evaluated agents need not be predicted; it is returned unscored
-/// (num_agents 0). Throws InputError naming the submission file (and the case's first line) or dyngraph::Error
-/// otherwise. Results in ground-truth order.
+/// Scores one scenario's parsed submission (`subs`, read from `file`) against its ground-truth `cases`, driven by
+/// the ground truth: every case with an evaluated agent (interaction_evaluated_agents: the ground truth alone
+/// decides who is evaluated) must be in it with a trajectory for each of those agents, and every case of the
+/// submission must exist in the ground truth (extra tracks are ignored). A case without evaluated agents need not
+/// be predicted; it is returned unscored (num_agents 0). Throws InputError naming `file` (and the case's first
+/// line) or dyngraph::Error otherwise. Results in ground-truth order.
+inline std::vector<InteractionCaseMetrics> evaluate_interaction_submission(const std::vector<Scenario>& cases,
+                                                                           const std::vector<SubmissionCase>& subs,
+                                                                           const std::string& location,
+                                                                           const std::string& file,
+                                                                           InteractionVariant variant) {
+  std::map<std::string, std::size_t> by_id;
+  for (std::size_t i = 0; i < cases.size(); ++i)
+    if (!by_id.emplace(canonical_id(cases[i].id), i).second)
+      throw Error("ground truth of " + location + ": case ids '" + cases[by_id.at(canonical_id(cases[i].id))].id +
+                  "' and '" + cases[i].id + "' name the same case");
+  std::vector<const SubmissionCase*> matched(cases.size(), nullptr);
+  for (const SubmissionCase& sub : subs) {
+    auto it = by_id.find(canonical_id(sub.case_id));
+    if (it == by_id.end())
+      throw InputError(sub.file, InputError::Location::at_line(sub.first_line), "case_id",
+                       "case " + sub.case_id + " is not in the ground truth of " + location);
+    matched[it->second] = &sub;
+  }
+  std::vector<InteractionCaseMetrics> out;
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const Scenario& gt = cases[i];
+    const std::vector<Index> evaluated = interaction_evaluated_agents(gt, variant);
+    if (!matched[i]) {
+      if (!evaluated.empty())
+        throw InputError(file, InputError::Location::none(), "case_id",
+                         "no prediction for ground-truth case " + gt.id + " of " + location + " (" +
+                             std::to_string(evaluated.size()) + " evaluated agents)");
+      out.push_back(unscored_interaction_case(gt.id, 0));
+      continue;
+    }
+    const SubmissionCase& sub = *matched[i];
+    const Prediction pred = to_prediction(sub, gt);
+    for (Index a : evaluated)
+      if (pred.slot_of(a) < 0)
+        throw InputError(sub.file, InputError::Location::at_line(sub.first_line), "track_id",
+                         "case " + sub.case_id + ": no prediction for agent '" +
+                             gt.agents[static_cast<std::size_t>(a)].id + "', which the ground truth evaluates");
+    out.push_back(evaluate_interaction_case(gt, pred, variant));
+  }
+  return out;
+}
+
+/// Scores the submission files of `pred_path` against `ground_truth`: every scenario needs its
+/// `<Scenario>_sub.csv` (match_submission_files), each scored by evaluate_interaction_submission. Results in
+/// ground-truth order.
 inline std::vector<InteractionCaseMetrics> evaluate_interaction_submissions(const CasesByLocation& ground_truth,
                                                                             const std::filesystem::path& pred_path,
                                                                             InteractionVariant variant) {
   std::vector<InteractionCaseMetrics> out;
   for (const auto& [location, file] : match_submission_files(ground_truth, pred_path)) {
-    const std::vector<Scenario>& cases = ground_truth.at(location);
-    std::map<std::string, std::size_t> by_id;
-    for (std::size_t i = 0; i < cases.size(); ++i)
-      if (!by_id.emplace(canonical_id(cases[i].id), i).second)
-        throw Error("ground truth of " + location + ": case ids '" + cases[by_id.at(canonical_id(cases[i].id))].id +
-                    "' and '" + cases[i].id + "' name the same case");
-    const std::vector<SubmissionCase> subs = read_interaction_submission(file);
-    std::vector<const SubmissionCase*> matched(cases.size(), nullptr);
-    for (const SubmissionCase& sub : subs) {
-      auto it = by_id.find(canonical_id(sub.case_id));
-      if (it == by_id.end())
-        throw InputError(sub.file, InputError::Location::at_line(sub.first_line), "case_id",
-                         "case " + sub.case_id + " is not in the ground truth of " + location);
-      matched[it->second] = &sub;
-    }
-    for (std::size_t i = 0; i < cases.size(); ++i) {
-      const Scenario& gt = cases[i];
-      const std::vector<Index> evaluated = interaction_evaluated_agents(gt, variant);
-      if (!matched[i]) {
-        if (!evaluated.empty())
-          throw InputError(file.string(), InputError::Location::none(), "case_id",
-                           "no prediction for ground-truth case " + gt.id + " of " + location + " (" +
-                               std::to_string(evaluated.size()) + " evaluated agents)");
-        out.push_back(unscored_interaction_case(gt.id, 0));
-        continue;
-      }
-      const SubmissionCase& sub = *matched[i];
-      const Prediction pred = to_prediction(sub, gt);
-      for (Index a : evaluated)
-        if (pred.slot_of(a) < 0)
-          throw InputError(sub.file, InputError::Location::at_line(sub.first_line), "track_id",
-                           "case " + sub.case_id + ": no prediction for agent '" +
-                               gt.agents[static_cast<std::size_t>(a)].id + "', which the ground truth evaluates");
-      out.push_back(evaluate_interaction_case(gt, pred, variant));
-    }
+    const std::vector<InteractionCaseMetrics> scored = evaluate_interaction_submission(
+        ground_truth.at(location), read_interaction_submission(file), location, file.string(), variant);
+    out.insert(out.end(), scored.begin(), scored.end());
   }
   return out;
 }
