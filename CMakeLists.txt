@@ -56,7 +56,7 @@ target_link_libraries(dyngraph_progd INTERFACE dyngraph_forecast)
 # layers, optimizers, checkpoints) compiled once into a static library. Linking it defines DYNGRAPH_COMPILED, which
 # turns the instantiation lists at the end of those headers into `extern template` declarations (see
 # include/dyngraph/util/explicit_instantiation.hpp); without it the headers work header-only as before.
-file(GLOB dyngraph_compiled_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/compiled/*.cpp)
+file(GLOB dyngraph_compiled_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/include/dyngraph/compiled/*.cpp)
 add_library(dyngraph_compiled STATIC ${dyngraph_compiled_sources})
 add_library(dyngraph::compiled ALIAS dyngraph_compiled)
 set_target_properties(dyngraph_compiled PROPERTIES EXPORT_NAME compiled POSITION_INDEPENDENT_CODE ON)

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The explicit instantiation lists stay complete: in the modules dyngraph::compiled covers, every public
 `template <class Scalar>` function or class of a header is named in that header's DYNGRAPH_INSTANTIATIONS_* list,
-the list is declared extern (DYNGRAPH_EXTERN_FLOAT_DOUBLE) and defined in src/compiled/<module>.cpp. (Whether each
+the list is declared extern (DYNGRAPH_EXTERN_FLOAT_DOUBLE) and defined in include/dyngraph/compiled/<module>.cpp. (Whether each
 entry matches its template is checked by the compiler when it builds dyngraph_compiled.)
 
 usage: check_instantiation_lists.py SOURCE_DIR"""
@@ -50,9 +50,9 @@ for header in headers:
     if f"DYNGRAPH_EXTERN_FLOAT_DOUBLE({macro})" not in text:
         problems.append(f"{where}: {macro} is never declared extern (DYNGRAPH_EXTERN_FLOAT_DOUBLE)")
     module = header.parent.name
-    source = root / "src/compiled" / f"{module}.cpp"
+    source = root / "include/dyngraph/compiled" / f"{module}.cpp"
     if not source.exists() or f"DYNGRAPH_DEFINE_FLOAT_DOUBLE({macro})" not in source.read_text():
-        problems.append(f"{where}: {macro} is not defined in src/compiled/{module}.cpp")
+        problems.append(f"{where}: {macro} is not defined in include/dyngraph/compiled/{module}.cpp")
 
 for p in problems:
     print(p)
