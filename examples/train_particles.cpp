@@ -5,10 +5,11 @@
 // snapshot; its particle->near->particle graph is rebuilt from the positions with the radius builder. The
 // model is one HeteroConv layer (sum of MLP messages on [x_i, x_j, c_j - c_i, |c_j - c_i|]) that reads the
 // velocity of each particle and predicts its next velocity v' (m/s), so it has to learn the repulsion from
-// the relative positions. Training: AdamW with warm-up + cosine schedule, global-norm clipping, data-parallel
-// batches on all cores; the last state is saved as a checkpoint and reloaded to check it.
+// the relative positions. Training is dyngraph::train::fit: shuffled epochs, AdamW with warm-up + cosine
+// schedule, global-norm clipping, data-parallel batches, validation after every epoch, a progress bar, and a run
+// folder with last/best checkpoints and a JSON-lines log; the best checkpoint is reloaded to check it.
 //
-// usage: train_particles [--steps N] [--threads T] [--checkpoint PATH] [--check RATIO]
+// usage: train_particles [--steps N] [--threads T] [--run-dir DIR] [--check RATIO]
 //   --check RATIO  exit with status 1 unless the final validation loss is below RATIO x the initial one and
 //                  below the constant-velocity baseline (which only a model of the interaction can beat)
 #include <cstdlib>
@@ -118,15 +119,15 @@ int main(int argc, char** argv) {
   parallel::keep_freed_memory_in_process();  // training re-allocates the same temporaries every step
   int steps = 1500, threads = parallel::hardware_threads();
   double check_ratio = 0;
-  std::filesystem::path checkpoint;
+  std::filesystem::path run_dir;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--steps")
       steps = std::atoi(argv[i + 1]);
     else if (a == "--threads")
       threads = std::atoi(argv[i + 1]);
-    else if (a == "--checkpoint")
-      checkpoint = argv[i + 1];
+    else if (a == "--run-dir")
+      run_dir = argv[i + 1];
     else if (a == "--check")
       check_ratio = std::atof(argv[i + 1]);
     else {
@@ -134,7 +135,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  const std::vector<Example> train = simulate(12, 30, 1);
+  const std::vector<Example> train_set = simulate(12, 30, 1);
   const std::vector<Example> val = simulate(4, 10, 2);
   double baseline = 0;  // constant velocity: predict v' = v
   for (const Example& ex : val)
@@ -145,44 +146,41 @@ int main(int argc, char** argv) {
   ad::ParameterStore<float> store;
   nn::Rng rng(7);
   const mp::HeteroConv<Particles, float> model(store, "model", model_options(), rng);
-  optim::AdamW<float> opt({.lr = 3e-3, .weight_decay = 1e-4});
-  const auto schedule = optim::linear_warmup(20).then(20, optim::cosine_decay(std::max(1, steps - 20), 0.05));
-  parallel::DataParallel<float> dp(threads);
-  std::mt19937_64 pick(3);
-  const Index batch = 16;
-  std::vector<Index> chosen(static_cast<std::size_t>(batch));
-
   const double initial = validation_loss(model, val);
-  std::cout << train.size() << " training snapshots, " << store.scalar_count() << " parameters, " << threads
+  std::cout << train_set.size() << " training snapshots, " << store.scalar_count() << " parameters, " << threads
             << " threads\n";
   std::cout << "constant-velocity baseline: validation loss " << baseline << " (m/s)^2\n";
   std::cout << "step 0: validation loss " << initial << "\n";
-  for (int step = 1; step <= steps; ++step) {
-    for (Index& c : chosen) c = static_cast<Index>(pick() % train.size());
-    store.zero_grad();
-    const double loss = dp.run(store, batch, [&](ad::Tape<float>& tape, Index s) {
-      return loss_of(model, train[static_cast<std::size_t>(chosen[static_cast<std::size_t>(s)])], tape);
-    });
-    optim::clip_grad_norm(store, 1.0);
-    opt.set_learning_rate(3e-3 * schedule(opt.steps()));
-    opt.step(store);
-    if (step % 50 == 0 || step == steps)
-      std::cout << "step " << step << ": batch loss " << loss << ", validation loss " << validation_loss(model, val)
-                << "\n";
-  }
+
+  // [loop]
+  train::TrainOptions o;
+  o.run_dir = run_dir;  // last.safetensors, best.safetensors, log.jsonl (empty: no files)
+  o.max_steps = steps;
+  o.epochs = 0;         // bounded by steps only: warm-up 5%, then cosine to 0.05 x lr at the last step
+  o.batch_size = 16;
+  o.threads = threads;
+  o.adam = {.lr = 3e-3, .weight_decay = 1e-4};
+  o.clip_grad_norm = 1.0;
+  o.best_metric = "val_loss";
+  o.config = {{"model", "particles"}, {"hidden", 32}};
+  const auto loss = [&](ad::Tape<float>& tape, const train::Sample& s) {
+    return train::Loss<float>{loss_of(model, train_set[static_cast<std::size_t>(s.index)], tape), {}};
+  };
+  const auto validate = [&] { return train::Metrics{{"val_loss", validation_loss(model, val)}}; };
+  const train::TrainResult r = train::fit(store, static_cast<Index>(train_set.size()), loss, validate, o);
+  // [loop]
   const double final_loss = validation_loss(model, val);
 
-  if (!checkpoint.empty()) {
-    io::save_checkpoint(checkpoint, store, &opt, {{{"model", "particles"}, {"hidden", 32}}, opt.steps(), 0});
+  if (!run_dir.empty()) {
     ad::ParameterStore<float> reloaded;
     nn::Rng other(99);
     const mp::HeteroConv<Particles, float> copy(reloaded, "model", model_options(), other);
-    optim::AdamW<float> opt2;
-    io::load_checkpoint(checkpoint, reloaded, &opt2);
-    std::cout << "checkpoint " << checkpoint.string() << ": reloaded model validation loss "
+    io::load_checkpoint<float>(train::best_checkpoint_path(run_dir), reloaded, nullptr);
+    std::cout << "best checkpoint (step " << r.state.best_step << "): reloaded model validation loss "
               << validation_loss(copy, val) << "\n";
   }
-  std::cout << "final validation loss " << final_loss << " = " << final_loss / initial << " x initial\n";
+  std::cout << "final validation loss " << final_loss << " = " << final_loss / initial << " x initial after "
+            << r.state.step << " steps\n";
   if (check_ratio > 0 && !(final_loss < check_ratio * initial && final_loss < baseline)) {
     std::cerr << "loss did not fall below " << check_ratio << " x initial and below the baseline\n";
     return 1;

@@ -3,5 +3,5 @@
 if(DYNGRAPH_BUILD_EXAMPLES)
   add_test(NAME mp_train_particles
     COMMAND $<TARGET_FILE:train_particles> --steps 300 --threads 2 --check 0.3
-            --checkpoint ${CMAKE_CURRENT_BINARY_DIR}/mp_train_particles/particles.safetensors)
+            --run-dir ${CMAKE_CURRENT_BINARY_DIR}/mp_train_particles)
 endif()

@@ -216,7 +216,7 @@ TrainResult fit(ad::ParameterStore<Scalar>& store, Index num_samples, LossFn&& l
     values.assign(static_cast<std::size_t>(count), {});
     store.zero_grad();
     const double mean_loss = dp.run(store, count, [&](ad::Tape<Scalar>& tape, Index slot) {
-      const Sample sample{order[static_cast<std::size_t>(st.position + slot)],
+      const Sample sample{order[static_cast<std::size_t>(st.position + slot)], slot,
                           mix_seed(st.seed, static_cast<std::uint64_t>(step) * 1000003ull + static_cast<std::uint64_t>(slot))};
       Loss<Scalar> l = loss(tape, sample);
       auto& v = values[static_cast<std::size_t>(slot)];

@@ -6,6 +6,8 @@
 ///
 /// `total` is the 1 x 1 value that is differentiated; `terms` are its named parts (or any other 1 x 1 values
 /// worth watching), logged as batch means and checked by the NaN/Inf guard together with the total.
+/// Backward runs after the callback returns: matrices the tape refers to (tape.constant_ref, inputs built per
+/// sample) must outlive the call; keep them in storage indexed by Sample::slot (one entry per batch position).
 
 #include <cstdint>
 #include <string>
@@ -21,6 +23,7 @@ namespace dyngraph::train {
 /// One sample of a batch as the loss callback sees it.
 struct Sample {
   Index index = 0;         ///< row of the data set, 0 .. num_samples - 1
+  Index slot = 0;          ///< position in the batch, 0 .. batch_size - 1 (distinct within a step)
   std::uint64_t seed = 0;  ///< for dropout or augmentation: a function of (run seed, step, slot in the batch),
                            ///< so a resumed run draws the same numbers
 };
