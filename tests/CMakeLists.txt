@@ -60,6 +60,19 @@ function(dyngraph_expect_compile_errors name source)
       -P ${PROJECT_SOURCE_DIR}/tests/core/compile_fail/expect_compile_errors.cmake)
 endfunction()
 
+# End-to-end tests of the progd executable: dyngraph_progd_cli_test(NAME SOURCE) builds SOURCE (doctest) into
+# test_NAME with PROGD_EXECUTABLE defined and registers ctest entry NAME. A separate executable per suite, so
+# the module's own test executable does not need progd built.
+function(dyngraph_progd_cli_test name source)
+  if(DYNGRAPH_BUILD_PROGD)
+    add_executable(test_${name} ${source})
+    target_link_libraries(test_${name} PRIVATE dyngraph_test_main)
+    target_compile_definitions(test_${name} PRIVATE PROGD_EXECUTABLE="$<TARGET_FILE:progd>")
+    add_dependencies(test_${name} progd)
+    add_test(NAME ${name} COMMAND test_${name})
+  endif()
+endfunction()
+
 file(GLOB module_dirs LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/*)
 list(SORT module_dirs)

@@ -11,6 +11,9 @@
 ///    Each map file is read once and shared by all its cases.
 ///  - AV2: a scenario directory (`<id>/scenario_<id>.parquet` + `log_map_archive_<id>.json`), a directory of
 ///    them, or the parquet file of one (read_av2_scenarios, whose directories attach their log maps).
+/// Bad files: by default the first unreadable file throws. Given a `skipped` list, a data file (a CSV, an AV2
+/// scenario directory, or the map of a location) that throws InputError is left out instead, its cases with it,
+/// and the error (file, line, what was expected) is appended to the list.
 /// Pure functions over the files (thread safe if nobody writes the files meanwhile).
 
 #include <algorithm>
@@ -69,15 +72,21 @@ inline std::string recording_number(const std::filesystem::path& file) {
 
 /// The cases of the recordings among `files`, vehicle and pedestrian files of one (directory, NNN) together.
 inline std::vector<std::pair<std::filesystem::path, std::vector<Scenario>>> read_recordings(
-    const std::vector<std::filesystem::path>& files) {
+    const std::vector<std::filesystem::path>& files, std::vector<InputError>* skipped) {
   std::map<std::pair<std::filesystem::path, std::string>, std::vector<std::filesystem::path>> groups;
   for (const auto& f : files) groups[{f.parent_path(), recording_number(f)}].push_back(f);
   std::vector<std::pair<std::filesystem::path, std::vector<Scenario>>> out;
   for (const auto& [key, group] : groups) {
     std::vector<interaction::RecordedTrack> tracks;
-    for (const auto& f : group) {
-      std::vector<interaction::RecordedTrack> more = interaction::read_track_file(f);
-      tracks.insert(tracks.end(), std::make_move_iterator(more.begin()), std::make_move_iterator(more.end()));
+    try {
+      for (const auto& f : group) {
+        std::vector<interaction::RecordedTrack> more = interaction::read_track_file(f);
+        tracks.insert(tracks.end(), std::make_move_iterator(more.begin()), std::make_move_iterator(more.end()));
+      }
+    } catch (const InputError& e) {
+      if (skipped == nullptr) throw;
+      skipped->push_back(e);
+      continue;
     }
     interaction::CaseCutOptions cut;
     cut.location = key.first.filename().string();
@@ -89,7 +98,8 @@ inline std::vector<std::pair<std::filesystem::path, std::vector<Scenario>>> read
 }
 
 /// INTERACTION: every CSV under `data` with its cases, maps attached (see the file comment).
-inline std::vector<Scenario> load_interaction_scenarios(const std::filesystem::path& data) {
+inline std::vector<Scenario> load_interaction_scenarios(const std::filesystem::path& data,
+                                                        std::vector<InputError>* skipped) {
   namespace fs = std::filesystem;
   std::error_code ec;
   std::vector<fs::path> challenge, recordings;
@@ -106,9 +116,16 @@ inline std::vector<Scenario> load_interaction_scenarios(const std::filesystem::p
   std::sort(challenge.begin(), challenge.end());
   std::sort(recordings.begin(), recordings.end());
   std::vector<std::pair<fs::path, std::vector<Scenario>>> parts;
-  for (const fs::path& f : challenge) parts.emplace_back(f, interaction::read_challenge_csv(f).cases);
-  for (auto& part : read_recordings(recordings)) parts.push_back(std::move(part));
-  std::map<fs::path, std::shared_ptr<const LaneMap>> maps;  // by map file: each read once
+  for (const fs::path& f : challenge) {
+    try {
+      parts.emplace_back(f, interaction::read_challenge_csv(f).cases);
+    } catch (const InputError& e) {
+      if (skipped == nullptr) throw;
+      skipped->push_back(e);
+    }
+  }
+  for (auto& part : read_recordings(recordings, skipped)) parts.push_back(std::move(part));
+  std::map<fs::path, std::shared_ptr<const LaneMap>> maps;  // by map file: each read once; null: unreadable
   std::vector<Scenario> out;
   for (auto& [file, cases] : parts)
     for (Scenario& s : cases) {
@@ -119,7 +136,15 @@ inline std::vector<Scenario> load_interaction_scenarios(const std::filesystem::p
                              ".osm in " + fs::absolute(file.parent_path()).lexically_normal().string() +
                              " and each of its ancestors");
       auto [it, inserted] = maps.try_emplace(*map_file);
-      if (inserted) it->second = std::make_shared<const LaneMap>(interaction::read_lanelet2_osm(*map_file));
+      if (inserted) {
+        try {
+          it->second = std::make_shared<const LaneMap>(interaction::read_lanelet2_osm(*map_file));
+        } catch (const InputError& e) {
+          if (skipped == nullptr) throw;
+          skipped->push_back(e);
+        }
+      }
+      if (it->second == nullptr) continue;  // its map was unreadable (recorded once)
       s.map = it->second;
       out.push_back(std::move(s));
     }
@@ -127,7 +152,7 @@ inline std::vector<Scenario> load_interaction_scenarios(const std::filesystem::p
 }
 
 /// AV2: read_av2_scenarios, except that a parquet file outside its scenario directory (no map) is an error.
-inline std::vector<Scenario> load_av2_scenarios(const std::filesystem::path& data) {
+inline std::vector<Scenario> load_av2_scenarios(const std::filesystem::path& data, std::vector<InputError>* skipped) {
   namespace fs = std::filesystem;
   std::error_code ec;
   if (fs::is_regular_file(data, ec)) {
@@ -138,16 +163,33 @@ inline std::vector<Scenario> load_av2_scenarios(const std::filesystem::path& dat
                        "no log map: expected the file as <id>/scenario_<id>.parquet beside <id>/log_map_archive_<id>.json");
     return {av2::read_scenario_directory(dir)};
   }
-  return read_av2_scenarios(data);
+  if (skipped == nullptr || !fs::is_directory(data, ec) || is_av2_scenario_directory(data)) return read_av2_scenarios(data);
+  std::vector<fs::path> dirs;
+  for (const fs::directory_entry& e : fs::directory_iterator(data))
+    if (e.is_directory() && is_av2_scenario_directory(e.path())) dirs.push_back(e.path());
+  std::sort(dirs.begin(), dirs.end());
+  std::vector<Scenario> out;
+  for (const fs::path& d : dirs) {
+    try {
+      out.push_back(av2::read_scenario_directory(d));
+    } catch (const InputError& e) {
+      skipped->push_back(e);
+    }
+  }
+  if (dirs.empty()) return read_av2_scenarios(data);  // its error for a folder without scenarios
+  return out;
 }
 
 }  // namespace detail
 
 /// Every scenario of the data set at `data`, maps attached (see the file comment), in path order. Throws
 /// InputError naming the file for unreadable data and, for a missing INTERACTION map, naming the CSV and the
-/// place looked for; dyngraph::Error if `data` does not exist or holds no data file.
-inline std::vector<Scenario> load_scenarios(const std::filesystem::path& data, DatasetFormat format) {
-  return format == DatasetFormat::interaction ? detail::load_interaction_scenarios(data) : detail::load_av2_scenarios(data);
+/// place looked for; dyngraph::Error if `data` does not exist or holds no data file. With `skipped`, bad data
+/// files are left out and listed there instead (see the file comment).
+inline std::vector<Scenario> load_scenarios(const std::filesystem::path& data, DatasetFormat format,
+                                            std::vector<InputError>* skipped = nullptr) {
+  return format == DatasetFormat::interaction ? detail::load_interaction_scenarios(data, skipped)
+                                              : detail::load_av2_scenarios(data, skipped);
 }
 
 }  // namespace dyngraph::forecast

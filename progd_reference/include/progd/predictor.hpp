@@ -57,6 +57,11 @@ public:
                                       bool with_snapshots = true) const {
     std::vector<dyngraph::forecast::SceneInputs> scenes;
     for (const auto& s : scenarios) scenes.push_back(scene_inputs(s));
+    return predict_scenes(std::move(scenes), with_snapshots);
+  }
+
+  /// Forecasts of scenes already turned into model inputs (scene_inputs; e.g. a training run's cached ones).
+  std::vector<Forecast> predict_scenes(std::vector<dyngraph::forecast::SceneInputs> scenes, bool with_snapshots = false) const {
     const SceneBatch<float> batch = make_scene_batch<float>(std::move(scenes), config());
     ad::Tape<float> tape;
     ad::NoGradGuard<float> no_grad(tape);

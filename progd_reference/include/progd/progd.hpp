@@ -14,5 +14,7 @@
 #include "progd/road_gcn.hpp"
 #include "progd/run_dir.hpp"
 #include "progd/scene_batch.hpp"
+#include "progd/scene_cache.hpp"
 #include "progd/schema.hpp"
 #include "progd/temporal_module.hpp"
+#include "progd/training.hpp"

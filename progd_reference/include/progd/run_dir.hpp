@@ -7,6 +7,8 @@
 ///                             state (dyngraph::io::save_checkpoint layout), written atomically
 ///   RUN_DIR/best.safetensors  the same for the epoch with the lowest validation minJointFDE so far
 ///   RUN_DIR/log.jsonl         one JSON object per line (training steps, epoch summaries with metrics)
+///   RUN_DIR/train.json        the training options of `progd train` (data, split, batch, seed, bounds), so
+///                             `progd train --resume RUN_DIR` needs no other option
 ///
 /// A trained model is the config plus the best checkpoint (the last one when no validation ran yet).
 
@@ -27,6 +29,7 @@ struct RunDir {
   std::filesystem::path last_checkpoint() const { return root / "last.safetensors"; }
   std::filesystem::path best_checkpoint() const { return root / "best.safetensors"; }
   std::filesystem::path log_file() const { return root / "log.jsonl"; }
+  std::filesystem::path train_options_file() const { return root / "train.json"; }
 
   /// True when `root` holds a config.json (a folder written by `progd train`).
   bool exists() const { return std::filesystem::is_regular_file(config_file()); }

@@ -1,0 +1,191 @@
+// progd train: train ProgD on a data folder with dyngraph::train::fit, writing a run folder (progd/run_dir.hpp).
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "cli/args.hpp"
+#include "cli/command.hpp"
+#include "dyngraph/forecast/csv.hpp"
+#include "dyngraph/parallel/allocator.hpp"
+#include "dyngraph/util/atomic_file.hpp"
+#include "progd/config.hpp"
+#include "progd/run_dir.hpp"
+#include "progd/training.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace fc = dyngraph::forecast;
+using progd::cli::UsageError;
+
+// The options that fix which samples a run visits: a resumed run must keep them.
+constexpr const char* kFixedOnResume[] = {"data", "format", "val", "val-fraction", "batch", "seed"};
+
+// `--resume` without a value (last argument, or followed by another option) means "the run of --out".
+std::vector<std::string> with_resume_value(std::vector<std::string> argv) {
+  for (std::size_t i = 0; i < argv.size(); ++i)
+    if (argv[i] == "--resume" && (i + 1 == argv.size() || argv[i + 1].rfind("--", 0) == 0)) argv[i] = "--resume=";
+  return argv;
+}
+
+progd::Config config_from_arg(const std::string& arg) {
+  return fs::is_regular_file(arg) ? progd::config_from_json_text(fc::read_text_file(arg), arg) : progd::preset(arg);
+}
+
+fc::DatasetFormat format_from(const std::string& name) {
+  if (name == "interaction") return fc::DatasetFormat::interaction;
+  if (name == "av2") return fc::DatasetFormat::av2;
+  throw UsageError("unknown --format '" + name + "', expected interaction or av2");
+}
+
+int run(const std::vector<std::string>& argv_in) {
+  progd::cli::Args args(
+      "progd train --data DIR --config PRESET|FILE --out RUN_DIR [--resume [RUN_DIR]] [--threads N] [--epochs E]\n"
+      "                   [--max-steps N] [--max-minutes M] [--batch B] [--val DIR | --val-fraction F]\n"
+      "                   [--format interaction|av2] [--seed S] [--strict] [--cache DIR|none]",
+      "Trains ProgD on the cases of DIR (INTERACTION layout: CSVs + maps/<location>.osm, as `progd generate`\n"
+      "writes; or Argoverse 2 scenario folders) and writes RUN_DIR: config.json, train.json, last.safetensors,\n"
+      "best.safetensors (lowest validation minJointFDE; AV2: minFDE), log.jsonl (docs/cli.md). The run stops at\n"
+      "the first bound reached; the learning rate warms up, then follows a cosine to 0.05 x lr at that bound.\n"
+      "Validation: the cases of --val, else a seed-determined held-out fraction of DIR. Preprocessed inputs are\n"
+      "cached per data set. --resume continues RUN_DIR exactly where its last checkpoint left off.");
+  args.option("data", "training data folder (on --resume: the run's)", "")
+      .option("config", "a preset (small, interaction, av2) or a JSON config file (on --resume: the run's)", "")
+      .option("out", "run folder to create (refused if it holds another run)", "")
+      .option("resume", "continue the run of RUN_DIR (or of --out when given without a value)", "")
+      .option("threads", "worker threads", std::to_string(dyngraph::parallel::hardware_threads()))
+      .option("epochs", "bound: epochs (0: none)", "10")
+      .option("max-steps", "bound: optimizer steps (0: none)", "0")
+      .option("max-minutes", "bound: wall-clock minutes over all resumes (0: none)", "0")
+      .option("batch", "scenarios per step", "8")
+      .option("val", "validation data folder (default: a held-out fraction of --data)", "")
+      .option("val-fraction", "held-out fraction of --data when --val is not given", "0.1")
+      .option("format", "interaction or av2", "interaction")
+      .option("seed", "sample order and held-out split", "1")
+      .option("cache", "folder of the preprocessing cache, or none", progd::default_cache_dir().string())
+      .option("checkpoint-every", "also save last.safetensors every this many steps (0: after epochs only)", "50")
+      .option("log-every", "a step line in log.jsonl every this many steps", "1")
+      .flag("strict", "a bad data file is an error (default: reported and skipped)");
+  if (!args.parse(with_resume_value(argv_in))) return 0;
+
+  const bool resume = args.has("resume");
+  std::string out = args.get("out");
+  if (resume && !args.get("resume").empty()) {
+    if (!out.empty() && fs::weakly_canonical(out) != fs::weakly_canonical(args.get("resume")))
+      throw UsageError("--resume " + args.get("resume") + " and --out " + out + " name different runs");
+    out = args.get("resume");
+  }
+  if (out.empty()) throw UsageError("missing --out RUN_DIR (or --resume RUN_DIR)");
+  const progd::RunDir run{out};
+
+  // Training options: the command line, over the run's train.json when resuming.
+  nlohmann::json saved = nlohmann::json::object();
+  progd::Config config;
+  if (resume) {
+    if (!run.exists()) throw UsageError("--resume: " + out + " is not a training run (no config.json)");
+    config = progd::read_run_config(run);
+    if (!args.get("config").empty() && progd::to_json(config_from_arg(args.get("config"))) != progd::to_json(config))
+      throw UsageError("--config differs from the run's config.json; a resumed run keeps its config");
+    saved = nlohmann::json::parse(fc::read_text_file(run.train_options_file()));
+  } else {
+    if (run.exists() || fs::exists(run.last_checkpoint()))
+      throw UsageError(out + " already holds a training run; use --resume to continue it or choose another --out");
+    if (args.get("config").empty()) throw UsageError("missing --config PRESET|FILE");
+    if (args.get("data").empty()) throw UsageError("missing --data DIR");
+    config = config_from_arg(args.get("config"));
+  }
+  auto value = [&](const std::string& name) {
+    if (args.has(name) || !saved.contains(name)) return args.get(name);
+    return saved[name].get<std::string>();
+  };
+  auto as_given = [&](const std::string& name) {  // folders compare as absolute paths
+    const std::string v = args.get(name);
+    return (name == "data" || name == "val") && !v.empty() ? fs::absolute(v).lexically_normal().string() : v;
+  };
+  for (const char* name : kFixedOnResume)
+    if (resume && args.has(name) && saved.contains(name) && as_given(name) != saved[name].get<std::string>())
+      throw UsageError(std::string("--") + name + " differs from the run's (" + saved[name].get<std::string>() +
+                       "); a resumed run keeps its data, split, batch and seed");
+  nlohmann::json options = nlohmann::json::object();
+  for (const char* name : {"data", "format", "val", "val-fraction", "batch", "seed", "epochs", "max-steps", "max-minutes",
+                           "cache", "checkpoint-every", "log-every"})
+    options[name] = value(name);
+  if (!resume) {
+    options["data"] = as_given("data");
+    options["val"] = as_given("val");
+  }
+  auto number = [&](const std::string& name) {
+    const std::string v = options[name].get<std::string>();
+    char* end = nullptr;
+    const double x = std::strtod(v.c_str(), &end);
+    if (v.empty() || *end != '\0' || !(x >= 0)) throw UsageError("option --" + name + " expects a number >= 0, got '" + v + "'");
+    return x;
+  };
+  auto integer = [&](const std::string& name) {
+    const double x = number(name);
+    if (x != std::floor(x)) throw UsageError("option --" + name + " expects an integer, got '" + options[name].get<std::string>() + "'");
+    return static_cast<std::int64_t>(x);
+  };
+
+  dyngraph::parallel::keep_freed_memory_in_process();  // every step re-allocates the same temporaries
+  const fc::DatasetFormat format = format_from(options["format"].get<std::string>());
+  const long long threads = args.get_int("threads");
+  if (threads < 1) throw UsageError("--threads must be >= 1");
+  progd::TrainingDataOptions data_options;
+  data_options.format = format;
+  data_options.strict = args.flag_set("strict");
+  const std::string cache = options["cache"].get<std::string>();
+  data_options.cache_dir = cache == "none" ? fs::path() : fs::path(cache);
+  data_options.threads = static_cast<int>(threads);
+  progd::PreprocessedData train_data = progd::load_training_data(options["data"].get<std::string>(), config, data_options);
+  progd::PreprocessedData val_data;
+  if (!options["val"].get<std::string>().empty()) {
+    val_data = progd::load_training_data(options["val"].get<std::string>(), config, data_options);
+  } else {
+    auto [t, v] = progd::split_held_out(std::move(train_data), number("val-fraction"), static_cast<std::uint64_t>(integer("seed")));
+    train_data = std::move(t);
+    val_data = std::move(v);
+    std::cerr << "held out " << val_data.scenes.size() << " of " << val_data.scenes.size() + train_data.scenes.size()
+              << " cases for validation (--val-fraction " << options["val-fraction"].get<std::string>() << ")\n";
+  }
+
+  if (!resume) {
+    dyngraph::write_file_atomically(run.config_file(), progd::to_json(config).dump(2) + "\n");
+    dyngraph::write_file_atomically(run.train_options_file(), options.dump(2) + "\n");
+  }
+  dyngraph::train::TrainOptions loop;
+  loop.run_dir = run.root;
+  loop.resume = resume;
+  loop.epochs = integer("epochs");
+  loop.max_steps = integer("max-steps");
+  loop.max_minutes = number("max-minutes");
+  loop.batch_size = integer("batch");
+  loop.threads = static_cast<int>(threads);
+  loop.seed = static_cast<std::uint64_t>(integer("seed"));
+  loop.checkpoint_every = integer("checkpoint-every");
+  loop.log_every = std::max<std::int64_t>(1, integer("log-every"));
+  loop.config = progd::to_json(config);
+  if (loop.batch_size < 1) throw UsageError("--batch must be >= 1");
+
+  progd::Predictor predictor(config);
+  std::cerr << "ProgD (" << config.preset << ", " << predictor.parameters().scalar_count() << " parameters): "
+            << train_data.scenes.size() << " training cases, " << val_data.scenes.size() << " validation cases, batch "
+            << loop.batch_size << ", " << threads << " thread(s)\n";
+  const auto cv = progd::constant_velocity_metrics(val_data, format);
+  const std::string best = progd::best_metric_name(format);
+  std::cerr << "constant-velocity baseline on the validation cases: " << best << " " << cv.at(best) << "\n";
+  const dyngraph::train::TrainResult r = progd::train_progd(predictor, train_data, val_data, format, loop);
+  std::cout << "trained " << r.state.step << " steps (" << r.state.epoch << " full epochs, stopped by " << r.stop_reason
+            << ") in " << run.root.string() << "\n";
+  if (r.state.best_value)
+    std::cout << "best " << best << " " << *r.state.best_value << " m at step " << r.state.best_step
+              << " (constant velocity: " << cv.at(best) << " m)\n";
+  return 0;
+}
+
+const progd::cli::Registration reg{{"train", "train ProgD on a data folder (run folder with checkpoints and log)", run}};
+
+}  // namespace

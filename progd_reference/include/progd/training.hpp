@@ -1,0 +1,269 @@
+#pragma once
+/// \file
+/// Training ProgD with the library's loop (dyngraph::train::fit):
+///  - load_training_data: the cases of a data folder (INTERACTION layout: challenge CSVs or recordings + lanelet2
+///    maps, as `progd generate` writes; or Argoverse 2 scenario folders) as model inputs, read from the on-disk
+///    cache (progd/scene_cache.hpp) when it has them, else preprocessed (in parallel) and cached. Bad data files
+///    are reported (file, line, problem) and skipped, or fatal with `strict`.
+///  - split_held_out: a seed-determined held-out fraction when there is no separate validation folder.
+///  - forecast_metrics / predict_cases / constant_velocity_metrics: the library's metrics of the model's forecasts on held-out cases (INTERACTION:
+///    minJointADE, minJointFDE, minJointMR; AV2: minADE, minFDE = the joint minJADE / minJFDE), and
+///    constant-velocity baseline values on the same cases.
+///  - train_progd: one sample = one scenario; loss = ProgD's objective (terms joint, mid, marginal,
+///    classification); optimizer settings from Config::optimizer (AdamW; weight_decay 0 is Adam); best by
+///    minJointFDE (INTERACTION) or minFDE (AV2).
+/// Thread safety: the functions are reentrant; train_progd updates the predictor's parameters.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <limits>
+#include <ostream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "dyngraph/forecast/baselines/constant_velocity.hpp"
+#include "dyngraph/forecast/dataset_loader.hpp"
+#include "dyngraph/forecast/metrics/av2_metrics.hpp"
+#include "dyngraph/forecast/metrics/interaction_metrics.hpp"
+#include "dyngraph/train/fit.hpp"
+#include "progd/predictor.hpp"
+#include "progd/scene_cache.hpp"
+
+namespace progd {
+
+struct TrainingDataOptions {
+  dyngraph::forecast::DatasetFormat format = dyngraph::forecast::DatasetFormat::interaction;
+  bool strict = false;                ///< a bad data file is an error (else it is skipped and reported)
+  std::filesystem::path cache_dir;    ///< where cache files live; empty: no cache
+  int threads = 1;                    ///< preprocessing threads
+  std::ostream* messages = &std::cerr;
+};
+
+/// What load_training_data did.
+struct LoadReport {
+  bool cache_hit = false;
+  std::filesystem::path cache_file;  ///< empty without a cache
+};
+
+/// The default cache folder: $XDG_CACHE_HOME/progd, else $HOME/.cache/progd, else none.
+inline std::filesystem::path default_cache_dir() {
+  if (const char* x = std::getenv("XDG_CACHE_HOME"); x != nullptr && *x != '\0') return std::filesystem::path(x) / "progd";
+  if (const char* h = std::getenv("HOME"); h != nullptr && *h != '\0') return std::filesystem::path(h) / ".cache" / "progd";
+  return {};
+}
+
+namespace detail {
+
+/// Preprocesses every scenario with at least one target and a ground-truth future (the others cannot train).
+inline PreprocessedData preprocess(const std::filesystem::path& data, const Config& config, const TrainingDataOptions& o) {
+  namespace fc = dyngraph::forecast;
+  std::vector<dyngraph::InputError> skipped;
+  std::vector<fc::Scenario> scenarios = fc::load_scenarios(data, o.format, o.strict ? nullptr : &skipped);
+  PreprocessedData out;
+  for (const auto& e : skipped) out.skipped.push_back(e.what());
+  std::vector<std::optional<fc::SceneInputs>> scenes(scenarios.size());
+  std::vector<std::string> errors(scenarios.size());
+  fc::LaneGraphCache cache;
+  const fc::SceneInputOptions options{config.observed_steps, config.future_steps, config.candidates};
+  auto work = [&](std::size_t t, std::size_t threads) {
+    for (std::size_t i = t; i < scenarios.size(); i += threads) {
+      try {
+        fc::SceneInputs s = fc::make_scene_inputs(scenarios[i], cache, options);
+        if (s.targets.empty() || !s.has_future())
+          errors[i] = "case '" + scenarios[i].id + "': no agent to predict with a ground-truth future";
+        else
+          scenes[i] = std::move(s);
+      } catch (const dyngraph::Error& e) {
+        errors[i] = "case '" + scenarios[i].id + "': " + e.what();
+      }
+    }
+  };
+  const auto threads = static_cast<std::size_t>(std::max(1, o.threads));
+  std::vector<std::thread> pool;
+  for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(work, t, threads);
+  work(0, threads);
+  for (auto& th : pool) th.join();
+  for (std::size_t i = 0; i < scenarios.size(); ++i) {
+    if (!scenes[i]) {
+      if (o.strict) throw dyngraph::Error(data.string() + ": " + errors[i]);
+      out.skipped.push_back(errors[i]);
+      continue;
+    }
+    scenarios[i].map.reset();  // the metrics read tracks only
+    out.ground_truth.push_back(std::move(scenarios[i]));
+    out.scenes.push_back(std::move(*scenes[i]));
+  }
+  return out;
+}
+
+}  // namespace detail
+
+/// The cases of `data` as model inputs for `config` (see the file comment). Prints what it skipped and whether
+/// the cache was used to options.messages. Throws dyngraph::Error when no case is usable.
+inline PreprocessedData load_training_data(const std::filesystem::path& data, const Config& config,
+                                           const TrainingDataOptions& o, LoadReport* report = nullptr) {
+  LoadReport local;
+  LoadReport& r = report != nullptr ? *report : local;
+  std::ostream& msg = *o.messages;
+  PreprocessedData out;
+  std::uint64_t key = 0;
+  if (!o.cache_dir.empty()) {
+    key = scene_cache_key(data, o.format, config);
+    char name[40];
+    std::snprintf(name, sizeof name, "%016llx.scenes", static_cast<unsigned long long>(key));
+    r.cache_file = o.cache_dir / name;
+    if (std::filesystem::is_regular_file(r.cache_file)) {
+      try {
+        out = read_scene_cache(r.cache_file, key);
+        r.cache_hit = true;
+      } catch (const dyngraph::InputError& e) {
+        msg << "preprocessing cache " << e.what() << "; rebuilding it\n";
+      }
+    }
+  }
+  if (!r.cache_hit) {
+    out = detail::preprocess(data, config, o);
+    if (!r.cache_file.empty()) write_scene_cache(r.cache_file, key, out);
+  }
+  for (const std::string& s : out.skipped) msg << "skipped: " << s << "\n";
+  msg << data.string() << ": " << out.scenes.size() << " cases";
+  if (!out.skipped.empty()) msg << ", " << out.skipped.size() << " bad file(s) or case(s) skipped";
+  if (r.cache_hit) msg << " (preprocessed inputs from the cache " << r.cache_file.string() << ")";
+  else if (!r.cache_file.empty()) msg << " (preprocessed and cached in " << r.cache_file.string() << ")";
+  msg << "\n";
+  if (out.scenes.empty()) throw dyngraph::Error(data.string() + ": no usable case to train on");
+  return out;
+}
+
+/// Splits `all` into (train, held out): the held-out cases are the first round(fraction x N) of the order
+/// train::epoch_order(train::mix_seed(seed, 0x5EED), 0, N), at least 1 and at most N - 1 (fraction in (0, 1)).
+inline std::pair<PreprocessedData, PreprocessedData> split_held_out(PreprocessedData all, double fraction, std::uint64_t seed) {
+  if (!(fraction > 0 && fraction < 1)) throw dyngraph::Error("validation fraction must be in (0, 1)");
+  const auto n = static_cast<Index>(all.scenes.size());
+  if (n < 2) throw dyngraph::Error("a held-out split needs at least 2 cases");
+  const auto order = dyngraph::train::epoch_order(dyngraph::train::mix_seed(seed, 0x5EED), 0, n);
+  const Index held = std::clamp<Index>(static_cast<Index>(std::llround(fraction * static_cast<double>(n))), 1, n - 1);
+  std::vector<char> is_held(static_cast<std::size_t>(n), 0);
+  for (Index i = 0; i < held; ++i) is_held[static_cast<std::size_t>(order[static_cast<std::size_t>(i)])] = 1;
+  PreprocessedData train, val;
+  train.skipped = std::move(all.skipped);
+  for (Index i = 0; i < n; ++i) {
+    PreprocessedData& to = is_held[static_cast<std::size_t>(i)] ? val : train;
+    to.ground_truth.push_back(std::move(all.ground_truth[static_cast<std::size_t>(i)]));
+    to.scenes.push_back(std::move(all.scenes[static_cast<std::size_t>(i)]));
+  }
+  return {std::move(train), std::move(val)};
+}
+
+/// The metric `train_progd` keeps the best checkpoint by, for a data format.
+inline std::string best_metric_name(dyngraph::forecast::DatasetFormat f) {
+  return f == dyngraph::forecast::DatasetFormat::av2 ? "minFDE" : "minJointFDE";
+}
+
+/// Metrics of `predictions` (one per case of `val`): INTERACTION (official variant where a case names agents to
+/// predict, else the fjmp variant): minJointADE, minJointFDE, minJointMR; AV2: minADE, minFDE. Cases the metrics
+/// reject are left out and counted in "skipped_cases"; with no case left the metrics are NaN (never "best").
+inline dyngraph::train::Metrics forecast_metrics(const PreprocessedData& val,
+                                                 const std::vector<dyngraph::forecast::Prediction>& predictions,
+                                                 dyngraph::forecast::DatasetFormat format) {
+  namespace fc = dyngraph::forecast;
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  dyngraph::train::Metrics m;
+  double skipped = 0;
+  if (format == fc::DatasetFormat::av2) {
+    std::vector<fc::Av2CaseMetrics> cases;
+    for (std::size_t i = 0; i < predictions.size(); ++i) {
+      try {
+        cases.push_back(fc::evaluate_av2_case(val.ground_truth[i], predictions[i]));
+      } catch (const dyngraph::Error&) {
+        ++skipped;
+      }
+    }
+    const fc::Av2Summary s = fc::summarize_av2(cases);
+    m = {{"minADE", s.min_jade}, {"minFDE", s.min_jfde}};
+    if (cases.empty()) m = {{"minADE", kNaN}, {"minFDE", kNaN}};
+  } else {
+    std::vector<fc::InteractionCaseMetrics> cases;
+    for (std::size_t i = 0; i < predictions.size(); ++i) {
+      const fc::Scenario& gt = val.ground_truth[i];
+      const bool official = std::any_of(gt.agents.begin(), gt.agents.end(),
+                                        [](const fc::Agent& a) { return a.roles.to_predict && !a.roles.is_ego; });
+      try {
+        cases.push_back(fc::evaluate_interaction_case(
+            gt, predictions[i], official ? fc::InteractionVariant::Official : fc::InteractionVariant::Fjmp));
+      } catch (const dyngraph::Error&) {
+        ++skipped;
+      }
+    }
+    const fc::InteractionSummary s = fc::summarize_interaction(cases, fc::InteractionVariant::Official);
+    m = {{"minJointADE", s.min_joint_ade}, {"minJointFDE", s.min_joint_fde}, {"minJointMR", s.min_joint_mr}};
+    if (cases.empty()) m = {{"minJointADE", kNaN}, {"minJointFDE", kNaN}, {"minJointMR", kNaN}};
+  }
+  m["skipped_cases"] = skipped;
+  return m;
+}
+
+/// ProgD's forecasts of every case of `val` (chunks of 8 scenes on `threads` threads), in case order.
+inline std::vector<dyngraph::forecast::Prediction> predict_cases(const Predictor& predictor, const PreprocessedData& val,
+                                                                 int threads) {
+  const std::size_t n = val.scenes.size(), chunk = 8, chunks = (n + chunk - 1) / chunk;
+  std::vector<dyngraph::forecast::Prediction> out(n);
+  auto work = [&](std::size_t t, std::size_t stride) {
+    for (std::size_t c = t; c < chunks; c += stride) {
+      const std::size_t first = c * chunk, last = std::min(n, first + chunk);
+      std::vector<dyngraph::forecast::SceneInputs> scenes(val.scenes.begin() + static_cast<std::ptrdiff_t>(first),
+                                                          val.scenes.begin() + static_cast<std::ptrdiff_t>(last));
+      auto forecasts = predictor.predict_scenes(std::move(scenes));
+      for (std::size_t i = first; i < last; ++i) out[i] = std::move(forecasts[i - first].prediction);
+    }
+  };
+  const auto stride = static_cast<std::size_t>(std::max(1, threads));
+  std::vector<std::thread> pool;
+  for (std::size_t t = 1; t < stride; ++t) pool.emplace_back(work, t, stride);
+  work(0, stride);
+  for (auto& th : pool) th.join();
+  return out;
+}
+
+/// The constant-velocity baseline's metrics on `val` (the reference ProgD must beat).
+inline dyngraph::train::Metrics constant_velocity_metrics(const PreprocessedData& val, dyngraph::forecast::DatasetFormat format) {
+  const dyngraph::forecast::ConstantVelocityPredictor cv;
+  std::vector<dyngraph::forecast::Prediction> predictions;
+  for (const auto& gt : val.ground_truth) predictions.push_back(cv.predict(gt));
+  return forecast_metrics(val, predictions, format);
+}
+
+/// Trains `predictor`'s model on `train` with `loop` (bounds, batches, files; its optimizer fields are replaced
+/// by config.optimizer), validating on `val` after every epoch (no validation when `val` is empty).
+inline dyngraph::train::TrainResult train_progd(Predictor& predictor, const PreprocessedData& train,
+                                                const PreprocessedData& val, dyngraph::forecast::DatasetFormat format,
+                                                dyngraph::train::TrainOptions loop) {
+  const Config& config = predictor.config();
+  loop.optimizer = dyngraph::train::OptimizerKind::adamw;
+  loop.adam.lr = config.optimizer.learning_rate;
+  loop.adam.weight_decay = config.optimizer.weight_decay;
+  loop.clip_grad_norm = config.optimizer.clip_grad_norm;
+  loop.best_metric = best_metric_name(format);
+  const Model<float>& model = predictor.model();
+  std::vector<SceneBatch<float>> batches(static_cast<std::size_t>(loop.batch_size));  // alive until backward
+  auto loss = [&](ad::Tape<float>& tape, const dyngraph::train::Sample& s) {
+    SceneBatch<float>& b = batches[static_cast<std::size_t>(s.slot)];
+    b = make_scene_batch<float>({train.scenes[static_cast<std::size_t>(s.index)]}, config);
+    nn::Rng dropout(s.seed);
+    const DecoderOutputs<float> out =
+        model.forward(tape, b, {.dropout = config.agent_encoder.dropout > 0 ? &dropout : nullptr});
+    const LossTerms<float> t = model.loss(b, out);
+    return dyngraph::train::Loss<float>{
+        t.total, {{"joint", t.joint}, {"mid", t.mid}, {"marginal", t.marginal}, {"classification", t.classification}}};
+  };
+  std::function<dyngraph::train::Metrics()> validate;
+  if (!val.scenes.empty())
+    validate = [&] { return forecast_metrics(val, predict_cases(predictor, val, loop.threads), format); };
+  return dyngraph::train::fit(predictor.parameters(), static_cast<Index>(train.scenes.size()), loss, validate, loop);
+}
+
+}  // namespace progd
