@@ -52,6 +52,7 @@ void add_model(ad::ParameterStore<float>& s) {
   s.add("hidden.bias", fill(1, 8, 1.3f));
   s.add("out.weight", fill(2, 8, 2.1f));
   s.add("out.bias", fill(1, 2, 0.3f));
+  s.add("rare", fill(1, 2, 0.9f));  // used by sample 0 only: between its uses it moves by momentum alone
 }
 
 ad::Var<float> predict(ad::ParameterStore<float>& s, ad::Tape<float>& tape, const RowMatrix<float>& x) {
@@ -67,6 +68,7 @@ auto loss_fn(ad::ParameterStore<float>& s, const Problem& p) {
     train::Loss<float> l;
     l.total = ad::mean(ad::square(diff));
     l.terms = {{"mse", l.total}, {"rms", ad::sqrt(l.total)}};
+    if (sample.index == 0) l.total = ad::add(l.total, ad::mean(ad::square(tape.param(s.at("rare")))));
     return l;
   };
 }

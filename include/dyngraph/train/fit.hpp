@@ -131,6 +131,11 @@ TrainResult fit(ad::ParameterStore<Scalar>& store, Index num_samples, LossFn&& l
     const io::CheckpointInfo info = io::load_checkpoint(last, store, opt.get());
     st = TrainerState::from_json(info.trainer, last.string());
     detail::check_resumable(st, o, num_samples, last.string());
+    // store.zero_grad() keeps zero-filled gradients, which count as gradients (optim/optimizer.hpp): in the
+    // interrupted run every parameter updated so far held one. Restore that, or a parameter that gets no
+    // gradient in the next steps would stand still here while it kept moving (momentum) there.
+    for (ad::Parameter<Scalar>& p : store)
+      if (p.grad.size() == 0 && opt->state().count(p.name) != 0) p.grad.setZero(p.value.rows(), p.value.cols());
     result.resumed = true;
   } else {
     st.seed = o.seed;
