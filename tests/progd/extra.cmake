@@ -16,3 +16,6 @@ foreach(group IN ITEMS interaction ablations)
   # Each case runs the 21.3 M-parameter model forward and backward twice (C++ and torch): minutes when loaded.
   set_tests_properties(progd_torch_twin_${group} PROPERTIES TIMEOUT 3000)
 endforeach()
+
+# progd train end to end (kill -9 and --resume).
+dyngraph_progd_cli_test(progd_train_cli ${CMAKE_CURRENT_SOURCE_DIR}/progd/cli/test_train_cli.cpp)

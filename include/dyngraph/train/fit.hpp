@@ -131,6 +131,11 @@ TrainResult fit(ad::ParameterStore<Scalar>& store, Index num_samples, LossFn&& l
     const io::CheckpointInfo info = io::load_checkpoint(last, store, opt.get());
     st = TrainerState::from_json(info.trainer, last.string());
     detail::check_resumable(st, o, num_samples, last.string());
+    // store.zero_grad() keeps zero-filled gradients, which count as gradients (optim/optimizer.hpp): in the
+    // interrupted run every parameter updated so far held one. Restore that, or a parameter that gets no
+    // gradient in the next steps would stand still here while it kept moving (momentum) there.
+    for (ad::Parameter<Scalar>& p : store)
+      if (p.grad.size() == 0 && opt->state().count(p.name) != 0) p.grad.setZero(p.value.rows(), p.value.cols());
     result.resumed = true;
   } else {
     st.seed = o.seed;
@@ -216,7 +221,7 @@ TrainResult fit(ad::ParameterStore<Scalar>& store, Index num_samples, LossFn&& l
     values.assign(static_cast<std::size_t>(count), {});
     store.zero_grad();
     const double mean_loss = dp.run(store, count, [&](ad::Tape<Scalar>& tape, Index slot) {
-      const Sample sample{order[static_cast<std::size_t>(st.position + slot)],
+      const Sample sample{order[static_cast<std::size_t>(st.position + slot)], slot,
                           mix_seed(st.seed, static_cast<std::uint64_t>(step) * 1000003ull + static_cast<std::uint64_t>(slot))};
       Loss<Scalar> l = loss(tape, sample);
       auto& v = values[static_cast<std::size_t>(slot)];
