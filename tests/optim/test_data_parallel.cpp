@@ -150,3 +150,33 @@ TEST_CASE("DataParallel accumulates into existing gradients and rethrows a sampl
   CHECK_THROWS_WITH_AS(dp.run(other, 4, f), doctest::Contains("that is not in the store passed to run()"), Error);
   CHECK_THROWS_AS(parallel::DataParallel<float>(0), Error);
 }
+
+TEST_CASE("DataParallel::run_slice: slices of one thread each, summed in slice order, equal run() on that many threads") {
+  const auto samples = make_samples(7);
+  ad::ParameterStore<float> store;
+  nn::Rng rng(5);
+  const mp::HeteroConv<Dots, float> conv(store, "conv", options(), rng);
+  auto f = [&](ad::Tape<float>& t, Index s) { return sample_loss(conv, samples[static_cast<std::size_t>(s)], t); };
+  store.zero_grad();
+  parallel::DataParallel<float> three(3);
+  const double mean = three.run(store, 7, f);
+  const auto whole = grads_of(store);
+
+  // What three processes of one thread each do (train::Communicator): slice r = [r 7 / 3, (r + 1) 7 / 3), then the
+  // gradients are added in slice order.
+  parallel::DataParallel<float> one(1);
+  std::vector<RowMatrix<float>> summed;
+  double loss_sum = 0;
+  for (Index r = 0; r < 3; ++r) {
+    store.zero_grad();
+    loss_sum += one.run_slice(store, r * 7 / 3, (r + 1) * 7 / 3 - r * 7 / 3, 7, f);
+    const auto g = grads_of(store);
+    if (r == 0) summed = g;
+    else
+      for (std::size_t i = 0; i < g.size(); ++i) summed[i] += g[i];
+  }
+  CHECK(bitwise_equal(summed, whole));
+  CHECK(loss_sum / 7 == mean);
+  CHECK(one.run_slice(store, 7, 0, 7, f) == 0.0);
+  CHECK_THROWS_WITH_AS(one.run_slice(store, 5, 3, 7, f), doctest::Contains("must lie in the batch"), Error);
+}

@@ -14,6 +14,10 @@
 /// forward is const and reads only the parameters), no shared mutable state. Dropout draws from the generator
 /// passed to forward, so give each sample its own (e.g. nn::Rng(seed + sample)): a generator shared between
 /// threads is a data race, and per-sample seeds make the masks independent of the thread count.
+/// run_slice(store, first, count, batch_size, f) does the same for samples [first, first + count) of a larger
+/// batch of batch_size samples (split the same way among the threads): cotangent 1 / batch_size, so summing the
+/// slices' gradients over processes in slice order gives run()'s gradient of the whole batch, bit for bit, when
+/// each process runs one thread per slice as run() would (train::Communicator).
 /// An exception thrown by f on any thread is rethrown by run() after all threads have stopped; gradients are
 /// then left unchanged.
 /// Thread safety: one run() at a time per DataParallel object; nothing else may write the store meanwhile.
@@ -54,8 +58,20 @@ public:
   template <class F>
   double run(ad::ParameterStore<Scalar>& store, Index num_samples, F&& f) {
     if (num_samples <= 0) return 0.0;
+    return run_slice(store, 0, num_samples, num_samples, f) / static_cast<double>(num_samples);
+  }
+
+  /// Runs f for the samples first, ..., first + count - 1 of a batch of batch_size samples (see the file
+  /// comment): adds the gradient of (sum of these losses) / batch_size into the parameters' grad (+=) and
+  /// returns the SUM of these losses. count == 0 returns 0 and changes nothing. Throws dyngraph::Error unless
+  /// 0 <= first, 0 <= count and first + count <= batch_size.
+  template <class F>
+  double run_slice(ad::ParameterStore<Scalar>& store, Index first, Index count, Index batch_size, F&& f) {
+    if (first < 0 || count < 0 || first + count > batch_size)
+      throw Error("DataParallel: the slice [first, first + count) must lie in the batch");
+    if (count == 0) return 0.0;
     const Index threads = static_cast<Index>(workers_.size());
-    const Scalar weight = Scalar(1) / static_cast<Scalar>(num_samples);
+    const Scalar weight = Scalar(1) / static_cast<Scalar>(batch_size);
     auto work = [&](Index t) {
       Worker& w = *workers_[static_cast<std::size_t>(t)];
       w.loss = 0;
@@ -64,7 +80,7 @@ public:
         w.grads.resize(static_cast<std::size_t>(store.size()));
         w.live.assign(static_cast<std::size_t>(store.size()), 0);
         const RowMatrix<Scalar> cotangent = RowMatrix<Scalar>::Constant(1, 1, weight);
-        for (Index s = t * num_samples / threads; s < (t + 1) * num_samples / threads; ++s) {
+        for (Index s = first + t * count / threads; s < first + (t + 1) * count / threads; ++s) {
           w.tape.reset();
           const ad::Var<Scalar> loss = f(w.tape, s);
           if (loss.tape != &w.tape || loss.rows() != 1 || loss.cols() != 1)
@@ -99,7 +115,7 @@ public:
       for (Index i = 0; i < store.size(); ++i)
         if (w->live[static_cast<std::size_t>(i)]) store[i].accumulate_grad(w->grads[static_cast<std::size_t>(i)]);
     }
-    return total / static_cast<double>(num_samples);
+    return total;
   }
 
 private:

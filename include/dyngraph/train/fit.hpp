@@ -20,6 +20,18 @@
 /// "samples_per_second"} every log_every steps and {"type":"epoch" | "final", "step", "epoch", "metrics",
 /// "best"} after each validation (json_lines_log.hpp).
 ///
+/// With options.communicator (train/communicator.hpp) several processes (ranks) share every batch: rank 0's
+/// parameters (or its last checkpoint's bytes) are broadcast at start; rank r runs slots [r n / R, (r + 1) n / R)
+/// of each n-sample batch on its own DataParallel (options.threads), and the gradients are summed over ranks in
+/// rank order, so every rank takes the same step; R ranks x 1 thread give the weights of 1 rank x R threads bit
+/// for bit. The per-sample losses are gathered, so NaN/Inf checks and logs see the whole batch on every rank.
+/// `validate` runs on every rank and must return the same metrics on all (e.g. each evaluates its part and
+/// combines them with sum_over_ranks). Rank 0 alone writes files and the progress display. Every rank must pass
+/// the same num_samples and options (checked at start: dyngraph::Error naming the rank). Resuming with another
+/// rank count continues correctly but says that the data order changed (each rank's share of the batches, hence
+/// the summation order, differs). An exception on one rank leaves the others waiting in a collective: the
+/// process owning the communicator must end the job (distributed::MpiSession does).
+///
 /// The loss callback runs on several threads at once (one tape each) and must only read shared state. Its
 /// Sample::seed is the only randomness a deterministic run may use.
 
@@ -27,11 +39,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <functional>
 #include <map>
 #include <memory>
 #include <optional>
+#include <span>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -40,9 +54,11 @@
 #include <nlohmann/json.hpp>
 
 #include "dyngraph/io/checkpoint.hpp"
+#include "dyngraph/io/safetensors.hpp"
 #include "dyngraph/optim/adam.hpp"
 #include "dyngraph/optim/clip.hpp"
 #include "dyngraph/parallel/data_parallel.hpp"
+#include "dyngraph/train/communicator.hpp"
 #include "dyngraph/train/epoch_order.hpp"
 #include "dyngraph/train/json_lines_log.hpp"
 #include "dyngraph/train/loss.hpp"
@@ -50,6 +66,7 @@
 #include "dyngraph/train/options.hpp"
 #include "dyngraph/train/progress.hpp"
 #include "dyngraph/train/trainer_state.hpp"
+#include "dyngraph/util/input_file.hpp"
 
 namespace dyngraph::train {
 
@@ -103,6 +120,104 @@ inline void check_resumable(const TrainerState& s, const TrainOptions& o, Index 
   if (s.seed != o.seed) mismatch("seed", std::to_string(s.seed), std::to_string(o.seed));
 }
 
+/// Throws dyngraph::Error naming the first rank whose data size or options differ from rank 0's.
+inline void check_same_on_all_ranks(Communicator& comm, const TrainOptions& o, Index num_samples) {
+  std::ostringstream mine;
+  mine << "num_samples " << num_samples << ", batch_size " << o.batch_size << ", seed " << o.seed << ", epochs "
+       << o.epochs << ", max_steps " << o.max_steps << ", max_minutes " << o.max_minutes;
+  const std::vector<std::string> all = comm.all_gather(mine.str());
+  for (std::size_t r = 1; r < all.size(); ++r)
+    if (all[r] != all[0])
+      throw Error("train::fit: rank " + std::to_string(r) + " has " + all[r] + "; rank 0 has " + all[0] +
+                  " (every rank needs the same data set and options)");
+}
+
+/// The checkpoint at `path` as decoded safetensors: read by rank 0 and broadcast when `comm` is set (the other
+/// ranks need no access to the run folder).
+inline io::TensorFile read_checkpoint_file(const std::filesystem::path& path, Communicator* comm) {
+  if (comm == nullptr) return io::load_safetensors(path);
+  std::string image;
+  if (comm->rank() == 0) image = read_input_file(path);
+  broadcast_string(*comm, image);
+  return read_guarded(path.string(), [&] { return io::decode_safetensors(image, path.string()); });
+}
+
+/// Rank 0's parameter values on every rank.
+template <class Scalar>
+void broadcast_parameters(ad::ParameterStore<Scalar>& store, Communicator& comm) {
+  for (ad::Parameter<Scalar>& p : store)
+    comm.broadcast(std::as_writable_bytes(std::span<Scalar>(p.value.data(), static_cast<std::size_t>(p.value.size()))));
+}
+
+/// Sums the parameter gradients over ranks (Communicator::sum, rank order) in one flat buffer: the values, then
+/// one has-gradient flag per parameter, so a parameter that got a gradient on any rank has one on every rank
+/// (as it would after DataParallel::run in one process). `buffer` is reused between steps.
+template <class Scalar>
+void sum_gradients(ad::ParameterStore<Scalar>& store, Communicator& comm, std::vector<Scalar>& buffer) {
+  std::size_t values = 0;
+  for (const ad::Parameter<Scalar>& p : store) values += static_cast<std::size_t>(p.value.size());
+  buffer.assign(values + static_cast<std::size_t>(store.size()), Scalar(0));
+  std::size_t offset = 0;
+  for (const ad::Parameter<Scalar>& p : store) {
+    if (p.has_grad()) {
+      std::copy(p.grad.data(), p.grad.data() + p.grad.size(), buffer.begin() + static_cast<std::ptrdiff_t>(offset));
+      buffer[values + static_cast<std::size_t>(p.index)] = Scalar(1);
+    }
+    offset += static_cast<std::size_t>(p.value.size());
+  }
+  comm.sum(std::span<Scalar>(buffer));
+  offset = 0;
+  for (ad::Parameter<Scalar>& p : store) {
+    if (buffer[values + static_cast<std::size_t>(p.index)] > Scalar(0)) {
+      if (!p.has_grad()) p.grad.resize(p.value.rows(), p.value.cols());
+      std::copy(buffer.begin() + static_cast<std::ptrdiff_t>(offset),
+                buffer.begin() + static_cast<std::ptrdiff_t>(offset) + p.value.size(), p.grad.data());
+    }
+    offset += static_cast<std::size_t>(p.value.size());
+  }
+}
+
+/// Per batch slot: the loss terms (name, value) of its sample, "total" first.
+using SlotValues = std::vector<std::vector<std::pair<std::string, double>>>;
+
+/// Slots [first, last) of `values` as bytes (per slot: term count, then name, NUL, 8 bytes of value per term).
+inline std::string pack_slots(const SlotValues& values, Index first, Index last) {
+  std::string out;
+  auto put = [&](const void* p, std::size_t n) { out.append(static_cast<const char*>(p), n); };
+  for (Index slot = first; slot < last; ++slot) {
+    const auto& v = values[static_cast<std::size_t>(slot)];
+    const std::uint64_t terms = v.size();
+    put(&terms, sizeof terms);
+    for (const auto& [name, value] : v) {
+      out += name;
+      out += '\0';
+      put(&value, sizeof value);
+    }
+  }
+  return out;
+}
+
+/// The inverse of pack_slots, into slots [first, last) of `values`.
+inline void unpack_slots(const std::string& bytes, Index first, Index last, SlotValues& values) {
+  std::size_t at = 0;
+  auto get = [&](void* p, std::size_t n) {
+    std::memcpy(p, bytes.data() + at, n);
+    at += n;
+  };
+  for (Index slot = first; slot < last; ++slot) {
+    auto& v = values[static_cast<std::size_t>(slot)];
+    std::uint64_t terms = 0;
+    get(&terms, sizeof terms);
+    v.resize(static_cast<std::size_t>(terms));
+    for (auto& [name, value] : v) {
+      const std::size_t end = bytes.find('\0', at);
+      name = bytes.substr(at, end - at);
+      at = end + 1;
+      get(&value, sizeof value);
+    }
+  }
+}
+
 inline std::string describe(double v) {
   std::ostringstream os;
   os << v;
@@ -121,16 +236,28 @@ TrainResult fit(ad::ParameterStore<Scalar>& store, Index num_samples, LossFn&& l
   detail::check_options(o, num_samples);
   const auto start = Clock::now();
   const bool files = !o.run_dir.empty();
+  Communicator* const comm = o.communicator.get();
+  const int rank = comm != nullptr ? comm->rank() : 0;
+  const int ranks = comm != nullptr ? comm->size() : 1;
+  const bool writes = files && rank == 0;  // rank 0 alone writes files and shows progress
+  if (comm != nullptr) {
+    comm->set_step(0);
+    detail::check_same_on_all_ranks(*comm, o, num_samples);
+  }
   std::unique_ptr<optim::Optimizer<Scalar>> opt = detail::make_optimizer<Scalar>(o);
   const Index steps_per_epoch = (num_samples + o.batch_size - 1) / o.batch_size;
 
   TrainResult result;
   TrainerState& st = result.state;
-  if (files && o.resume && std::filesystem::exists(last_checkpoint_path(o.run_dir))) {
+  char resuming = writes && o.resume && std::filesystem::exists(last_checkpoint_path(o.run_dir)) ? 1 : 0;
+  if (comm != nullptr) comm->broadcast(std::as_writable_bytes(std::span<char>(&resuming, 1)));
+  int saved_ranks = ranks;
+  if (resuming != 0) {
     const std::filesystem::path last = last_checkpoint_path(o.run_dir);
-    const io::CheckpointInfo info = io::load_checkpoint(last, store, opt.get());
+    const io::CheckpointInfo info = io::load_checkpoint(detail::read_checkpoint_file(last, comm), store, opt.get());
     st = TrainerState::from_json(info.trainer, last.string());
     detail::check_resumable(st, o, num_samples, last.string());
+    saved_ranks = st.ranks;
     // store.zero_grad() keeps zero-filled gradients, which count as gradients (optim/optimizer.hpp): in the
     // interrupted run every parameter updated so far held one. Restore that, or a parameter that gets no
     // gradient in the next steps would stand still here while it kept moving (momentum) there.
@@ -148,8 +275,10 @@ TrainResult fit(ad::ParameterStore<Scalar>& store, Index num_samples, LossFn&& l
     st.warmup_steps =
         LearningRatePlan::for_bounds(planned, 0, o.warmup_fraction, o.max_warmup_steps, o.min_lr_factor).warmup_steps;
     st.best_metric = o.best_metric;
+    if (comm != nullptr) detail::broadcast_parameters(store, *comm);
   }
   st.threads = o.threads;
+  st.ranks = ranks;
   LearningRatePlan plan;
   plan.planned_steps = st.planned_steps;
   plan.warmup_steps = st.warmup_steps;
@@ -157,13 +286,25 @@ TrainResult fit(ad::ParameterStore<Scalar>& store, Index num_samples, LossFn&& l
   plan.min_factor = o.min_lr_factor;
 
   JsonLinesLog log;
-  if (files) log = JsonLinesLog(log_path(o.run_dir), result.resumed ? std::optional<std::int64_t>(st.step) : std::nullopt);
-  ProgressBar progress(*o.progress_stream, o.progress, o.progress_interval_seconds);
+  if (writes) log = JsonLinesLog(log_path(o.run_dir), result.resumed ? std::optional<std::int64_t>(st.step) : std::nullopt);
+  std::ostream discard(nullptr);  // the display of ranks other than 0
+  ProgressBar progress(rank == 0 ? *o.progress_stream : discard, o.progress, o.progress_interval_seconds);
   if (result.resumed)
     progress.message("resuming " + last_checkpoint_path(o.run_dir).string() + " at step " + std::to_string(st.step) +
                      " (epoch " + std::to_string(st.epoch + 1) + ")");
+  if (saved_ranks != ranks)
+    progress.message("the data order changed: the checkpoint was written by " + std::to_string(saved_ranks) +
+                     " rank(s), this run has " + std::to_string(ranks) +
+                     ", so each rank's share of every batch (and the gradient summation order) differs; training "
+                     "continues correctly but not bit for bit as with " + std::to_string(saved_ranks));
   const double elapsed_before = st.elapsed_seconds;
   auto elapsed = [&] { return elapsed_before + std::chrono::duration<double>(Clock::now() - start).count(); };
+  // Rank 0's clock on every rank: the max_minutes bound and the time-based schedule must agree across ranks.
+  auto shared_elapsed = [&] {
+    double t = elapsed();
+    if (comm != nullptr) comm->broadcast(std::as_writable_bytes(std::span<double>(&t, 1)));
+    return t;
+  };
 
   auto save = [&](const std::filesystem::path& path) {
     st.elapsed_seconds = elapsed();
@@ -190,13 +331,14 @@ TrainResult fit(ad::ParameterStore<Scalar>& store, Index num_samples, LossFn&& l
     progress.message(line.str());
     log.write({{"type", type}, {"step", st.step}, {"epoch", st.epoch + 1}, {"metrics", result.last_metrics},
                {"best", better}});
-    if (better && files) save(best_checkpoint_path(o.run_dir));
+    if (better && writes) save(best_checkpoint_path(o.run_dir));
   };
 
   parallel::DataParallel<Scalar> dp(o.threads);
   std::vector<Index> order;
   std::int64_t order_epoch = -1;
-  std::vector<std::vector<std::pair<std::string, double>>> values;  // per batch slot: (term, value)
+  detail::SlotValues values;        // per batch slot: (term, value)
+  std::vector<Scalar> reduce_buffer;  // sum_gradients
   const std::int64_t first_step = st.step;
   bool saved = true;
   while (true) {
@@ -208,7 +350,7 @@ TrainResult fit(ad::ParameterStore<Scalar>& store, Index num_samples, LossFn&& l
       result.stop_reason = "max_steps";
       break;
     }
-    if (o.max_minutes > 0 && elapsed() >= o.max_minutes * 60.0) {
+    if (o.max_minutes > 0 && shared_elapsed() >= o.max_minutes * 60.0) {
       result.stop_reason = "max_minutes";
       break;
     }
@@ -218,9 +360,11 @@ TrainResult fit(ad::ParameterStore<Scalar>& store, Index num_samples, LossFn&& l
     }
     const Index count = std::min(o.batch_size, num_samples - st.position);
     const std::int64_t step = st.step + 1;  // 1-based number of this step
+    if (comm != nullptr) comm->set_step(step);
+    const Index first_slot = rank * count / ranks, end_slot = (rank + 1) * count / ranks;
     values.assign(static_cast<std::size_t>(count), {});
     store.zero_grad();
-    const double mean_loss = dp.run(store, count, [&](ad::Tape<Scalar>& tape, Index slot) {
+    double loss_sum = dp.run_slice(store, first_slot, end_slot - first_slot, count, [&](ad::Tape<Scalar>& tape, Index slot) {
       const Sample sample{order[static_cast<std::size_t>(st.position + slot)], slot,
                           mix_seed(st.seed, static_cast<std::uint64_t>(step) * 1000003ull + static_cast<std::uint64_t>(slot))};
       Loss<Scalar> l = loss(tape, sample);
@@ -229,6 +373,13 @@ TrainResult fit(ad::ParameterStore<Scalar>& store, Index num_samples, LossFn&& l
       for (const auto& [name, var] : l.terms) v.emplace_back(name, static_cast<double>(var.value()(0, 0)));
       return l.total;
     });
+    if (comm != nullptr) {
+      const std::vector<std::string> slots = comm->all_gather(detail::pack_slots(values, first_slot, end_slot));
+      for (int r = 0; r < ranks; ++r) detail::unpack_slots(slots[static_cast<std::size_t>(r)], r * count / ranks, (r + 1) * count / ranks, values);
+      comm->sum(std::span<double>(&loss_sum, 1));
+      detail::sum_gradients(store, *comm, reduce_buffer);
+    }
+    const double mean_loss = loss_sum / static_cast<double>(count);
     std::vector<std::pair<std::string, double>> means = values.front();
     for (auto& m : means) m.second = 0;
     for (std::size_t slot = 0; slot < values.size(); ++slot) {
@@ -246,7 +397,7 @@ TrainResult fit(ad::ParameterStore<Scalar>& store, Index num_samples, LossFn&& l
     const double grad_norm = o.clip_grad_norm > 0 ? optim::clip_grad_norm(store, o.clip_grad_norm)
                                                   : optim::global_grad_norm(store);
     if (!std::isfinite(grad_norm)) throw NonFiniteLossError(step, "gradient norm", detail::describe(grad_norm));
-    const double lr = o.adam.lr * plan.factor(st.step, elapsed());
+    const double lr = o.adam.lr * plan.factor(st.step, plan.max_seconds > 0 ? shared_elapsed() : elapsed());
     opt->set_learning_rate(lr);
     opt->step(store);
     st.step = step;
@@ -274,15 +425,15 @@ TrainResult fit(ad::ParameterStore<Scalar>& store, Index num_samples, LossFn&& l
       run_validation("epoch");
       ++st.epoch;
       st.position = 0;
-      if (files) save(last_checkpoint_path(o.run_dir));
+      if (writes) save(last_checkpoint_path(o.run_dir));
       saved = true;
     } else if (o.checkpoint_every > 0 && st.step % o.checkpoint_every == 0) {
-      if (files) save(last_checkpoint_path(o.run_dir));
+      if (writes) save(last_checkpoint_path(o.run_dir));
       saved = true;
     }
   }
   if (last_validated_step != st.step && st.step > first_step) run_validation("final");
-  if (!saved && files) save(last_checkpoint_path(o.run_dir));
+  if (!saved && writes) save(last_checkpoint_path(o.run_dir));
   progress.finish();
   st.elapsed_seconds = elapsed();
   return result;

@@ -6,12 +6,14 @@
 #include <cstdint>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <ostream>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
 #include "dyngraph/optim/adam.hpp"
+#include "dyngraph/train/communicator.hpp"
 #include "dyngraph/train/progress.hpp"
 #include "dyngraph/util/types.hpp"
 
@@ -33,6 +35,9 @@ struct TrainOptions {
   Index batch_size = 16;  ///< samples per step; an epoch's last batch may be smaller
   int threads = 1;        ///< parallel::DataParallel threads (results depend on the count)
   std::uint64_t seed = 1; ///< epoch orders and Sample::seed
+  /// Several processes share each batch (train/communicator.hpp, e.g. distributed::MpiCommunicator); null: this
+  /// process runs whole batches. batch_size stays the size of the whole step's batch.
+  std::shared_ptr<Communicator> communicator;
 
   // ---- optimizer and schedule (train/lr_plan.hpp)
   OptimizerKind optimizer = OptimizerKind::adamw;

@@ -24,6 +24,7 @@ struct TrainerState {
   double elapsed_seconds = 0;    ///< wall time of the run so far (all segments)
   Index num_samples = 0, batch_size = 0;
   int threads = 1;
+  int ranks = 1;                 ///< processes sharing each batch (train::Communicator); 1 without one
   std::string best_metric;
   std::optional<double> best_value;  ///< lowest validation value so far
   std::int64_t best_step = -1;
@@ -40,6 +41,7 @@ struct TrainerState {
             {"num_samples", num_samples},
             {"batch_size", batch_size},
             {"threads", threads},
+            {"ranks", ranks},
             {"best_metric", best_metric},
             {"best_value", best_value ? nlohmann::json(*best_value) : nlohmann::json()},
             {"best_step", best_step}};
@@ -67,6 +69,7 @@ struct TrainerState {
       s.num_samples = need("num_samples").get<Index>();
       s.batch_size = need("batch_size").get<Index>();
       s.threads = need("threads").get<int>();
+      if (j.contains("ranks")) s.ranks = need("ranks").get<int>();  // absent in checkpoints of one-process runs before it
       s.best_metric = need("best_metric").get<std::string>();
       if (j.contains("best_value") && !j["best_value"].is_null()) s.best_value = j["best_value"].get<double>();
       s.best_step = need("best_step").get<std::int64_t>();
