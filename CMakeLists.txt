@@ -66,6 +66,8 @@ if(NOT DYNGRAPH_TOP_LEVEL)
   set_target_properties(dyngraph_compiled PROPERTIES EXCLUDE_FROM_ALL ON)  # built only when a target links it
 endif()
 
+include(dyngraphMpi)  # dyngraph::mpi, optional (DYNGRAPH_MPI)
+
 # Warnings for project-owned code (tests, examples, benchmarks, progd); never pushed onto consumers.
 add_library(dyngraph_warnings INTERFACE)
 target_compile_options(dyngraph_warnings INTERFACE -Wall -Wextra -Wpedantic

@@ -1,0 +1,19 @@
+# Included by tests/train/extra.cmake when DYNGRAPH_MPI is on. Open MPI refuses to run as root unless told it may
+# (CI containers run as root), and --oversubscribe lets 2 ranks share fewer cores.
+add_executable(test_mpi_fit ${CMAKE_CURRENT_SOURCE_DIR}/train/mpi/mpi_fit.cpp)
+target_link_libraries(test_mpi_fit PRIVATE dyngraph::mpi dyngraph_warnings)
+set(dyngraph_mpirun ${MPIEXEC_EXECUTABLE} --oversubscribe ${MPIEXEC_NUMPROC_FLAG})
+set(dyngraph_mpi_env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1)
+
+# 3 ranks as well: with 2 the sum of two slices is the same in any order, with 3 only the rank order matches.
+add_test(NAME mpi_same_as_threads COMMAND ${dyngraph_mpirun} 2 $<TARGET_FILE:test_mpi_fit> same-as-threads)
+add_test(NAME mpi_same_as_threads_3 COMMAND ${dyngraph_mpirun} 3 $<TARGET_FILE:test_mpi_fit> same-as-threads)
+# A rank killed in step 8 ends the job (bounded by the script's timeout), the checkpoint of step 6 resumes and
+# the run ends equal to an uninterrupted one; resuming with 1 rank says the data order changed.
+add_test(NAME mpi_kill_and_resume
+  COMMAND ${CMAKE_COMMAND}
+    "-DMPIRUN=${dyngraph_mpirun}"
+    -DPROGRAM=$<TARGET_FILE:test_mpi_fit>
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/mpi_kill_and_resume
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/train/mpi/kill_and_resume.cmake)
+set_tests_properties(mpi_same_as_threads mpi_same_as_threads_3 mpi_kill_and_resume PROPERTIES ENVIRONMENT "${dyngraph_mpi_env}" TIMEOUT 120)
