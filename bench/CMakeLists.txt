@@ -10,3 +10,8 @@ foreach(src IN LISTS bench_sources)
   target_compile_definitions(${name} PRIVATE DYNGRAPH_DATA_DIR="${DYNGRAPH_DATA_DIR}")
   add_dependencies(dyngraph_benchmarks ${name})
 endforeach()
+
+# Training over MPI (dyngraph::mpi): run by bench/mpi/scaling.sh, not by ./dev bench.
+if(DYNGRAPH_MPI)
+  add_subdirectory(mpi)
+endif()

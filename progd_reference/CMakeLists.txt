@@ -9,3 +9,9 @@ add_executable(progd ${progd_cli_sources})
 target_include_directories(progd PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(progd PRIVATE PROGD_VERSION="${PROJECT_VERSION}")
 target_link_libraries(progd PRIVATE dyngraph::progd CLI11::CLI11 dyngraph_warnings)
+
+# Under mpirun, progd train shares every batch between the ranks (dyngraph::mpi; docs/training.md).
+if(DYNGRAPH_MPI)
+  target_link_libraries(progd PRIVATE dyngraph::mpi)
+  target_compile_definitions(progd PRIVATE PROGD_WITH_MPI)
+endif()

@@ -13,6 +13,7 @@
 #include "cli/bench_scene.hpp"
 #include "cli/command.hpp"
 #include "cli/model_config.hpp"
+#include "cli/models.hpp"
 #include "cli/model_flops.hpp"
 #include "dyngraph/io/checkpoint.hpp"
 #include "dyngraph/parallel/allocator.hpp"
@@ -53,17 +54,18 @@ int run(const std::vector<std::string>& argv) {
       .option("agents", "agents in the scene", "15")
       .option("interesting", "agents to predict", "6")
       .option("lanes", "lane nodes", "400")
-      .option("threads", "worker threads (scenes in parallel)", "1")
       .option("repeat", "timed passes", "20")
       .option("weights", "a safetensors checkpoint (default: freshly initialised weights)", "")
       .option("json", "write the figures here", "")
       .option("export-inputs", "also write the scene's model inputs (progd/batch_tensors.hpp)", "")
       .option("save-weights", "also write the weights used as a checkpoint", "")
       .flag("train", "time a training step (forward, loss, backward) instead of inference");
+  progd::cli::declare_threads_option(args, "worker threads, scenes in parallel (0: one per core)", 1);
   if (!args.parse(argv)) return 0;
   const progd::Config config = progd::cli::config_argument(args.get("preset"));
-  const long long threads = args.get_int("threads"), repeat = args.get_int("repeat");
-  if (threads < 1 || repeat < 1) throw progd::cli::UsageError("--threads and --repeat must be >= 1");
+  const auto threads = static_cast<long long>(progd::cli::thread_count(args));
+  const long long repeat = args.get_int("repeat");
+  if (repeat < 1) throw progd::cli::UsageError("--repeat must be >= 1");
   dyngraph::parallel::keep_freed_memory_in_process();
   const fc::Scenario scenario =
       progd::cli::bench_scenario(args.get_int("agents"), args.get_int("interesting"), args.get_int("lanes"));

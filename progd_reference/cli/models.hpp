@@ -33,9 +33,11 @@ inline void declare_model_options(Args& args) {
       .option("weights", "--model progd: a safetensors checkpoint of the model's parameters", "");
 }
 
-/// Declares --threads on `args`.
-inline void declare_threads_option(Args& args) {
-  args.integer("threads", "cases predicted in parallel (0: one per core); results do not depend on it", {0, 256}, 0);
+/// Declares --threads on `args` (0: one per core, see thread_count); `help` says what runs in parallel.
+inline void declare_threads_option(
+    Args& args, const std::string& help = "cases predicted in parallel (0: one per core); results do not depend on it",
+    long long default_value = 0) {
+  args.integer("threads", help, {0, 256}, default_value);
 }
 
 /// True if the model of --model reads lane maps (ProgD, trained or not; the baselines do not).

@@ -18,6 +18,7 @@
 #include "dyngraph/util/atomic_file.hpp"
 #include "dyngraph/train.hpp"
 #include "test_support.hpp"
+#include "train/tiny_model.hpp"
 
 using namespace dyngraph;
 
@@ -42,28 +43,13 @@ struct Problem {
   }
 };
 
-void add_model(ad::ParameterStore<float>& s) {
-  auto fill = [](Index r, Index c, float k) {
-    RowMatrix<float> m(r, c);
-    for (Index i = 0; i < m.size(); ++i) m.data()[i] = 0.3f * std::sin(k * static_cast<float>(i + 1));
-    return m;
-  };
-  s.add("hidden.weight", fill(8, 3, 0.7f));
-  s.add("hidden.bias", fill(1, 8, 1.3f));
-  s.add("out.weight", fill(2, 8, 2.1f));
-  s.add("out.bias", fill(1, 2, 0.3f));
-  s.add("rare", fill(1, 2, 0.9f));  // used by sample 0 only: between its uses it moves by momentum alone
-}
-
-ad::Var<float> predict(ad::ParameterStore<float>& s, ad::Tape<float>& tape, const RowMatrix<float>& x) {
-  auto h = ad::tanh(ad::linear(tape.constant_ref(x), tape.param(s.at("hidden.weight")), tape.param(s.at("hidden.bias"))));
-  return ad::linear(h, tape.param(s.at("out.weight")), tape.param(s.at("out.bias")));
-}
+using testing::add_tiny_model;
+using testing::tiny_model_predict;
 
 // The loss callback: total = squared error, one extra named term (its root) for the log.
 auto loss_fn(ad::ParameterStore<float>& s, const Problem& p) {
   return [&s, &p](ad::Tape<float>& tape, const train::Sample& sample) {
-    auto diff = ad::sub(predict(s, tape, p.x[static_cast<std::size_t>(sample.index)]),
+    auto diff = ad::sub(tiny_model_predict(s, tape, p.x[static_cast<std::size_t>(sample.index)]),
                         tape.constant_ref(p.y[static_cast<std::size_t>(sample.index)]));
     train::Loss<float> l;
     l.total = ad::mean(ad::square(diff));
@@ -79,7 +65,7 @@ double validation_loss(ad::ParameterStore<float>& s, const Problem& p) {
   double total = 0;
   for (std::size_t i = 0; i < p.x.size(); ++i) {
     tape.reset();
-    const auto d = ad::sub(predict(s, tape, p.x[i]), tape.constant_ref(p.y[i]));
+    const auto d = ad::sub(tiny_model_predict(s, tape, p.x[i]), tape.constant_ref(p.y[i]));
     total += ad::mean(ad::square(d)).value()(0, 0);
   }
   return total / static_cast<double>(p.x.size());
@@ -122,7 +108,7 @@ TEST_CASE("train::fit: a short run lowers the validation loss and writes last, b
   testing::ScratchDir dir("fit");
   const Problem train_set(40, 0), val_set(10, 100);
   ad::ParameterStore<float> store;
-  add_model(store);
+  add_tiny_model(store);
   const double before = validation_loss(store, val_set);
   auto o = quiet_options(dir.path());
   o.epochs = 30;
@@ -149,7 +135,7 @@ TEST_CASE("train::fit: a short run lowers the validation loss and writes last, b
   CHECK(epochs == 30);
   // best.safetensors holds the weights of the best validation, with the trainer state.
   ad::ParameterStore<float> best;
-  add_model(best);
+  add_tiny_model(best);
   const io::CheckpointInfo info = io::load_checkpoint<float>(dir.path() / "best.safetensors", best, nullptr);
   const auto state = train::TrainerState::from_json(info.trainer, "best");
   REQUIRE(state.best_value);
@@ -164,7 +150,7 @@ TEST_CASE("train::fit: resuming after a crash ends bit-identical to an uninterru
   };
   testing::ScratchDir straight_dir("fit-straight"), resumed_dir("fit-resumed");
   ad::ParameterStore<float> straight;
-  add_model(straight);
+  add_tiny_model(straight);
   auto o = quiet_options(straight_dir.path());
   o.checkpoint_every = 3;
   train::fit(straight, 23, loss_fn(straight, train_set), validate_with(straight), o);
@@ -174,7 +160,7 @@ TEST_CASE("train::fit: resuming after a crash ends bit-identical to an uninterru
   for (int segment = 0; segment < 3; ++segment) {
     CAPTURE(segment);
     ad::ParameterStore<float> s;
-    add_model(s);  // a fresh process: initial weights, replaced by the checkpoint's
+    add_tiny_model(s);  // a fresh process: initial weights, replaced by the checkpoint's
     auto o2 = quiet_options(resumed_dir.path());
     o2.checkpoint_every = 3;
     o2.resume = true;
@@ -212,7 +198,7 @@ TEST_CASE("train::fit: a NaN stops the run naming the step and the term; the las
   Problem data(20, 0);
   data.x[13](0, 1) = std::numeric_limits<float>::quiet_NaN();  // one bad input sample
   ad::ParameterStore<float> store;
-  add_model(store);
+  add_tiny_model(store);
   auto o = quiet_options(dir.path());
   o.checkpoint_every = 2;
   o.epochs = 3;
@@ -232,7 +218,7 @@ TEST_CASE("train::fit: a NaN stops the run naming the step and the term; the las
   CHECK(failed_step == at / 5 + 1);
   CHECK(term == "total");
   ad::ParameterStore<float> reloaded;
-  add_model(reloaded);
+  add_tiny_model(reloaded);
   if (failed_step > 2) {
     const auto info = io::load_checkpoint<float>(dir.path() / "last.safetensors", reloaded, nullptr);
     CHECK(info.step == (failed_step - 1) / 2 * 2);
@@ -246,7 +232,7 @@ TEST_CASE("train::fit: a corrupt checkpoint is refused naming the file; another 
   testing::ScratchDir dir("fit-corrupt");
   const Problem data(10, 0);
   ad::ParameterStore<float> store;
-  add_model(store);
+  add_tiny_model(store);
   auto o = quiet_options(dir.path());
   o.epochs = 1;
   train::fit(store, 10, loss_fn(store, data), {}, o);

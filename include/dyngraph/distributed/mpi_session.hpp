@@ -48,10 +48,12 @@ extern "C" inline void write_fault_note_and_exit(int) {
 /// comment). Called by MpiCommunicator::set_step; async-signal-safe to read.
 inline void note_step(int rank, std::int64_t step) noexcept {
   detail::fault_note_length = 0;
-  const int n = std::snprintf(detail::fault_note, sizeof detail::fault_note,
-                              "rank %d: ended by the launcher during step %lld (another rank failed; the last "
-                              "checkpoint stays loadable)\n",
-                              rank, static_cast<long long>(step));
+  const char* const tail = "(another rank failed; the last checkpoint stays loadable)\n";
+  const int n = step > 0 ? std::snprintf(detail::fault_note, sizeof detail::fault_note,
+                                         "rank %d: ended by the launcher during step %lld %s", rank,
+                                         static_cast<long long>(step), tail)
+                         : std::snprintf(detail::fault_note, sizeof detail::fault_note,
+                                         "rank %d: ended by the launcher before the first step %s", rank, tail);
   detail::fault_note_length = n > 0 ? std::min<int>(n, static_cast<int>(sizeof detail::fault_note) - 1) : 0;
 }
 

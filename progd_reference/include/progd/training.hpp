@@ -30,6 +30,7 @@
 #include "dyngraph/forecast/metrics/av2_metrics.hpp"
 #include "dyngraph/forecast/metrics/interaction_metrics.hpp"
 #include "dyngraph/train/fit.hpp"
+#include "progd/prediction_bytes.hpp"
 #include "progd/predictor.hpp"
 #include "progd/scene_cache.hpp"
 
@@ -260,9 +261,26 @@ inline dyngraph::train::TrainResult train_progd(Predictor& predictor, const Prep
     return dyngraph::train::Loss<float>{
         t.total, {{"joint", t.joint}, {"mid", t.mid}, {"marginal", t.marginal}, {"classification", t.classification}}};
   };
+  // With several ranks (loop.communicator), rank r forecasts the validation cases [r n / R, (r + 1) n / R) and every
+  // rank scores all n forecasts, gathered in case order: the same metrics as in one process.
+  dyngraph::train::Communicator* const comm = loop.communicator.get();
+  PreprocessedData val_share;
+  if (comm != nullptr) {
+    const std::size_t n = val.scenes.size(), r = static_cast<std::size_t>(comm->rank()),
+                      ranks = static_cast<std::size_t>(comm->size());
+    val_share.scenes.assign(val.scenes.begin() + static_cast<std::ptrdiff_t>(r * n / ranks),
+                            val.scenes.begin() + static_cast<std::ptrdiff_t>((r + 1) * n / ranks));
+  }
   std::function<dyngraph::train::Metrics()> validate;
   if (!val.scenes.empty())
-    validate = [&] { return forecast_metrics(val, predict_cases(predictor, val, loop.threads), format); };
+    validate = [&] {
+      if (comm == nullptr) return forecast_metrics(val, predict_cases(predictor, val, loop.threads), format);
+      std::string mine;
+      append_prediction_bytes(predict_cases(predictor, val_share, loop.threads), mine);
+      std::vector<dyngraph::forecast::Prediction> all;
+      for (const std::string& part : comm->all_gather(mine)) read_prediction_bytes(part, all);
+      return forecast_metrics(val, all, format);
+    };
   return dyngraph::train::fit(predictor.parameters(), static_cast<Index>(train.scenes.size()), loss, validate, loop);
 }
 

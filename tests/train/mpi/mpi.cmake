@@ -2,6 +2,7 @@
 # (CI containers run as root), and --oversubscribe lets 2 ranks share fewer cores.
 add_executable(test_mpi_fit ${CMAKE_CURRENT_SOURCE_DIR}/train/mpi/mpi_fit.cpp)
 target_link_libraries(test_mpi_fit PRIVATE dyngraph::mpi dyngraph_warnings)
+target_include_directories(test_mpi_fit PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 set(dyngraph_mpirun ${MPIEXEC_EXECUTABLE} --oversubscribe ${MPIEXEC_NUMPROC_FLAG})
 set(dyngraph_mpi_env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1)
 
@@ -17,3 +18,14 @@ add_test(NAME mpi_kill_and_resume
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/mpi_kill_and_resume
     -P ${CMAKE_CURRENT_SOURCE_DIR}/train/mpi/kill_and_resume.cmake)
 set_tests_properties(mpi_same_as_threads mpi_same_as_threads_3 mpi_kill_and_resume PROPERTIES ENVIRONMENT "${dyngraph_mpi_env}" TIMEOUT 120)
+
+# progd train under mpirun: a data folder without cases fails at start on every rank with the folder named.
+if(DYNGRAPH_BUILD_PROGD)
+  set(empty_data ${CMAKE_CURRENT_BINARY_DIR}/mpi_empty_data)
+  file(MAKE_DIRECTORY ${empty_data})
+  add_test(NAME mpi_progd_empty_data
+    COMMAND ${dyngraph_mpirun} 2 $<TARGET_FILE:progd> train --data ${empty_data} --config small --threads 1
+      --out ${CMAKE_CURRENT_BINARY_DIR}/mpi_empty_data_run --cache none)
+  set_tests_properties(mpi_progd_empty_data PROPERTIES ENVIRONMENT "${dyngraph_mpi_env}" TIMEOUT 60
+    PASS_REGULAR_EXPRESSION "progd train: rank [01]: error: [^\n]*mpi_empty_data: no [*][.]csv file found")
+endif()

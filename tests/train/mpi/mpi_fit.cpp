@@ -28,6 +28,7 @@
 #include "dyngraph/distributed.hpp"
 #include "dyngraph/io/safetensors.hpp"
 #include "dyngraph/train.hpp"
+#include "train/tiny_model.hpp"
 
 using namespace dyngraph;
 
@@ -36,7 +37,7 @@ namespace {
 constexpr Index kSamples = 23;  // batches of 5: the last one of an epoch holds 3 (slices of 1 and 2)
 constexpr std::int64_t kSteps = 12;
 
-// y = sin-features of x through a fixed map; the model is a tanh MLP with its own initial weights.
+// y = a fixed map of sin-features x; the model is train/tiny_model.hpp.
 struct Problem {
   std::vector<RowMatrix<float>> x, y;
   Problem() {
@@ -50,26 +51,14 @@ struct Problem {
   }
 };
 
-void add_model(ad::ParameterStore<float>& s) {
-  auto fill = [](Index r, Index c, float k) {
-    RowMatrix<float> m(r, c);
-    for (Index i = 0; i < m.size(); ++i) m.data()[i] = 0.3f * std::sin(k * static_cast<float>(i + 1));
-    return m;
-  };
-  s.add("hidden.weight", fill(8, 3, 0.7f));
-  s.add("hidden.bias", fill(1, 8, 1.3f));
-  s.add("out.weight", fill(2, 8, 2.1f));
-  s.add("out.bias", fill(1, 2, 0.3f));
-  s.add("rare", fill(1, 2, 0.9f));  // used by sample 0 only: gets a gradient on one rank in some steps
-}
+using testing::add_tiny_model;
+using testing::tiny_model_predict;
 
 auto loss_fn(ad::ParameterStore<float>& s, const Problem& p, std::int64_t kill_call) {
   auto calls = std::make_shared<std::atomic<std::int64_t>>(0);
   return [&s, &p, kill_call, calls](ad::Tape<float>& tape, const train::Sample& sample) {
     if (kill_call > 0 && ++*calls == kill_call) std::raise(SIGKILL);
-    const auto& x = p.x[static_cast<std::size_t>(sample.index)];
-    auto h = ad::tanh(ad::linear(tape.constant_ref(x), tape.param(s.at("hidden.weight")), tape.param(s.at("hidden.bias"))));
-    auto diff = ad::sub(ad::linear(h, tape.param(s.at("out.weight")), tape.param(s.at("out.bias"))),
+    auto diff = ad::sub(tiny_model_predict(s, tape, p.x[static_cast<std::size_t>(sample.index)]),
                         tape.constant_ref(p.y[static_cast<std::size_t>(sample.index)]));
     train::Loss<float> l;
     l.total = ad::mean(ad::square(diff));
@@ -101,9 +90,7 @@ std::function<train::Metrics()> validation(ad::ParameterStore<float>& s, const P
     train::Metrics sums{{"val_mse", 0.0}};
     for (Index i = rank; i < kSamples; i += ranks) {
       tape.reset();
-      const auto x = tape.constant_ref(p.x[static_cast<std::size_t>(i)]);
-      auto h = ad::tanh(ad::linear(x, tape.param(s.at("hidden.weight")), tape.param(s.at("hidden.bias"))));
-      auto d = ad::sub(ad::linear(h, tape.param(s.at("out.weight")), tape.param(s.at("out.bias"))),
+      auto d = ad::sub(tiny_model_predict(s, tape, p.x[static_cast<std::size_t>(i)]),
                        tape.constant_ref(p.y[static_cast<std::size_t>(i)]));
       sums["val_mse"] += static_cast<double>(ad::mean(ad::square(d)).value()(0, 0));
     }
@@ -120,14 +107,14 @@ bool same_bits(const RowMatrix<float>& a, const RowMatrix<float>& b) {
 int same_as_threads(const std::shared_ptr<distributed::MpiCommunicator>& comm) {
   const Problem problem;
   ad::ParameterStore<float> store;
-  add_model(store);
+  add_tiny_model(store);
   train::TrainOptions o = options();
   o.communicator = comm;
   const train::TrainResult r = train::fit(store, kSamples, loss_fn(store, problem, 0),
                                           validation(store, problem, comm.get()), o);
   if (comm->rank() != 0) return 0;
   ad::ParameterStore<float> alone;
-  add_model(alone);
+  add_tiny_model(alone);
   train::TrainOptions single = options();
   single.threads = comm->size();
   const train::TrainResult q = train::fit(alone, kSamples, loss_fn(alone, problem, 0), validation(alone, problem, nullptr), single);
@@ -155,7 +142,7 @@ int train_run(const std::shared_ptr<distributed::MpiCommunicator>& comm, const s
               std::int64_t kill_call, std::int64_t steps) {
   const Problem problem;
   ad::ParameterStore<float> store;
-  add_model(store);
+  add_tiny_model(store);
   train::TrainOptions o = options();
   o.communicator = comm;
   o.run_dir = run_dir;
