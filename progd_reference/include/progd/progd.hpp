@@ -9,6 +9,7 @@
 #include "progd/heads.hpp"
 #include "progd/losses.hpp"
 #include "progd/model.hpp"
+#include "progd/prediction_bytes.hpp"
 #include "progd/predictor.hpp"
 #include "progd/progressive_decoder.hpp"
 #include "progd/road_gcn.hpp"
