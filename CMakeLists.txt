@@ -53,14 +53,17 @@ target_include_directories(dyngraph_progd INTERFACE
 target_link_libraries(dyngraph_progd INTERFACE dyngraph_forecast)
 
 # --- dyngraph::compiled (optional): the float and double instantiations of the Scalar templates (tape, operations,
-# layers, optimizers, checkpoints) compiled once into a static library. Linking it defines DYNGRAPH_COMPILED, which
-# turns the instantiation lists at the end of those headers into `extern template` declarations (see
-# include/dyngraph/util/explicit_instantiation.hpp); without it the headers work header-only as before.
+# layers, optimizers, checkpoints) and the non-template functions of the forecast headers (readers, lane graph,
+# metrics, ...) compiled once into a static library. Linking it defines DYNGRAPH_COMPILED, which turns the
+# instantiation lists at the end of those headers into `extern template` declarations (see
+# include/dyngraph/util/explicit_instantiation.hpp) and the DYNGRAPH_DECL functions into plain declarations (see
+# include/dyngraph/util/compiled_functions.hpp); without it the headers work header-only as before. The project's
+# own programs link it (the header-only test suites are listed in tests/CMakeLists.txt).
 file(GLOB dyngraph_compiled_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/include/dyngraph/compiled/*.cpp)
 add_library(dyngraph_compiled STATIC ${dyngraph_compiled_sources})
 add_library(dyngraph::compiled ALIAS dyngraph_compiled)
 set_target_properties(dyngraph_compiled PROPERTIES EXPORT_NAME compiled POSITION_INDEPENDENT_CODE ON)
-target_link_libraries(dyngraph_compiled PUBLIC dyngraph)
+target_link_libraries(dyngraph_compiled PUBLIC dyngraph_forecast)
 target_compile_definitions(dyngraph_compiled PUBLIC DYNGRAPH_COMPILED)
 if(NOT DYNGRAPH_TOP_LEVEL)
   set_target_properties(dyngraph_compiled PROPERTIES EXCLUDE_FROM_ALL ON)  # built only when a target links it

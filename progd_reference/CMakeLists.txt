@@ -8,4 +8,4 @@ file(GLOB progd_cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.
 add_executable(progd ${progd_cli_sources})
 target_include_directories(progd PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(progd PRIVATE PROGD_VERSION="${PROJECT_VERSION}")
-target_link_libraries(progd PRIVATE dyngraph::progd CLI11::CLI11 dyngraph_warnings)
+target_link_libraries(progd PRIVATE dyngraph::progd dyngraph::compiled CLI11::CLI11 dyngraph_warnings)

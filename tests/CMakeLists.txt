@@ -4,6 +4,19 @@
 # extra.cmake for tests that are not doctest suites (install round trips, Python oracles).
 find_package(doctest REQUIRED)
 
+# Like the project's other programs, the test programs link dyngraph::compiled (the float and double templates
+# and the forecast readers are compiled once, not in every test file), except the suites listed here, which keep
+# plain header-only use tested: odr (every public header in two translation units) and nn (the layers, their
+# operations and the optimizers instantiated in the test itself). The install test builds a header-only
+# consumer too. Extra programs of a folder (extra.cmake) follow their folder.
+set(DYNGRAPH_HEADER_ONLY_TEST_SUITES odr nn)
+# dyngraph_test_link_compiled(MODULE TARGET): links dyngraph::compiled into TARGET unless MODULE is header-only.
+function(dyngraph_test_link_compiled module target)
+  if(NOT module IN_LIST DYNGRAPH_HEADER_ONLY_TEST_SUITES)
+    target_link_libraries(${target} PRIVATE dyngraph::compiled)
+  endif()
+endfunction()
+
 add_library(dyngraph_test_main STATIC main.cpp)
 target_link_libraries(dyngraph_test_main PUBLIC doctest::doctest dyngraph::forecast dyngraph_warnings)
 target_include_directories(dyngraph_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -18,6 +31,7 @@ function(dyngraph_test_suite module)
   endif()
   add_executable(test_${module} ${sources})
   target_link_libraries(test_${module} PRIVATE dyngraph_test_main ${ARGN})
+  dyngraph_test_link_compiled(${module} test_${module})
   add_test(NAME ${module} COMMAND test_${module})
 endfunction()
 
@@ -66,7 +80,7 @@ endfunction()
 function(dyngraph_progd_cli_test name)
   if(DYNGRAPH_BUILD_PROGD)
     add_executable(test_${name} ${ARGN})
-    target_link_libraries(test_${name} PRIVATE dyngraph_test_main dyngraph::progd)
+    target_link_libraries(test_${name} PRIVATE dyngraph_test_main dyngraph::progd dyngraph::compiled)
     target_compile_definitions(test_${name} PRIVATE PROGD_EXECUTABLE="$<TARGET_FILE:progd>")
     add_dependencies(test_${name} progd)
     add_test(NAME ${name} COMMAND test_${name})

@@ -9,6 +9,7 @@
 #include "dyngraph/forecast/scenario.hpp"
 #include "dyngraph/forecast/prediction.hpp"
 #include "dyngraph/forecast/metrics.hpp"
+#include "dyngraph/forecast/metrics/report.hpp"
 #include "dyngraph/forecast/baselines.hpp"
 #include "dyngraph/forecast/submission.hpp"
 #include "dyngraph/forecast/interaction.hpp"

@@ -7,6 +7,7 @@
 #include "cli/args.hpp"
 #include "cli/command.hpp"
 #include "dyngraph/forecast/metrics.hpp"
+#include "dyngraph/forecast/metrics/report.hpp"
 #include "dyngraph/forecast/submission.hpp"
 #include "dyngraph/util/atomic_file.hpp"
 

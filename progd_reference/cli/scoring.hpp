@@ -13,6 +13,7 @@
 
 #include "cli/cases.hpp"
 #include "dyngraph/forecast/metrics.hpp"
+#include "dyngraph/forecast/metrics/report.hpp"
 #include "dyngraph/forecast/submission.hpp"
 
 namespace progd::cli {

@@ -9,6 +9,7 @@ set_tests_properties(nn_torch_oracle PROPERTIES FIXTURES_SETUP nn_torch_oracle_f
 
 add_executable(test_nn_torch_parity ${CMAKE_CURRENT_SOURCE_DIR}/nn/parity/torch_parity.cpp)
 target_link_libraries(test_nn_torch_parity PRIVATE dyngraph_test_main)
+dyngraph_test_link_compiled(nn test_nn_torch_parity)
 target_compile_definitions(test_nn_torch_parity PRIVATE DYNGRAPH_TORCH_ORACLE_FILE="${nn_oracle_file}")
 add_test(NAME nn_torch_parity COMMAND test_nn_torch_parity)
 set_tests_properties(nn_torch_parity PROPERTIES FIXTURES_REQUIRED nn_torch_oracle_file)

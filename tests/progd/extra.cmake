@@ -6,6 +6,7 @@ target_link_libraries(test_progd PRIVATE dyngraph::progd)
 # compares. One ctest entry per group of cases (see check_twin.py); a missing torch makes them fail, never skip.
 add_executable(progd_twin_reference ${CMAKE_CURRENT_SOURCE_DIR}/progd/twin/reference.cpp)
 target_link_libraries(progd_twin_reference PRIVATE dyngraph::progd dyngraph_warnings)
+dyngraph_test_link_compiled(progd progd_twin_reference)
 target_include_directories(progd_twin_reference PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(progd_twin_reference PRIVATE DYNGRAPH_DATA_DIR="${DYNGRAPH_DATA_DIR}")
 foreach(group IN ITEMS interaction ablations)

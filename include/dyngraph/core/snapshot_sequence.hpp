@@ -3,13 +3,14 @@
 /// SnapshotSequence: the snapshots of a discrete-time dynamic graph as a stateless random-access range, with
 /// slices, sliding windows and node alignment between snapshots.
 
+#include <algorithm>
+#include <cstddef>
+#include <ranges>
 #include <span>
 #include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <range/v3/view/sliding.hpp>
 
 #include "dyngraph/core/node_alignment.hpp"
 #include "dyngraph/core/snapshot.hpp"
@@ -61,10 +62,15 @@ public:
                               ") on " + std::to_string(size()) + " snapshots");
     return view().subspan(static_cast<std::size_t>(first), static_cast<std::size_t>(last - first));
   }
-  /// Every run of k consecutive snapshots, as a range-v3 view of spans (size() - k + 1 windows; none if k > size()).
+  /// Every run of k consecutive snapshots, as a random-access view of spans (size() - k + 1 windows; none if
+  /// k > size()); valid while the sequence is alive and not resized. (A std::views pipeline rather than
+  /// range-v3's views::sliding, whose header alone costs every including file about a second of compile time.)
   auto windows(Index k) const {
     if (k <= 0) throw std::invalid_argument("SnapshotSequence::windows: k must be positive");
-    return ranges::views::sliding(view(), k);
+    const std::span<const value_type> all = view();
+    const auto width = static_cast<std::size_t>(k);
+    return std::views::iota(Index{0}, std::max<Index>(size() - k + 1, 0)) |
+           std::views::transform([all, width](Index first) { return all.subspan(static_cast<std::size_t>(first), width); });
   }
   /// Chronological split: the first `n_first` snapshots and the rest.
   std::pair<std::span<const value_type>, std::span<const value_type>> temporal_split(Index n_first) const {

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "dyngraph/forecast/state_limits.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 #include "dyngraph/util/input_file.hpp"
 
@@ -184,7 +185,9 @@ private:
 /// Parses a finite decimal number (std::from_chars syntax: no leading '+', no spaces). Throws InputError at the
 /// reader's current record and column if the field is empty, not a number, has trailing characters or is
 /// NaN/infinite.
-inline double parse_csv_double(const CsvReader& r, std::size_t column) {
+DYNGRAPH_DECL double parse_csv_double(const CsvReader& r, std::size_t column)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const std::string_view s = r.field(column);
   if (s.empty()) throw r.error(column, "empty, expected a number");
   double v = 0;
@@ -194,6 +197,9 @@ inline double parse_csv_double(const CsvReader& r, std::size_t column) {
   if (!std::isfinite(v)) throw r.error(column, "'" + std::string(s) + "' is not finite, expected a finite number");
   return v;
 }
+#else
+;
+#endif
 
 /// parse_csv_double for an agent-state column: InputError at the current record and column unless the value
 /// passes state_value_problem(quantity) (state_limits.hpp).
@@ -205,7 +211,9 @@ inline double parse_csv_state_value(const CsvReader& r, std::size_t column, Stat
 
 /// Parses an integer. Accepts an integral decimal written with a fractional part of zeros ("7.0", as pandas
 /// writes integer columns that held NaN). Throws InputError at the current record and column otherwise.
-inline std::int64_t parse_csv_int(const CsvReader& r, std::size_t column) {
+DYNGRAPH_DECL std::int64_t parse_csv_int(const CsvReader& r, std::size_t column)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   std::string_view s = r.field(column);
   if (s.empty()) throw r.error(column, "empty, expected an integer");
   if (const auto dot = s.find('.'); dot != std::string_view::npos) {
@@ -220,9 +228,14 @@ inline std::int64_t parse_csv_int(const CsvReader& r, std::size_t column) {
     throw r.error(column, "'" + std::string(r.field(column)) + "' is not an integer");
   return v;
 }
+#else
+;
+#endif
 
 /// Appends `value` as one CSV field, quoted (with doubled quotes) only if it holds a comma, quote or line end.
-inline void append_csv_field(std::string& out, std::string_view value) {
+DYNGRAPH_DECL void append_csv_field(std::string& out, std::string_view value)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   if (value.find_first_of(",\"\r\n") == std::string_view::npos) {
     out += value;
     return;
@@ -234,6 +247,9 @@ inline void append_csv_field(std::string& out, std::string_view value) {
   }
   out += '"';
 }
+#else
+;
+#endif
 
 /// Appends the shortest decimal that parses back to exactly `v` (std::to_chars); NaN appends nothing (an empty
 /// field). Infinite values are not representable in the formats and throw dyngraph::Error.

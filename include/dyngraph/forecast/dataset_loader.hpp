@@ -32,6 +32,7 @@
 #include "dyngraph/forecast/lane_map.hpp"
 #include "dyngraph/forecast/scenario.hpp"
 #include "dyngraph/forecast/submission/av2_evaluation.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 
 namespace dyngraph::forecast {
@@ -42,8 +43,10 @@ enum class DatasetFormat { interaction, av2 };
 /// The lanelet2 map of INTERACTION `location` for data at `data` (a CSV file or a directory): the first
 /// existing `D/maps/<location>.osm`, for D = the data's directory, then each of its ancestors up to the root.
 /// nullopt if there is none.
-inline std::optional<std::filesystem::path> find_lanelet2_map(const std::filesystem::path& data,
-                                                              const std::string& location) {
+DYNGRAPH_DECL std::optional<std::filesystem::path> find_lanelet2_map(const std::filesystem::path& data,
+                                                              const std::string& location)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   namespace fs = std::filesystem;
   std::error_code ec;
   fs::path dir = fs::absolute(fs::is_directory(data, ec) ? data : data.parent_path()).lexically_normal();
@@ -54,6 +57,9 @@ inline std::optional<std::filesystem::path> find_lanelet2_map(const std::filesys
     dir = dir.parent_path();
   }
 }
+#else
+;
+#endif
 
 namespace detail {
 

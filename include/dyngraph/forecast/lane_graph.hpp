@@ -37,6 +37,7 @@
 #include "dyngraph/forecast/lane_map.hpp"
 #include "dyngraph/forecast/scenario.hpp"
 #include "dyngraph/forecast/scene_frame.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 #include "dyngraph/util/types.hpp"
 
@@ -85,7 +86,9 @@ struct LaneGraph {
 /// lane, in driving order. Throws GraphError if the map fails LaneMap::validate() rules (dangling references,
 /// centrelines of fewer than 2 points, non-finite points) or a centreline has a zero-length segment, and
 /// dyngraph::Error on a negative or NaN max_cross_distance.
-inline LaneGraph build_lane_graph(const LaneMap& map_in, const LaneGraphOptions& options = {}) {
+DYNGRAPH_DECL LaneGraph build_lane_graph(const LaneMap& map_in, const LaneGraphOptions& options = {})
+#if DYNGRAPH_FUNCTION_BODIES
+{
   if (!(options.max_cross_distance >= 0))
     throw Error("build_lane_graph: max_cross_distance must be >= 0, got " + std::to_string(options.max_cross_distance));
   LaneMap map = map_in;  // validate() reindexes; keep the caller's map untouched
@@ -182,12 +185,17 @@ inline LaneGraph build_lane_graph(const LaneMap& map_in, const LaneGraphOptions&
   }
   return g;
 }
+#else
+;
+#endif
 
 /// The lane graph of `frame.map(map)` computed from `build_lane_graph(map)`: centres transformed as points,
 /// directions rotated, everything else (lengths, attributes, lanes, edges) copied, since distances and angles,
 /// and so the road edges, do not change under a rigid motion. Build a graph once per map, transform it per case.
 /// The bgl::RoadGraph (to_road_graph) uses lengths and edges only, so it is the same in every frame.
-inline LaneGraph transformed(const LaneGraph& g, const SceneFrame& frame) {
+DYNGRAPH_DECL LaneGraph transformed(const LaneGraph& g, const SceneFrame& frame)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   LaneGraph out = g;
   frame.apply(out.centers);
   for (Index i = 0; i < out.num_nodes(); ++i) {
@@ -197,6 +205,9 @@ inline LaneGraph transformed(const LaneGraph& g, const SceneFrame& frame) {
   }
   return out;
 }
+#else
+;
+#endif
 
 /// Columns of lane_node_features: direction x, y; length (m); in_intersection; can_change_left;
 /// can_change_right; one-hot lane type (Vehicle, Bike, Bus, Crosswalk, Unknown).
@@ -281,7 +292,9 @@ HeteroGraph<LaneGraphSchema, Scalar> to_hetero_graph(const LaneGraph& g) {
 
 /// The bgl::RoadGraph of the lane nodes: segment lengths, and per road edge (src is a T of dst) the link
 /// dst -> src of type T (successor links lead from a segment to the segments that continue it).
-inline bgl::RoadGraph to_road_graph(const LaneGraph& g) {
+DYNGRAPH_DECL bgl::RoadGraph to_road_graph(const LaneGraph& g)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   std::vector<bgl::LaneEdge> links;
   const std::pair<RoadEdgeType, bgl::LaneLink> kinds[] = {{RoadEdgeType::Predecessor, bgl::LaneLink::predecessor},
                                                           {RoadEdgeType::Successor, bgl::LaneLink::successor},
@@ -294,6 +307,9 @@ inline bgl::RoadGraph to_road_graph(const LaneGraph& g) {
   }
   return bgl::RoadGraph(g.lengths, links);
 }
+#else
+;
+#endif
 
 /// One agent for lane_candidates: present position (metres), heading (radians; NaN if unknown), speed (m/s).
 struct CandidateQuery {
@@ -330,8 +346,10 @@ inline double distance_to_lane_node(const LaneGraph& g, Index i, const Eigen::Ve
 /// min(speed * horizon_s + margin, max_path_length). Non-vehicles: all segments within pedestrian_radius.
 /// `road` must be to_road_graph(g). O(agents x nodes) for the start search. Throws dyngraph::Error if
 /// horizon_s is unset or any setting is negative or NaN, or road does not match g.
-inline CandidateLists lane_candidates(const LaneGraph& g, const bgl::RoadGraph& road,
-                                      std::span<const CandidateQuery> queries, const CandidateOptions& options) {
+DYNGRAPH_DECL CandidateLists lane_candidates(const LaneGraph& g, const bgl::RoadGraph& road,
+                                      std::span<const CandidateQuery> queries, const CandidateOptions& options)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   if (!options.horizon_s) throw Error("lane_candidates: horizon_s is not set");
   for (double v : {options.start_radius, options.max_heading_difference, *options.horizon_s, options.margin,
                    options.max_path_length, options.pedestrian_radius})
@@ -370,12 +388,17 @@ inline CandidateLists lane_candidates(const LaneGraph& g, const bgl::RoadGraph& 
   }
   return out;
 }
+#else
+;
+#endif
 
 /// lane_candidates for every agent of a scenario, from its state at the present step (position, heading by
 /// agent_heading, speed |v|, is_vehicle(type)); agents not valid at the present step get empty lists. An unset
 /// horizon_s becomes the split's future_steps x dt.
-inline CandidateLists lane_candidates(const LaneGraph& g, const bgl::RoadGraph& road, const Scenario& sc,
-                                      CandidateOptions options = {}) {
+DYNGRAPH_DECL CandidateLists lane_candidates(const LaneGraph& g, const bgl::RoadGraph& road, const Scenario& sc,
+                                      CandidateOptions options = {})
+#if DYNGRAPH_FUNCTION_BODIES
+{
   if (!options.horizon_s) options.horizon_s = static_cast<double>(sc.split.future_steps) * sc.split.dt;
   const Index t = sc.split.present_step();
   std::vector<CandidateQuery> queries;
@@ -400,5 +423,8 @@ inline CandidateLists lane_candidates(const LaneGraph& g, const bgl::RoadGraph& 
   }
   return out;
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "dyngraph/forecast/scenario.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 #include "dyngraph/util/types.hpp"
 
@@ -68,40 +69,44 @@ struct Prediction {
 
   /// Checks sizes, finiteness and probabilities, and (if given) that every agent index is in the scenario and
   /// the horizon matches its future steps. Throws dyngraph::Error naming the scenario and the problem.
-  void validate(const Scenario* scenario = nullptr) const {
-    auto fail = [&](const std::string& what) { throw Error("prediction for scenario '" + scenario_id + "': " + what); };
-    if (num_modes <= 0) fail("needs at least one mode, has " + std::to_string(num_modes));
-    if (num_steps <= 0) fail("needs at least one future step, has " + std::to_string(num_steps));
-    const Index rows = num_modes * num_agents() * num_steps;
-    if (positions.rows() != rows)
-      fail("positions has " + std::to_string(positions.rows()) + " rows, expected K*N*T = " + std::to_string(rows));
-    if (has_yaw() && yaw.size() != rows)
-      fail("yaw has " + std::to_string(yaw.size()) + " values, expected K*N*T = " + std::to_string(rows));
-    if (!positions.allFinite()) fail("positions are not all finite");
-    if (has_yaw() && !yaw.allFinite()) fail("yaw values are not all finite");
-    if (probabilities.size() != num_modes)
-      fail("has " + std::to_string(probabilities.size()) + " mode probabilities, expected " + std::to_string(num_modes));
-    double sum = 0;
-    for (Index k = 0; k < num_modes; ++k) {
-      if (!(probabilities[k] >= 0.0) || !std::isfinite(probabilities[k]))
-        fail("mode " + std::to_string(k) + " has probability " + std::to_string(probabilities[k]) + ", expected >= 0");
-      sum += probabilities[k];
-    }
-    if (std::abs(sum - 1.0) > 1e-6) fail("mode probabilities sum to " + std::to_string(sum) + ", expected 1");
-    for (std::size_t i = 0; i < agents.size(); ++i)
-      for (std::size_t j = i + 1; j < agents.size(); ++j)
-        if (agents[i] == agents[j]) fail("agent index " + std::to_string(agents[i]) + " appears twice");
-    if (scenario) {
-      if (scenario->id != scenario_id) fail("is matched with scenario '" + scenario->id + "'");
-      if (num_steps != scenario->split.future_steps)
-        fail("has " + std::to_string(num_steps) + " steps, the scenario has " +
-             std::to_string(scenario->split.future_steps) + " future steps");
-      for (Index a : agents)
-        if (a < 0 || a >= scenario->num_agents())
-          fail("agent index " + std::to_string(a) + " is outside the scenario's " +
-               std::to_string(scenario->num_agents()) + " agents");
-    }
-  }
+  void validate(const Scenario* scenario = nullptr) const;
 };
+
+#if DYNGRAPH_FUNCTION_BODIES
+DYNGRAPH_DECL void Prediction::validate(const Scenario* scenario) const {
+  auto fail = [&](const std::string& what) { throw Error("prediction for scenario '" + scenario_id + "': " + what); };
+  if (num_modes <= 0) fail("needs at least one mode, has " + std::to_string(num_modes));
+  if (num_steps <= 0) fail("needs at least one future step, has " + std::to_string(num_steps));
+  const Index rows = num_modes * num_agents() * num_steps;
+  if (positions.rows() != rows)
+    fail("positions has " + std::to_string(positions.rows()) + " rows, expected K*N*T = " + std::to_string(rows));
+  if (has_yaw() && yaw.size() != rows)
+    fail("yaw has " + std::to_string(yaw.size()) + " values, expected K*N*T = " + std::to_string(rows));
+  if (!positions.allFinite()) fail("positions are not all finite");
+  if (has_yaw() && !yaw.allFinite()) fail("yaw values are not all finite");
+  if (probabilities.size() != num_modes)
+    fail("has " + std::to_string(probabilities.size()) + " mode probabilities, expected " + std::to_string(num_modes));
+  double sum = 0;
+  for (Index k = 0; k < num_modes; ++k) {
+    if (!(probabilities[k] >= 0.0) || !std::isfinite(probabilities[k]))
+      fail("mode " + std::to_string(k) + " has probability " + std::to_string(probabilities[k]) + ", expected >= 0");
+    sum += probabilities[k];
+  }
+  if (std::abs(sum - 1.0) > 1e-6) fail("mode probabilities sum to " + std::to_string(sum) + ", expected 1");
+  for (std::size_t i = 0; i < agents.size(); ++i)
+    for (std::size_t j = i + 1; j < agents.size(); ++j)
+      if (agents[i] == agents[j]) fail("agent index " + std::to_string(agents[i]) + " appears twice");
+  if (scenario) {
+    if (scenario->id != scenario_id) fail("is matched with scenario '" + scenario->id + "'");
+    if (num_steps != scenario->split.future_steps)
+      fail("has " + std::to_string(num_steps) + " steps, the scenario has " +
+           std::to_string(scenario->split.future_steps) + " future steps");
+    for (Index a : agents)
+      if (a < 0 || a >= scenario->num_agents())
+        fail("agent index " + std::to_string(a) + " is outside the scenario's " +
+             std::to_string(scenario->num_agents()) + " agents");
+  }
+}
+#endif
 
 }  // namespace dyngraph::forecast

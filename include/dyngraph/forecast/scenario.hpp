@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "dyngraph/forecast/lane_map.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 
 namespace dyngraph::forecast {
 
@@ -33,7 +34,9 @@ enum class AgentType {
 };
 
 /// The dataset spelling of a type ("car", "pedestrian/bicycle", "vehicle", "riderless_bicycle", ...).
-inline std::string_view to_string(AgentType t) {
+DYNGRAPH_DECL std::string_view to_string(AgentType t)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   switch (t) {
     case AgentType::Car: return "car";
     case AgentType::PedestrianOrBicycle: return "pedestrian/bicycle";
@@ -50,6 +53,9 @@ inline std::string_view to_string(AgentType t) {
   }
   return "unknown";
 }
+#else
+;
+#endif
 
 /// Parses a dataset spelling; nullopt if the string is not a known type.
 inline std::optional<AgentType> agent_type_from_string(std::string_view s) {

@@ -21,6 +21,7 @@
 #include "dyngraph/forecast/lane_map.hpp"
 #include "dyngraph/forecast/scenario.hpp"
 #include "dyngraph/util/angle.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 
 namespace dyngraph::forecast {
@@ -99,7 +100,9 @@ private:
 /// The heading of an agent at a valid step (radians): its yaw where finite (vehicles); otherwise the direction
 /// of its displacement from the previous step if that step is valid and the displacement non-zero; otherwise
 /// the direction of its velocity if non-zero; otherwise 0.
-inline double agent_heading(const Agent& a, Index step) {
+DYNGRAPH_DECL double agent_heading(const Agent& a, Index step)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const AgentState& s = a.at(step);
   if (std::isfinite(s.yaw)) return s.yaw;
   if (step > 0 && a.is_valid(step - 1)) {
@@ -109,10 +112,15 @@ inline double agent_heading(const Agent& a, Index step) {
   if (s.vx != 0.0 || s.vy != 0.0) return std::atan2(s.vy, s.vx);
   return 0.0;
 }
+#else
+;
+#endif
 
 /// The INTERACTION scene frame (see the file comment). Ties in distance go to the first agent.
 /// Throws dyngraph::Error if no agent is valid at the present step.
-inline SceneFrame interaction_scene_frame(const Scenario& sc) {
+DYNGRAPH_DECL SceneFrame interaction_scene_frame(const Scenario& sc)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const Index t = sc.split.present_step();
   Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
   Index count = 0;
@@ -135,10 +143,15 @@ inline SceneFrame interaction_scene_frame(const Scenario& sc) {
   }
   return SceneFrame::centred_on({best->at(t).x, best->at(t).y}, agent_heading(*best, t));
 }
+#else
+;
+#endif
 
 /// The AV2 scene frame: the agent with roles.is_ego (else the one with id "AV") at the present step.
 /// Throws dyngraph::Error if there is no ego or it is not valid at the present step.
-inline SceneFrame av2_scene_frame(const Scenario& sc) {
+DYNGRAPH_DECL SceneFrame av2_scene_frame(const Scenario& sc)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const Agent* ego = nullptr;
   for (const Agent& a : sc.agents)
     if (a.roles.is_ego) {
@@ -151,5 +164,8 @@ inline SceneFrame av2_scene_frame(const Scenario& sc) {
     throw Error("av2_scene_frame: scenario " + sc.id + " has no ego agent valid at the present step");
   return SceneFrame::centred_on({ego->at(t).x, ego->at(t).y}, agent_heading(*ego, t));
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast

@@ -32,6 +32,7 @@
 #include "dyngraph/forecast/prediction.hpp"
 #include "dyngraph/forecast/scenario.hpp"
 #include "dyngraph/forecast/scene_frame.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 #include "dyngraph/util/types.hpp"
 
@@ -177,7 +178,9 @@ inline void check_model_state(const Scenario& sc, const Agent& a, Index step) {
 /// or if a valid step from one before the window to the end of the future window has a non-finite position or
 /// velocity or an infinite yaw, length or width (naming agent id, step and field); dyngraph::Error from
 /// scene_frame_for and build_lane_graph. Thread-safe (the cache locks itself).
-inline SceneInputs make_scene_inputs(const Scenario& sc, LaneGraphCache& cache, const SceneInputOptions& options) {
+DYNGRAPH_DECL SceneInputs make_scene_inputs(const Scenario& sc, LaneGraphCache& cache, const SceneInputOptions& options)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const TimeSplit& split = sc.split;
   const Index T_o = options.observed_steps == 0 ? split.observed_steps : options.observed_steps;
   const Index T_f = options.future_steps == 0 ? split.future_steps : options.future_steps;
@@ -284,6 +287,9 @@ inline SceneInputs make_scene_inputs(const Scenario& sc, LaneGraphCache& cache, 
   }
   return in;
 }
+#else
+;
+#endif
 
 /// A Prediction in the dataset frame from a model's scene-frame output: `scene_positions` is
 /// (K * |targets| * T_f) x 2 in Prediction row order (mode, target, step), `probabilities` the K mode
@@ -291,8 +297,10 @@ inline SceneInputs make_scene_inputs(const Scenario& sc, LaneGraphCache& cache, 
 /// of the targets; yaw comes from yaw_from_positions, starting from each target's dataset-frame present
 /// position and heading. num_steps = T_f (Prediction::validate(scenario) needs T_f = the scenario's future
 /// steps). Throws dyngraph::Error if K = 0 or the row count does not match.
-inline Prediction to_prediction(const SceneInputs& in, const Coordinates& scene_positions,
-                                const Eigen::VectorXd& probabilities) {
+DYNGRAPH_DECL Prediction to_prediction(const SceneInputs& in, const Coordinates& scene_positions,
+                                const Eigen::VectorXd& probabilities)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const Index K = probabilities.size(), M = static_cast<Index>(in.targets.size()), T = in.split.future_steps;
   if (K == 0) throw Error("to_prediction: scenario '" + in.scenario_id + "': no mode probabilities");
   if (scene_positions.rows() != K * M * T || scene_positions.cols() != 2)
@@ -321,5 +329,8 @@ inline Prediction to_prediction(const SceneInputs& in, const Coordinates& scene_
   }
   return p;
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast

@@ -6,6 +6,7 @@
 /// on purpose (a refused real file is worse than a late error); what they catch is garbage: NaN, infinities,
 /// 1e308 from a flipped byte, a zero or negative box.
 
+#include "dyngraph/util/compiled_functions.hpp"
 #include <cmath>
 #include <cstdio>
 #include <optional>
@@ -28,7 +29,9 @@ enum class StateQuantity { Position, Velocity, Heading, BoxSize };
 
 /// Why `value` is not a plausible `quantity` ("nan is not finite", "1e+308 is outside -1e7..1e7 m"), or nullopt
 /// when it is. Callers that allow a missing value (NaN box of a pedestrian) test for NaN before calling.
-inline std::optional<std::string> state_value_problem(StateQuantity quantity, double value) {
+DYNGRAPH_DECL std::optional<std::string> state_value_problem(StateQuantity quantity, double value)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   auto number = [](double v) {
     char buf[32];
     std::snprintf(buf, sizeof buf, "%.17g", v);
@@ -51,5 +54,8 @@ inline std::optional<std::string> state_value_problem(StateQuantity quantity, do
   }
   return std::nullopt;
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast

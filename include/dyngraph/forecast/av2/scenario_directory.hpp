@@ -9,12 +9,15 @@
 #include "dyngraph/forecast/av2/scenario_parquet.hpp"
 #include "dyngraph/forecast/av2/static_map.hpp"
 #include "dyngraph/forecast/scenario.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 
 namespace dyngraph::forecast::av2 {
 
 /// Reads the scenario and the map of directory `dir` (named by the scenario id). Throws InputError as
 /// read_scenario and read_map do, or if the two files disagree on the scenario id. Fills `stats` if given.
-inline Scenario read_scenario_directory(const std::filesystem::path& dir, MapStats* stats = nullptr) {
+DYNGRAPH_DECL Scenario read_scenario_directory(const std::filesystem::path& dir, MapStats* stats = nullptr)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const std::filesystem::path base = dir.has_filename() ? dir : dir.parent_path();  // "a/b/" names b too
   const std::string id = base.filename().string();
   Scenario s = read_scenario(base / ("scenario_" + id + ".parquet"));
@@ -24,5 +27,8 @@ inline Scenario read_scenario_directory(const std::filesystem::path& dir, MapSta
   s.map = std::make_shared<const LaneMap>(read_map(base / ("log_map_archive_" + id + ".json"), stats));
   return s;
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast::av2

@@ -29,6 +29,7 @@
 #include "dyngraph/forecast/parquet/table.hpp"
 #include "dyngraph/forecast/scenario.hpp"
 #include "dyngraph/forecast/state_limits.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 #include "dyngraph/util/input_file.hpp"
 
@@ -58,7 +59,9 @@ inline std::vector<std::string> scenario_columns() {
 }
 
 /// Builds a Scenario (without a map) from an AV2 scenario table. Throws InputError as described above.
-inline Scenario scenario_from_table(const parquet::Table& t) {
+DYNGRAPH_DECL Scenario scenario_from_table(const parquet::Table& t)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const std::string& file = t.source;
   auto fail = [&](Index row, std::string_view column, const std::string& problem) -> void {
     throw InputError(file, InputError::Location::none(),
@@ -156,6 +159,9 @@ inline Scenario scenario_from_table(const parquet::Table& t) {
     fail(0, "focal_track_id", "track '" + focal[0] + "' does not have object_category 3 (FOCAL_TRACK)");
   return s;
 }
+#else
+;
+#endif
 
 /// Parses the bytes of a `scenario_<id>.parquet` held in memory (only the needed columns); `file` names it in
 /// errors. The map is left null.

@@ -38,6 +38,7 @@
 #include "dyngraph/forecast/interaction/centerline.hpp"
 #include "dyngraph/forecast/interaction/lanelet2_line_types.hpp"
 #include "dyngraph/forecast/lane_map.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 #include "dyngraph/util/input_file.hpp"
 #include "dyngraph/util/json_input.hpp"
@@ -53,7 +54,9 @@ struct MapStats {
 inline constexpr Index centerline_points = 10;
 
 /// The AV2 mark type spelling (e.g. "DASH_SOLID_YELLOW") as mark and colour; nullopt if unknown.
-inline std::optional<std::pair<LaneMark, MarkColor>> lane_mark_from_av2(std::string_view s) {
+DYNGRAPH_DECL std::optional<std::pair<LaneMark, MarkColor>> lane_mark_from_av2(std::string_view s)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   if (s == "NONE") return std::pair{LaneMark::None, MarkColor::Unknown};
   if (s == "UNKNOWN") return std::pair{LaneMark::Unknown, MarkColor::Unknown};
   if (s == "SOLID_BLUE") return std::pair{LaneMark::Solid, MarkColor::Blue};
@@ -72,6 +75,9 @@ inline std::optional<std::pair<LaneMark, MarkColor>> lane_mark_from_av2(std::str
   if (pattern == "SOLID_DASH") return std::pair{LaneMark::SolidDashed, c};
   return std::nullopt;
 }
+#else
+;
+#endif
 
 /// av2-api's compute_midpoint_line(left, right, 10), without its division by zero on repeated points (see the
 /// file comment). Throws dyngraph::Error if a bound is empty or the result has fewer than 2 distinct points.
@@ -190,8 +196,10 @@ inline Lane read_lane(const JsonFields& f, const Json& j, const std::string& pat
 
 /// Builds the LaneMap of a parsed AV2 map document. `name` becomes LaneMap::name; `file` names the source
 /// in errors. Fills `stats` if given. Throws InputError on a malformed document.
-inline LaneMap map_from_json(const nlohmann::json& doc, const std::string& name, const std::string& file,
-                             MapStats* stats = nullptr) {
+DYNGRAPH_DECL LaneMap map_from_json(const nlohmann::json& doc, const std::string& name, const std::string& file,
+                             MapStats* stats = nullptr)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const detail::JsonFields f{file};
   LaneMap map;
   map.name = name;
@@ -246,6 +254,9 @@ inline LaneMap map_from_json(const nlohmann::json& doc, const std::string& name,
   map.validate();
   return map;
 }
+#else
+;
+#endif
 
 /// Parses an AV2 map JSON document held in memory; `file` names it in errors, `name` becomes LaneMap::name.
 /// Throws InputError if the text is not JSON (with the byte offset) or the map is malformed.

@@ -10,6 +10,7 @@
 
 #include "dyngraph/forecast/prediction.hpp"
 #include "dyngraph/forecast/scenario.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 
 namespace dyngraph::forecast {
@@ -28,7 +29,9 @@ public:
 /// The agents a predictor forecasts, in scenario order: the to_predict agents (ego included) if any agent has
 /// that role; otherwise the AV2 scored tracks (category Scored or Focal) if any; otherwise every vehicle
 /// observed at the present step; otherwise every agent observed at the present step.
-inline std::vector<Index> default_prediction_targets(const Scenario& s) {
+DYNGRAPH_DECL std::vector<Index> default_prediction_targets(const Scenario& s)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const Index present = s.split.present_step();
   auto collect = [&](auto&& keep) {
     std::vector<Index> out;
@@ -42,6 +45,9 @@ inline std::vector<Index> default_prediction_targets(const Scenario& s) {
   if (out.empty()) out = collect([&](const Agent& a) { return a.is_valid(present); });
   return out;
 }
+#else
+;
+#endif
 
 /// Where an agent is and how it moves at its last observed step (metres, m/s, radians).
 struct PresentMotion {
@@ -53,7 +59,9 @@ struct PresentMotion {
 
 /// Motion of `agent` at its last valid step <= present. Velocity is the state's (vx, vy) when finite, else the
 /// difference to the previous step if valid, else 0. Throws dyngraph::Error if the agent is never observed.
-inline PresentMotion present_motion(const Agent& agent, const TimeSplit& split, double still_speed = 0.5) {
+DYNGRAPH_DECL PresentMotion present_motion(const Agent& agent, const TimeSplit& split, double still_speed = 0.5)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   Index step = split.present_step();
   while (step >= 0 && !agent.is_valid(step)) --step;
   if (step < 0) throw Error("agent '" + agent.id + "' has no observed step to predict from");
@@ -73,5 +81,8 @@ inline PresentMotion present_motion(const Agent& agent, const TimeSplit& split, 
   else if (std::isfinite(s.yaw)) m.heading = s.yaw;
   return m;
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast

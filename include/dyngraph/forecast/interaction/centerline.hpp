@@ -12,12 +12,15 @@
 #include <vector>
 
 #include "dyngraph/forecast/lane_map.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 
 namespace dyngraph::forecast {
 
 /// `p` without consecutive repeated points (exact equality). Returns a new polyline.
-inline Polyline remove_zero_length_chords(const Polyline& p) {
+DYNGRAPH_DECL Polyline remove_zero_length_chords(const Polyline& p)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   Polyline out(p.rows(), 2);
   Index k = 0;
   for (Index i = 0; i < p.rows(); ++i) {
@@ -27,11 +30,16 @@ inline Polyline remove_zero_length_chords(const Polyline& p) {
   out.conservativeResize(k, 2);
   return out;
 }
+#else
+;
+#endif
 
 /// `n` >= 2 points equally spaced in arc length along `p` (at least 2 distinct consecutive points, no
 /// zero-length chords), first and last point kept exactly. Throws dyngraph::Error if p has fewer than 2 points,
 /// a zero-length chord, or n < 2.
-inline Polyline resample_by_arc_length(const Polyline& p, Index n) {
+DYNGRAPH_DECL Polyline resample_by_arc_length(const Polyline& p, Index n)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   if (p.rows() < 2 || n < 2) throw Error("resample_by_arc_length: need at least 2 points and n >= 2");
   const Index m = p.rows();
   std::vector<double> cum(static_cast<std::size_t>(m), 0.0);
@@ -55,12 +63,17 @@ inline Polyline resample_by_arc_length(const Polyline& p, Index n) {
   }
   return out;
 }
+#else
+;
+#endif
 
 /// Centreline of a lane from its left and right bound (same direction). Repeated points are removed first; if
 /// one bound is then a single point, the centre is the midpoint of that point with every point of the other
 /// bound. The result has no zero-length chords. Throws dyngraph::Error if both bounds collapse to single points
 /// or the result has fewer than 2 distinct points.
-inline Polyline midpoint_centerline(const Polyline& left, const Polyline& right, Index max_points = 10) {
+DYNGRAPH_DECL Polyline midpoint_centerline(const Polyline& left, const Polyline& right, Index max_points = 10)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const Polyline l = remove_zero_length_chords(left), r = remove_zero_length_chords(right);
   if (l.rows() == 0 || r.rows() == 0) throw Error("midpoint_centerline: a bound has no points");
   Polyline c;
@@ -77,5 +90,8 @@ inline Polyline midpoint_centerline(const Polyline& left, const Polyline& right,
   if (c.rows() < 2) throw Error("midpoint_centerline: the bounds give fewer than 2 distinct centre points");
   return c;
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast

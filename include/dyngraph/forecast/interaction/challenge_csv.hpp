@@ -25,6 +25,7 @@
 #include "dyngraph/forecast/interaction/track_columns.hpp"
 #include "dyngraph/forecast/scenario.hpp"
 #include "dyngraph/util/atomic_file.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/input_file.hpp"
 
 namespace dyngraph::forecast::interaction {
@@ -43,7 +44,9 @@ struct ChallengeCsv {
 
 /// The scenario name of a challenge file name: `DR_USA_Intersection_EP0_val.csv` -> `DR_USA_Intersection_EP0`;
 /// also FJMP's per-case names (`<Scenario>_train_12.csv`, `<Scenario>_obs_3.csv`). Other names give their stem.
-inline std::string location_from_challenge_file_name(const std::filesystem::path& path) {
+DYNGRAPH_DECL std::string location_from_challenge_file_name(const std::filesystem::path& path)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   std::string_view name;
   const std::string file = path.filename().string();
   name = file;
@@ -58,6 +61,9 @@ inline std::string location_from_challenge_file_name(const std::filesystem::path
       return std::string(name.substr(0, name.size() - split.size()));
   return path.stem().string();
 }
+#else
+;
+#endif
 
 /// Parses a challenge CSV held in memory; `file` names it in errors, `location` becomes Scenario::location.
 /// The kind is Test if the header has interesting_agent and track_to_predict, else TrainVal. Throws InputError
@@ -65,7 +71,9 @@ inline std::string location_from_challenge_file_name(const std::filesystem::path
 /// a frame outside 1..40 (1..10 for test files), a repeated (case_id, agent_type, track_id, frame_id), a
 /// timestamp off the case's 10 Hz clock, role flags that are not 0/1 or change within a track, and a test case
 /// without exactly one interesting agent.
-inline ChallengeCsv parse_challenge_csv(std::string_view text, const std::string& file, const std::string& location) {
+DYNGRAPH_DECL ChallengeCsv parse_challenge_csv(std::string_view text, const std::string& file, const std::string& location)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   CsvReader r(text, file);
   const std::size_t case_col = r.require_column("case_id");
   const TrackColumns cols = TrackColumns::find(r);
@@ -163,6 +171,9 @@ inline ChallengeCsv parse_challenge_csv(std::string_view text, const std::string
                          "case " + out.cases[i].id + " has no interesting agent, expected exactly one");
   return out;
 }
+#else
+;
+#endif
 
 /// Reads a challenge CSV from disk; the location is taken from the file name.
 inline ChallengeCsv read_challenge_csv(const std::filesystem::path& path) {
@@ -178,7 +189,9 @@ inline ChallengeCsv read_challenge_csv(const std::filesystem::path& path) {
 /// Numbers are written in the shortest form that parses back exactly; NaN box fields as empty fields.
 /// Throws dyngraph::Error for a case whose split is not 10 + 30 steps at 0.1 s, an agent type other than car and
 /// pedestrian/bicycle, a non-finite state in a valid step, or a car without a finite box.
-inline std::string format_challenge_csv(std::span<const Scenario> cases, ChallengeKind kind) {
+DYNGRAPH_DECL std::string format_challenge_csv(std::span<const Scenario> cases, ChallengeKind kind)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   std::string out = "case_id,track_id,frame_id,timestamp_ms,agent_type,x,y,vx,vy,psi_rad,length,width";
   out += kind == ChallengeKind::Test ? ",interesting_agent,track_to_predict\n" : "\n";
   const TimeSplit expected = TimeSplit::interaction();
@@ -220,6 +233,9 @@ inline std::string format_challenge_csv(std::span<const Scenario> cases, Challen
   }
   return out;
 }
+#else
+;
+#endif
 
 /// Writes cases as a challenge CSV with write_file_atomically (see format_challenge_csv).
 inline void write_challenge_csv(const std::filesystem::path& path, std::span<const Scenario> cases, ChallengeKind kind) {

@@ -12,11 +12,14 @@
 
 #include "dyngraph/forecast/interaction/osm_document.hpp"
 #include "dyngraph/forecast/lane_map.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 
 namespace dyngraph::forecast::interaction {
 
 /// The mark of a way from its `type` and `subtype` tags.
-inline LaneMark lane_mark_from_tags(const OsmTags& tags) {
+DYNGRAPH_DECL LaneMark lane_mark_from_tags(const OsmTags& tags)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const std::string* type = find_tag(tags, "type");
   const std::string* sub = find_tag(tags, "subtype");
   const std::string_view t = type ? std::string_view(*type) : std::string_view();
@@ -37,6 +40,9 @@ inline LaneMark lane_mark_from_tags(const OsmTags& tags) {
   if (t == "stop_line") return LaneMark::StopLine;
   return LaneMark::Unknown;
 }
+#else
+;
+#endif
 
 /// The colour tag (`color=white|yellow|blue`) of a way.
 inline MarkColor mark_color_from_tags(const OsmTags& tags) {
@@ -49,7 +55,9 @@ inline MarkColor mark_color_from_tags(const OsmTags& tags) {
 }
 
 /// Tags that lane_mark_from_tags / mark_color_from_tags map back to (mark, color). Unknown gives no type tag.
-inline OsmTags tags_for_lane_mark(LaneMark mark, MarkColor color) {
+DYNGRAPH_DECL OsmTags tags_for_lane_mark(LaneMark mark, MarkColor color)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   OsmTags tags;
   auto line = [&](const char* subtype) {
     tags.emplace_back("subtype", subtype);
@@ -76,10 +84,15 @@ inline OsmTags tags_for_lane_mark(LaneMark mark, MarkColor color) {
   }
   return tags;
 }
+#else
+;
+#endif
 
 /// Whether a line of this mark may be crossed from the side on its right (seen along the line's direction) to
 /// the side on its left (`to_left` true), or from left to right (`to_left` false).
-inline bool lane_change_allowed(LaneMark mark, bool to_left) {
+DYNGRAPH_DECL bool lane_change_allowed(LaneMark mark, bool to_left)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   switch (mark) {
     case LaneMark::Dashed:
     case LaneMark::DoubleDashed:
@@ -90,5 +103,8 @@ inline bool lane_change_allowed(LaneMark mark, bool to_left) {
     default: return false;
   }
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast::interaction

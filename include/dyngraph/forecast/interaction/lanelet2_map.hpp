@@ -34,6 +34,7 @@
 #include "dyngraph/forecast/interaction/osm_document.hpp"
 #include "dyngraph/forecast/lane_map.hpp"
 #include "dyngraph/util/atomic_file.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/input_file.hpp"
 
 namespace dyngraph::forecast::interaction {
@@ -93,7 +94,9 @@ inline constexpr std::size_t kMaxLaneletsSharingStart = 64;
 /// exactly one left and one right way member, or with a bound of fewer than 2 distinct points, and for more
 /// than kMaxLaneletsSharingStart lanelets starting at the same two nodes; the returned map
 /// is validated (LaneMap::validate()).
-inline LaneMap lane_map_from_osm(const OsmDocument& doc, const geo::LocalProjector& projector, std::string name) {
+DYNGRAPH_DECL LaneMap lane_map_from_osm(const OsmDocument& doc, const geo::LocalProjector& projector, std::string name)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   std::unordered_map<std::int64_t, Eigen::Vector2d> xy;
   xy.reserve(doc.nodes.size());
   for (const OsmNode& n : doc.nodes) {
@@ -211,6 +214,9 @@ inline LaneMap lane_map_from_osm(const OsmDocument& doc, const geo::LocalProject
   map.validate();
   return map;
 }
+#else
+;
+#endif
 
 /// Parses lanelet2 OSM XML held in memory (parse_osm, then lane_map_from_osm).
 inline LaneMap parse_lanelet2_osm(std::string_view xml, const std::string& file, std::string name,
@@ -231,7 +237,9 @@ inline LaneMap read_lanelet2_osm(const std::filesystem::path& path,
 /// Throws dyngraph::Error for a lane of type Crosswalk (write crosswalks through LaneMap::crosswalks), a bound
 /// with fewer than 2 points, two bounds with one source_id but different points, or a left bound that runs
 /// against the stored direction of its shared way (the format cannot say so).
-inline OsmDocument osm_from_lane_map(const LaneMap& map, const geo::LocalProjector& projector) {
+DYNGRAPH_DECL OsmDocument osm_from_lane_map(const LaneMap& map, const geo::LocalProjector& projector)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   OsmDocument doc;
   std::int64_t next_id = 0;
   for (const Lane& l : map.lanes) next_id = std::max({next_id, l.id, l.left.source_id, l.right.source_id});
@@ -305,6 +313,9 @@ inline OsmDocument osm_from_lane_map(const LaneMap& map, const geo::LocalProject
   doc.index();
   return doc;
 }
+#else
+;
+#endif
 
 /// The lanelet2 OSM XML of a LaneMap (osm_from_lane_map, then format_osm).
 inline std::string format_lanelet2_osm(const LaneMap& map, const geo::LocalProjector& projector = geo::LocalProjector()) {

@@ -18,6 +18,7 @@
 
 #include <pugixml.hpp>
 
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 #include "dyngraph/util/xml.hpp"
 
@@ -164,7 +165,9 @@ inline void append_osm_tags(std::string& out, const OsmTags& tags) {
 /// (e.g. "way 10 nd") for: malformed XML, a root other than <osm>, missing or malformed id/lat/lon/ref
 /// attributes, latitudes outside [-90, 90] or longitudes outside [-180, 180], duplicate ids, a way that
 /// references a missing node, and a relation member (node, way or relation) that does not exist.
-inline OsmDocument parse_osm(std::string_view xml, std::string file) {
+DYNGRAPH_DECL OsmDocument parse_osm(std::string_view xml, std::string file)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   OsmDocument doc;
   doc.file = std::move(file);
   const detail::LineIndex lines(xml);
@@ -234,11 +237,16 @@ inline OsmDocument parse_osm(std::string_view xml, std::string file) {
     }
   return doc;
 }
+#else
+;
+#endif
 
 /// Formats a document as OSM XML 0.6: nodes, then ways, then relations, in vector order. Latitudes and
 /// longitudes are written with `decimals` digits after the point (default 12, about 0.1 micrometre), so a
 /// coordinate that went through a projection round trip prints identically again.
-inline std::string format_osm(const OsmDocument& doc, int decimals = 12) {
+DYNGRAPH_DECL std::string format_osm(const OsmDocument& doc, int decimals = 12)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   std::string out = "<?xml version=\"1.0\"?>\n<osm version=\"0.6\" generator=\"dyngraph\">\n";
   auto number = [&](double v) {
     char buf[64];
@@ -277,5 +285,8 @@ inline std::string format_osm(const OsmDocument& doc, int decimals = 12) {
   out += "</osm>\n";
   return out;
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast::interaction

@@ -13,6 +13,7 @@
 
 #include "dyngraph/forecast/csv.hpp"
 #include "dyngraph/forecast/scenario.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 
 namespace dyngraph::forecast::interaction {
 
@@ -66,7 +67,9 @@ struct TrackRow {
 /// width must pass state_value_problem (state_limits.hpp: finite, |x| <= 1e7 m, boxes in (0, 100] m, ...); a
 /// car needs psi_rad, length and width (so the file needs those columns); for pedestrians/bicycles empty box
 /// fields give NaN. Throws InputError naming file, line and column.
-inline TrackRow parse_track_row(const CsvReader& r, const TrackColumns& c) {
+DYNGRAPH_DECL TrackRow parse_track_row(const CsvReader& r, const TrackColumns& c)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   TrackRow row;
   row.track_id = r.field(c.track_id);
   if (row.track_id.empty()) throw r.error(c.track_id, "empty, expected a track id");
@@ -105,6 +108,9 @@ inline TrackRow parse_track_row(const CsvReader& r, const TrackColumns& c) {
   }
   return row;
 }
+#else
+;
+#endif
 
 /// Appends the state columns in challenge order: x,y,vx,vy,psi_rad,length,width (NaN box fields stay empty).
 inline void append_state_fields(std::string& out, const AgentState& s) {

@@ -21,6 +21,7 @@
 #include "dyngraph/forecast/interaction/track_columns.hpp"
 #include "dyngraph/forecast/scenario.hpp"
 #include "dyngraph/util/atomic_file.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/input_file.hpp"
 
 namespace dyngraph::forecast::interaction {
@@ -40,7 +41,9 @@ struct RecordedTrack {
 /// column for: missing columns, malformed or non-finite numbers, an unknown agent_type, a track whose rows are
 /// not one block, a repeated (track_id, frame_id), a gap in a track's frames, a timestamp that is not
 /// first + 100 ms per frame, or a track that changes agent_type.
-inline std::vector<RecordedTrack> parse_track_file(std::string_view text, const std::string& file) {
+DYNGRAPH_DECL std::vector<RecordedTrack> parse_track_file(std::string_view text, const std::string& file)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   CsvReader r(text, file);
   const TrackColumns cols = TrackColumns::find(r);
   std::vector<RecordedTrack> tracks;
@@ -81,6 +84,9 @@ inline std::vector<RecordedTrack> parse_track_file(std::string_view text, const 
   }
   return tracks;
 }
+#else
+;
+#endif
 
 /// Reads a track file from disk (see parse_track_file).
 inline std::vector<RecordedTrack> read_track_file(const std::filesystem::path& path) {
@@ -96,7 +102,9 @@ enum class TrackFileKind { Vehicle, Pedestrian };
 /// Numbers are written in the shortest form that parses back exactly (the official files use the same form).
 /// Throws dyngraph::Error for a non-finite position or velocity, a Vehicle-layout track without a finite box,
 /// or a Pedestrian-layout track whose type is not pedestrian/bicycle.
-inline std::string format_track_file(std::span<const RecordedTrack> tracks, TrackFileKind kind) {
+DYNGRAPH_DECL std::string format_track_file(std::span<const RecordedTrack> tracks, TrackFileKind kind)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   std::string out = "track_id,frame_id,timestamp_ms,agent_type,x,y,vx,vy";
   out += kind == TrackFileKind::Vehicle ? ",psi_rad,length,width\n" : "\n";
   for (const RecordedTrack& t : tracks) {
@@ -130,6 +138,9 @@ inline std::string format_track_file(std::span<const RecordedTrack> tracks, Trac
   }
   return out;
 }
+#else
+;
+#endif
 
 /// Writes tracks as a raw track file with write_file_atomically (see format_track_file).
 inline void write_track_file(const std::filesystem::path& path, std::span<const RecordedTrack> tracks,
@@ -151,7 +162,9 @@ struct CaseCutOptions {
 /// are bounded by the tracks and the cases, not by gaps between frame numbers). Case ids are "1", "2", ... in
 /// time order; the map is left null.
 /// Throws dyngraph::Error if stride_frames < 1.
-inline std::vector<Scenario> cut_into_cases(std::span<const RecordedTrack> tracks, const CaseCutOptions& options = {}) {
+DYNGRAPH_DECL std::vector<Scenario> cut_into_cases(std::span<const RecordedTrack> tracks, const CaseCutOptions& options = {})
+#if DYNGRAPH_FUNCTION_BODIES
+{
   if (options.stride_frames < 1) throw Error("cut_into_cases: stride_frames must be at least 1");
   std::vector<Scenario> cases;
   if (tracks.empty()) return cases;
@@ -210,5 +223,8 @@ inline std::vector<Scenario> cut_into_cases(std::span<const RecordedTrack> track
   }
   return cases;
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast::interaction

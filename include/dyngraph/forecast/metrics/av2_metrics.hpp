@@ -18,6 +18,7 @@
 #include "dyngraph/forecast/metrics/miss.hpp"
 #include "dyngraph/forecast/prediction.hpp"
 #include "dyngraph/forecast/scenario.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 
 namespace dyngraph::forecast {
@@ -48,8 +49,10 @@ struct Av2CaseMetrics {
 
 /// Returns the probabilities normalised to sum 1. Throws dyngraph::Error if one is negative or not finite, or
 /// if they do not sum to 1 within 1e-6 and normalisation is off, or if the sum is not positive.
-inline Eigen::VectorXd checked_probabilities(const Eigen::VectorXd& p, const std::string& scenario_id,
-                                             bool normalise) {
+DYNGRAPH_DECL Eigen::VectorXd checked_probabilities(const Eigen::VectorXd& p, const std::string& scenario_id,
+                                             bool normalise)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   double sum = 0;
   for (Index k = 0; k < p.size(); ++k) {
     if (!std::isfinite(p[k]) || p[k] < 0)
@@ -62,6 +65,9 @@ inline Eigen::VectorXd checked_probabilities(const Eigen::VectorXd& p, const std
     throw Error("scenario '" + scenario_id + "': world probabilities sum to " + std::to_string(sum) + ", expected 1");
   return p / sum;
 }
+#else
+;
+#endif
 
 /// The scenario agents scored by AV2 (category Scored or Focal), in scenario order.
 inline std::vector<Index> av2_scored_agents(const Scenario& gt) {
@@ -74,7 +80,9 @@ inline std::vector<Index> av2_scored_agents(const Scenario& gt) {
 /// Evaluates one scenario. Every scored actor must be in `pred` and have ground truth at the last step (ADE
 /// averages its valid future steps); other predicted actors count only as collision partners. Throws
 /// dyngraph::Error naming the scenario and the actor otherwise.
-inline Av2CaseMetrics evaluate_av2_case(const Scenario& gt, const Prediction& input, const Av2Options& options = {}) {
+DYNGRAPH_DECL Av2CaseMetrics evaluate_av2_case(const Scenario& gt, const Prediction& input, const Av2Options& options = {})
+#if DYNGRAPH_FUNCTION_BODIES
+{
   Prediction pred = input;
   pred.probabilities = checked_probabilities(input.probabilities, gt.id, options.normalise_probabilities);
   pred.validate(&gt);
@@ -139,6 +147,9 @@ inline Av2CaseMetrics evaluate_av2_case(const Scenario& gt, const Prediction& in
   }
   return m;
 }
+#else
+;
+#endif
 
 /// Aggregate over scenarios: minJADE/minJFDE/Brier-minJFDE means over scenarios (K worlds and K = 1),
 /// actorMR and actorCR = misses / collisions over all scored actors.
@@ -149,7 +160,9 @@ struct Av2Summary {
   double actor_mr = 0, actor_cr = 0;
 };
 
-inline Av2Summary summarize_av2(const std::vector<Av2CaseMetrics>& cases) {
+DYNGRAPH_DECL Av2Summary summarize_av2(const std::vector<Av2CaseMetrics>& cases)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   Av2Summary s;
   s.num_cases = static_cast<Index>(cases.size());
   Index misses = 0, collisions = 0;
@@ -177,5 +190,8 @@ inline Av2Summary summarize_av2(const std::vector<Av2CaseMetrics>& cases) {
   }
   return s;
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast

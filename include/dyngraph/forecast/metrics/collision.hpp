@@ -4,6 +4,7 @@
 /// centres on its heading axis, and two vehicles collide when any pair of their centres is closer than
 /// (w1 + w2) / sqrt(3.8). Metres and radians. Pure functions, thread safe.
 
+#include "dyngraph/util/compiled_functions.hpp"
 #include <array>
 #include <cmath>
 
@@ -23,7 +24,9 @@ struct CircleCentres {
 
 /// Circle centres along the heading with d = (length - width) / 2: at +-d when length < 4 m; at 0 and +-d when
 /// 4 <= length < 8 m; at 0, +-d and +-d/2 when length >= 8 m.
-inline CircleCentres circle_centres(const VehiclePose& v) {
+DYNGRAPH_DECL CircleCentres circle_centres(const VehiclePose& v)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const double d = (v.length - v.width) / 2.0;
   const double c = std::cos(v.yaw), s = std::sin(v.yaw);
   CircleCentres out;
@@ -37,13 +40,18 @@ inline CircleCentres circle_centres(const VehiclePose& v) {
   }
   return out;
 }
+#else
+;
+#endif
 
 /// Centre distance (metres) below which two vehicles of widths w1, w2 collide: (w1 + w2) / sqrt(3.8).
 /// Two 1.8 m wide cars: 1.846760 m.
 inline double collision_threshold(double width1, double width2) { return (width1 + width2) / std::sqrt(3.8); }
 
 /// True if the two vehicles collide: some pair of circle centres is strictly closer than collision_threshold.
-inline bool vehicles_collide(const VehiclePose& a, const VehiclePose& b) {
+DYNGRAPH_DECL bool vehicles_collide(const VehiclePose& a, const VehiclePose& b)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const CircleCentres ca = circle_centres(a), cb = circle_centres(b);
   const double thr = collision_threshold(a.width, b.width);
   const double thr_squared = thr * thr;
@@ -55,5 +63,8 @@ inline bool vehicles_collide(const VehiclePose& a, const VehiclePose& b) {
     }
   return false;
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast

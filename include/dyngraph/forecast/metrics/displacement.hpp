@@ -7,6 +7,7 @@
 
 #include "dyngraph/forecast/prediction.hpp"
 #include "dyngraph/forecast/scenario.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 
 namespace dyngraph::forecast {
 
@@ -19,7 +20,9 @@ struct Displacement {
 
 /// Displacement of mode k of prediction slot `slot` against `agent`, whose ground truth at scenario step
 /// first + t corresponds to predicted step t.
-inline Displacement displacement(const Agent& agent, const Prediction& pred, Index k, Index slot, Index first) {
+DYNGRAPH_DECL Displacement displacement(const Agent& agent, const Prediction& pred, Index k, Index slot, Index first)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   Displacement d;
   const Index T = pred.num_steps;
   for (Index t = 0; t < T; ++t) {
@@ -32,5 +35,8 @@ inline Displacement displacement(const Agent& agent, const Prediction& pred, Ind
   d.final = std::hypot(pred.x(k, slot, T - 1) - g.x, pred.y(k, slot, T - 1) - g.y);
   return d;
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast

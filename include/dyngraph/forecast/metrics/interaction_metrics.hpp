@@ -24,6 +24,7 @@
 #include "dyngraph/forecast/metrics/yaw_from_positions.hpp"
 #include "dyngraph/forecast/prediction.hpp"
 #include "dyngraph/forecast/scenario.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 
 namespace dyngraph::forecast {
@@ -37,7 +38,9 @@ inline std::string_view to_string(InteractionVariant v) { return v == Interactio
 /// every vehicle with ground truth at the present and every future step, as the challenge's targets are
 /// guaranteed fully observed. Fjmp: the vehicles valid at the present and the last step (only the to_predict
 /// ones when the case has roles). The result may be empty: such a case is not scored.
-inline std::vector<Index> interaction_evaluated_agents(const Scenario& gt, InteractionVariant variant) {
+DYNGRAPH_DECL std::vector<Index> interaction_evaluated_agents(const Scenario& gt, InteractionVariant variant)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const Index present = gt.split.present_step(), last = gt.num_steps() - 1;
   bool has_roles = false;
   for (const Agent& a : gt.agents) has_roles = has_roles || a.roles.to_predict;
@@ -60,6 +63,9 @@ inline std::vector<Index> interaction_evaluated_agents(const Scenario& gt, Inter
   }
   return out;
 }
+#else
+;
+#endif
 
 /// Metrics of one case. Per-mode arrays have K entries; the case values are minima over modes (taken
 /// independently per metric, as both anchors do).
@@ -97,7 +103,9 @@ inline double state_yaw(const AgentState& s) { return std::isnan(s.yaw) ? std::a
 }  // namespace detail
 
 /// The result for a case without evaluated agents: every value NaN, so it cannot pass for a perfect score.
-inline InteractionCaseMetrics unscored_interaction_case(std::string case_id, Index num_modes) {
+DYNGRAPH_DECL InteractionCaseMetrics unscored_interaction_case(std::string case_id, Index num_modes)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   constexpr double nan = std::numeric_limits<double>::quiet_NaN();
   InteractionCaseMetrics m;
   m.case_id = std::move(case_id);
@@ -106,14 +114,19 @@ inline InteractionCaseMetrics unscored_interaction_case(std::string case_id, Ind
   m.cross_collision_rate = m.consistent_min_joint_mr = nan;
   return m;
 }
+#else
+;
+#endif
 
 /// Evaluates one case. `pred` must be valid for `gt` (Prediction::validate) and contain every evaluated agent;
 /// extra agents (the ego, non-targets) are ignored. A case without evaluated agents gives
 /// unscored_interaction_case (num_agents 0). Predicted yaw comes from `pred.yaw`, or from the heuristic of
 /// yaw_from_positions.hpp when the prediction has none. Throws dyngraph::Error naming the case and agent when
 /// an agent is missing or, in the official variant, lacks ground truth at some future step.
-inline InteractionCaseMetrics evaluate_interaction_case(const Scenario& gt, const Prediction& pred,
-                                                        InteractionVariant variant) {
+DYNGRAPH_DECL InteractionCaseMetrics evaluate_interaction_case(const Scenario& gt, const Prediction& pred,
+                                                        InteractionVariant variant)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   pred.validate(&gt);
   const std::vector<Index> agents = interaction_evaluated_agents(gt, variant);
   const Index N = static_cast<Index>(agents.size()), K = pred.num_modes, T = pred.num_steps;
@@ -232,6 +245,9 @@ inline InteractionCaseMetrics evaluate_interaction_case(const Scenario& gt, cons
   if (ego_shape) m.ego_collision = ego_colliding == K ? 1.0 : 0.0;
   return m;
 }
+#else
+;
+#endif
 
 /// Means over the scored cases (each weighs 1, as on the leaderboard); cases without evaluated agents are counted
 /// in num_cases_not_scored. EgoCollisionRate is the mean over the cases that have an ego (num_cases_with_ego of
@@ -245,8 +261,10 @@ struct InteractionSummary {
   double cross_collision_rate = 0, ego_collision_rate = 0, consistent_min_joint_mr = 0;
 };
 
-inline InteractionSummary summarize_interaction(const std::vector<InteractionCaseMetrics>& cases,
-                                                InteractionVariant variant) {
+DYNGRAPH_DECL InteractionSummary summarize_interaction(const std::vector<InteractionCaseMetrics>& cases,
+                                                InteractionVariant variant)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   InteractionSummary s;
   s.variant = variant;
   for (const InteractionCaseMetrics& c : cases) {
@@ -277,5 +295,8 @@ inline InteractionSummary summarize_interaction(const std::vector<InteractionCas
   if (s.num_cases_with_ego > 0) s.ego_collision_rate /= static_cast<double>(s.num_cases_with_ego);
   return s;
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast

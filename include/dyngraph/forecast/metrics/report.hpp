@@ -12,10 +12,13 @@
 
 #include "dyngraph/forecast/metrics/av2_metrics.hpp"
 #include "dyngraph/forecast/metrics/interaction_metrics.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 
 namespace dyngraph::forecast {
 
-inline nlohmann::json to_json(const InteractionCaseMetrics& c) {
+DYNGRAPH_DECL nlohmann::json to_json(const InteractionCaseMetrics& c)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   nlohmann::json j;
   j["case_id"] = c.case_id;
   j["num_agents"] = c.num_agents;
@@ -34,8 +37,13 @@ inline nlohmann::json to_json(const InteractionCaseMetrics& c) {
   j["mode_ego_collision"] = c.mode_ego_collision;
   return j;
 }
+#else
+;
+#endif
 
-inline nlohmann::json to_json(const InteractionSummary& s) {
+DYNGRAPH_DECL nlohmann::json to_json(const InteractionSummary& s)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   return {{"variant", std::string(to_string(s.variant))},
           {"num_cases", s.num_cases},
           {"num_cases_not_scored", s.num_cases_not_scored},
@@ -48,8 +56,13 @@ inline nlohmann::json to_json(const InteractionSummary& s) {
           {"EgoCollisionRate", s.ego_collision_rate},
           {"ConsistentMinJointMR", s.consistent_min_joint_mr}};
 }
+#else
+;
+#endif
 
-inline nlohmann::json to_json(const Av2CaseMetrics& c) {
+DYNGRAPH_DECL nlohmann::json to_json(const Av2CaseMetrics& c)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   nlohmann::json j;
   j["scenario_id"] = c.scenario_id;
   j["num_scored"] = c.num_scored;
@@ -68,6 +81,9 @@ inline nlohmann::json to_json(const Av2CaseMetrics& c) {
   j["probabilities"] = std::vector<double>(c.probabilities.data(), c.probabilities.data() + c.probabilities.size());
   return j;
 }
+#else
+;
+#endif
 
 inline nlohmann::json to_json(const Av2Summary& s) {
   return {{"num_cases", s.num_cases},         {"num_scored", s.num_scored},     {"minJADE", s.min_jade},
@@ -97,7 +113,9 @@ inline void table_row(std::ostream& os, const std::string& name, double value) {
 }  // namespace detail
 
 /// Prints the aggregate as an aligned two-column table (6 decimals).
-inline void print_table(std::ostream& os, const InteractionSummary& s) {
+DYNGRAPH_DECL void print_table(std::ostream& os, const InteractionSummary& s)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   os << "INTERACTION multi-agent (" << to_string(s.variant) << "): " << s.num_cases << " cases, " << s.num_agents
      << " evaluated agents";
   if (s.num_cases_not_scored > 0) os << " (" << s.num_cases_not_scored << " cases without evaluated agents, not scored)";
@@ -109,8 +127,13 @@ inline void print_table(std::ostream& os, const InteractionSummary& s) {
   if (s.num_cases_with_ego > 0) detail::table_row(os, "EgoCollisionRate", s.ego_collision_rate);
   detail::table_row(os, "Consistent-minJointMR", s.consistent_min_joint_mr);
 }
+#else
+;
+#endif
 
-inline void print_table(std::ostream& os, const Av2Summary& s) {
+DYNGRAPH_DECL void print_table(std::ostream& os, const Av2Summary& s)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   os << "Argoverse 2 multi-world: " << s.num_cases << " scenarios, " << s.num_scored << " scored actors\n";
   detail::table_row(os, "minJADE (K=1)", s.jade_top1);
   detail::table_row(os, "minJFDE (K=1)", s.jfde_top1);
@@ -120,5 +143,8 @@ inline void print_table(std::ostream& os, const Av2Summary& s) {
   detail::table_row(os, "actorCR", s.actor_cr);
   detail::table_row(os, "Brier-minJFDE", s.brier_min_jfde);
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast

@@ -16,6 +16,7 @@
 
 #include "dyngraph/forecast/prediction.hpp"
 #include "dyngraph/forecast/scenario.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/types.hpp"
 
 namespace dyngraph::forecast {
@@ -68,8 +69,10 @@ void yaw_from_positions(const Eigen::MatrixBase<PathDerived>& path, double prese
 /// Fills `prediction.yaw` (assigns, K*N*T values) from its positions with the heuristic above, using each
 /// agent's present position and yaw from `scenario` (an agent without a yaw, e.g. a pedestrian, holds the
 /// direction of its present velocity, or 0). Requires a prediction valid for `scenario`.
-inline void fill_yaw_from_positions(Prediction& prediction, const Scenario& scenario,
-                                    const YawHeuristicOptions& options = {}) {
+DYNGRAPH_DECL void fill_yaw_from_positions(Prediction& prediction, const Scenario& scenario,
+                                    const YawHeuristicOptions& options = {})
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const Index present = scenario.split.present_step();
   prediction.yaw.resize(prediction.positions.rows());
   Eigen::VectorXd path_yaw;
@@ -83,5 +86,8 @@ inline void fill_yaw_from_positions(Prediction& prediction, const Scenario& scen
     }
   }
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast

@@ -18,6 +18,7 @@
 #include <zstd.h>
 
 #include "dyngraph/forecast/parquet/metadata.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 
 namespace dyngraph::forecast::parquet {
@@ -44,7 +45,9 @@ inline bool is_supported(Codec c) {
 /// The most bytes `compressed_size` bytes of `codec` data can decompress to: deflate reaches at most 1032:1,
 /// snappy 22:1 (a 3-byte copy of 64 bytes), zstd 32768:1 (a 4-byte RLE block of 128 KiB). A page header that
 /// claims more is corrupt; checking it first keeps the allocation bounded by the input.
-inline std::uint64_t max_decompressed_size(Codec codec, std::size_t compressed_size) {
+DYNGRAPH_DECL std::uint64_t max_decompressed_size(Codec codec, std::size_t compressed_size)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const std::uint64_t n = compressed_size;
   switch (codec) {
     case Codec::Snappy: return 22 * n + 32;
@@ -53,12 +56,17 @@ inline std::uint64_t max_decompressed_size(Codec codec, std::size_t compressed_s
     default: return n;
   }
 }
+#else
+;
+#endif
 
 /// Decompresses `src` into `out` (assigns; out.size() == expected_size afterwards).
 /// Throws InputError (ctx) when the data is corrupt or its size differs from expected_size, and
 /// UnsupportedError for a codec outside is_supported().
-inline void decompress(Codec codec, std::string_view src, std::size_t expected_size, std::string& out,
-                       const PageContext& ctx) {
+DYNGRAPH_DECL void decompress(Codec codec, std::string_view src, std::size_t expected_size, std::string& out,
+                       const PageContext& ctx)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   auto size_mismatch = [&](std::size_t got) {
     ctx.fail(to_string(codec) + " page decompresses to " + std::to_string(got) + " bytes, header says " +
              std::to_string(expected_size));
@@ -122,9 +130,14 @@ inline void decompress(Codec codec, std::string_view src, std::size_t expected_s
     default: ctx.unsupported("compression codec " + to_string(codec) + " is not supported");
   }
 }
+#else
+;
+#endif
 
 /// Compresses `src` with `codec` (returns the compressed bytes). Throws Error for an unsupported codec.
-inline std::string compress(Codec codec, std::string_view src) {
+DYNGRAPH_DECL std::string compress(Codec codec, std::string_view src)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   switch (codec) {
     case Codec::Uncompressed: return std::string(src);
     case Codec::Snappy: {
@@ -158,5 +171,8 @@ inline std::string compress(Codec codec, std::string_view src) {
     default: throw Error("parquet: cannot compress with codec " + to_string(codec));
   }
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast::parquet

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "dyngraph/forecast/parquet/thrift.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 
 namespace dyngraph::forecast::parquet {
 
@@ -51,7 +52,9 @@ inline constexpr std::int32_t utf8 = 0;
 inline constexpr std::int32_t uint_64 = 14;
 }  // namespace converted
 
-inline std::string to_string(PhysicalType t) {
+DYNGRAPH_DECL std::string to_string(PhysicalType t)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   switch (t) {
     case PhysicalType::Boolean: return "BOOLEAN";
     case PhysicalType::Int32: return "INT32";
@@ -64,7 +67,12 @@ inline std::string to_string(PhysicalType t) {
   }
   return "type " + std::to_string(static_cast<std::int32_t>(t));
 }
-inline std::string to_string(Codec c) {
+#else
+;
+#endif
+DYNGRAPH_DECL std::string to_string(Codec c)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   switch (c) {
     case Codec::Uncompressed: return "UNCOMPRESSED";
     case Codec::Snappy: return "SNAPPY";
@@ -77,7 +85,12 @@ inline std::string to_string(Codec c) {
   }
   return "codec " + std::to_string(static_cast<std::int32_t>(c));
 }
-inline std::string to_string(Encoding e) {
+#else
+;
+#endif
+DYNGRAPH_DECL std::string to_string(Encoding e)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   switch (e) {
     case Encoding::Plain: return "PLAIN";
     case Encoding::PlainDictionary: return "PLAIN_DICTIONARY";
@@ -91,6 +104,9 @@ inline std::string to_string(Encoding e) {
   }
   return "encoding " + std::to_string(static_cast<std::int32_t>(e));
 }
+#else
+;
+#endif
 
 struct SchemaElement {
   std::optional<PhysicalType> type;  ///< absent for groups (the root)
@@ -332,7 +348,9 @@ inline KeyValue read_key_value(ThriftReader& r) {
 }  // namespace detail
 
 /// Decodes a FileMetaData struct at the reader's position.
-inline FileMetaData read_file_metadata(ThriftReader& r) {
+DYNGRAPH_DECL FileMetaData read_file_metadata(ThriftReader& r)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   using namespace detail;
   FileMetaData f;
   SeenFields seen;
@@ -362,9 +380,14 @@ inline FileMetaData read_file_metadata(ThriftReader& r) {
   seen.require(r, 4, "FileMetaData.row_groups");
   return f;
 }
+#else
+;
+#endif
 
 /// Decodes a PageHeader struct at the reader's position.
-inline PageHeader read_page_header(ThriftReader& r) {
+DYNGRAPH_DECL PageHeader read_page_header(ThriftReader& r)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   using namespace detail;
   PageHeader h;
   SeenFields seen;
@@ -449,9 +472,14 @@ inline PageHeader read_page_header(ThriftReader& r) {
   seen.require(r, 3, "PageHeader.compressed_page_size");
   return h;
 }
+#else
+;
+#endif
 
 /// Encodes a FileMetaData struct (the fields above; optional ones only when set).
-inline void write_file_metadata(ThriftWriter& w, const FileMetaData& f) {
+DYNGRAPH_DECL void write_file_metadata(ThriftWriter& w, const FileMetaData& f)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   w.begin_struct();
   w.field_i32(1, f.version);
   w.field_header(2, ThriftType::List);
@@ -513,9 +541,14 @@ inline void write_file_metadata(ThriftWriter& w, const FileMetaData& f) {
   if (!f.created_by.empty()) w.field_binary(6, f.created_by);
   w.end_struct();
 }
+#else
+;
+#endif
 
 /// Encodes a PageHeader struct with whichever of its sub-headers is set.
-inline void write_page_header(ThriftWriter& w, const PageHeader& h) {
+DYNGRAPH_DECL void write_page_header(ThriftWriter& w, const PageHeader& h)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   w.begin_struct();
   w.field_i32(1, static_cast<std::int32_t>(h.type));
   w.field_i32(2, h.uncompressed_page_size);
@@ -551,5 +584,8 @@ inline void write_page_header(ThriftWriter& w, const PageHeader& h) {
   }
   w.end_struct();
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast::parquet

@@ -29,6 +29,7 @@
 #include "dyngraph/forecast/parquet/rle.hpp"
 #include "dyngraph/forecast/parquet/table.hpp"
 #include "dyngraph/forecast/parquet/thrift.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 #include "dyngraph/util/input_file.hpp"
 
@@ -346,7 +347,9 @@ void read_chunk(std::string_view file_bytes, std::uint64_t data_end, const std::
 
 /// Decodes the footer of an in-memory parquet file (magic, footer length, FileMetaData).
 /// Throws InputError naming `file` and the byte offset on a short file, bad magic, bad length or bad thrift.
-inline FileMetaData read_parquet_metadata(std::string_view bytes, const std::string& file) {
+DYNGRAPH_DECL FileMetaData read_parquet_metadata(std::string_view bytes, const std::string& file)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   using detail::magic;
   const std::uint64_t size = bytes.size();
   if (size < 12)
@@ -369,9 +372,14 @@ inline FileMetaData read_parquet_metadata(std::string_view bytes, const std::str
                  file, footer_start);
   return read_file_metadata(r);
 }
+#else
+;
+#endif
 
 /// Reads the selected columns of an in-memory parquet file into a Table (source = `file`).
-inline Table read_parquet_bytes(std::string_view bytes, const std::string& file, const ReadOptions& options = {}) {
+DYNGRAPH_DECL Table read_parquet_bytes(std::string_view bytes, const std::string& file, const ReadOptions& options = {})
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const FileMetaData meta = read_parquet_metadata(bytes, file);
   const std::uint64_t data_end = bytes.size() - 8 - detail::load_u32(bytes.data() + bytes.size() - 8);
   auto meta_error = [&](const std::string& field, const std::string& problem) {
@@ -476,6 +484,9 @@ inline Table read_parquet_bytes(std::string_view bytes, const std::string& file,
   }
   return table;
 }
+#else
+;
+#endif
 
 /// Reads a parquet file from disk (read_input_file: regular files only). Throws InputError if it cannot be
 /// read, or as read_parquet_bytes (any other failure, such as std::bad_alloc, also as an InputError naming it).

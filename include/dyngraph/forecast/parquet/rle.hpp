@@ -12,6 +12,7 @@
 #include <string_view>
 
 #include "dyngraph/forecast/parquet/codec.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 
 namespace dyngraph::forecast::parquet {
 
@@ -28,8 +29,10 @@ inline int bit_width_for(std::uint64_t max_value) {
 /// Decodes exactly `count` values from `data` into out[0..count) (assigns). Values past `count` in the last
 /// bit-packed group are ignored. Returns the number of bytes consumed. Throws InputError (ctx, with `what`
 /// naming the stream) when the data ends early, a header is malformed or bit_width is outside 0..32.
-inline std::size_t decode_rle_hybrid(std::string_view data, int bit_width, std::size_t count, std::uint32_t* out,
-                                     const PageContext& ctx, const char* what) {
+DYNGRAPH_DECL std::size_t decode_rle_hybrid(std::string_view data, int bit_width, std::size_t count, std::uint32_t* out,
+                                     const PageContext& ctx, const char* what)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   if (bit_width < 0 || bit_width > 32)
     ctx.fail(std::string(what) + ": bit width " + std::to_string(bit_width) + " is outside 0..32");
   const auto* p = reinterpret_cast<const std::uint8_t*>(data.data());
@@ -89,10 +92,15 @@ inline std::size_t decode_rle_hybrid(std::string_view data, int bit_width, std::
   }
   return pos;
 }
+#else
+;
+#endif
 
 /// Appends the RLE / bit-packed hybrid encoding of values[0..n) to `out` (accumulates). Runs of 8 or more
 /// equal values become RLE runs, the rest bit-packed groups of 8 (the final group zero-padded).
-inline void encode_rle_hybrid(const std::uint32_t* values, std::size_t n, int bit_width, std::string& out) {
+DYNGRAPH_DECL void encode_rle_hybrid(const std::uint32_t* values, std::size_t n, int bit_width, std::string& out)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   auto put_varint = [&](std::uint64_t v) {
     while (v >= 0x80) {
       out.push_back(static_cast<char>((v & 0x7f) | 0x80));
@@ -137,5 +145,8 @@ inline void encode_rle_hybrid(const std::uint32_t* values, std::size_t n, int bi
     i = j < n ? j : n;
   }
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast::parquet

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "dyngraph/forecast/parquet/metadata.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 #include "dyngraph/util/types.hpp"
 
@@ -23,7 +24,9 @@ using ColumnValues =
     std::variant<std::vector<bool>, std::vector<std::int64_t>, std::vector<double>, std::vector<std::string>>;
 
 /// The value vector alternative that holds a physical type (index into ColumnValues).
-inline std::size_t value_kind(PhysicalType t) {
+DYNGRAPH_DECL std::size_t value_kind(PhysicalType t)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   switch (t) {
     case PhysicalType::Boolean: return 0;
     case PhysicalType::Int32:
@@ -33,6 +36,9 @@ inline std::size_t value_kind(PhysicalType t) {
     default: return 3;
   }
 }
+#else
+;
+#endif
 
 struct Column {
   std::string name;
@@ -54,7 +60,9 @@ struct Column {
 
 /// Builds a column; an empty `valid` makes it REQUIRED (all rows present), otherwise OPTIONAL.
 /// `values` must be the alternative value_kind(type) with valid.size() entries (or any size if valid is empty).
-inline Column make_column(std::string name, PhysicalType type, ColumnValues values, std::vector<std::uint8_t> valid = {}) {
+DYNGRAPH_DECL Column make_column(std::string name, PhysicalType type, ColumnValues values, std::vector<std::uint8_t> valid = {})
+#if DYNGRAPH_FUNCTION_BODIES
+{
   Column c;
   c.name = std::move(name);
   c.type = type;
@@ -72,6 +80,9 @@ inline Column make_column(std::string name, PhysicalType type, ColumnValues valu
   if (type == PhysicalType::ByteArray) c.converted_type = converted::utf8;
   return c;
 }
+#else
+;
+#endif
 
 /// Columns of equal length, with the name of the source (file) for error messages.
 struct Table {

@@ -24,6 +24,7 @@
 #include "dyngraph/forecast/parquet/table.hpp"
 #include "dyngraph/forecast/parquet/thrift.hpp"
 #include "dyngraph/util/atomic_file.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 
 namespace dyngraph::forecast::parquet {
@@ -214,7 +215,9 @@ ColumnChunk write_chunk(const Column& col, const std::vector<T>& values, std::si
 /// Encodes `table` as a parquet file (returns the bytes). Every column must have table.num_rows rows, a value
 /// vector of the alternative value_kind(type), and FIXED_LEN_BYTE_ARRAY values of type_length bytes.
 /// Throws Error on an inconsistent table, an INT96 column, an unsupported codec or non-positive row counts.
-inline std::string write_parquet_bytes(const Table& table, const WriteOptions& opt = {}) {
+DYNGRAPH_DECL std::string write_parquet_bytes(const Table& table, const WriteOptions& opt = {})
+#if DYNGRAPH_FUNCTION_BODIES
+{
   if (opt.row_group_rows <= 0 || opt.page_rows <= 0) throw Error("write_parquet: row_group_rows and page_rows must be > 0");
   if (!is_supported(opt.codec)) throw Error("write_parquet: codec " + to_string(opt.codec) + " is not supported");
   const auto rows = static_cast<std::size_t>(table.num_rows);
@@ -275,6 +278,9 @@ inline std::string write_parquet_bytes(const Table& table, const WriteOptions& o
   out.append(detail::magic);
   return out;
 }
+#else
+;
+#endif
 
 /// Writes `table` to `path` atomically (write_file_atomically). Throws as write_parquet_bytes, or Error on I/O.
 inline void write_parquet(const std::filesystem::path& path, const Table& table, const WriteOptions& opt = {}) {

@@ -23,6 +23,7 @@
 #include "dyngraph/forecast/plot/svg_canvas.hpp"
 #include "dyngraph/forecast/prediction.hpp"
 #include "dyngraph/forecast/scenario.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 
 namespace dyngraph::forecast::plot {
@@ -46,8 +47,10 @@ struct DynamicGraphFigureOptions {
 
 /// Draws the snapshots left to right, top to bottom. Throws dyngraph::Error naming the snapshot and edge if an
 /// edge index is out of range.
-inline SvgFigure dynamic_graph_figure(std::span<const GraphSnapshotView> snapshots, const LaneMap* map,
-                                      const DynamicGraphFigureOptions& options = {}) {
+DYNGRAPH_DECL SvgFigure dynamic_graph_figure(std::span<const GraphSnapshotView> snapshots, const LaneMap* map,
+                                      const DynamicGraphFigureOptions& options = {})
+#if DYNGRAPH_FUNCTION_BODIES
+{
   WorldBox view;
   for (std::size_t i = 0; i < snapshots.size(); ++i) {
     const GraphSnapshotView& s = snapshots[i];
@@ -93,6 +96,9 @@ inline SvgFigure dynamic_graph_figure(std::span<const GraphSnapshotView> snapsho
   }
   return fig;
 }
+#else
+;
+#endif
 
 /// The view of graph `g` of any schema: the agent nodes are the nodes of AgentRelation (a relation from a node
 /// type to itself) and its edges the agent->agent edges; LaneRelation (lane type -> that agent type; void for
@@ -137,7 +143,9 @@ std::vector<GraphSnapshotView> snapshot_views(
 }
 
 /// Lane nodes of a map for the snapshots: the midpoint of every centreline segment (rows in lane order).
-inline Coordinates lane_node_centres(const LaneMap& map) {
+DYNGRAPH_DECL Coordinates lane_node_centres(const LaneMap& map)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   Index count = 0;
   for (const Lane& lane : map.lanes) count += std::max<Index>(0, lane.centerline.rows() - 1);
   Coordinates out(count, 2);
@@ -146,13 +154,18 @@ inline Coordinates lane_node_centres(const LaneMap& map) {
     for (Index i = 0; i + 1 < lane.centerline.rows(); ++i, ++r) out.row(r) = (lane.centerline.row(i) + lane.centerline.row(i + 1)) / 2;
   return out;
 }
+#else
+;
+#endif
 
 /// Snapshots of one mode of a prediction in the shape of ProgD's decoder graphs: snapshot p (p = 1..P, P =
 /// ceil(T / interval)) places each agent at its position at the start of interval p (the present for p = 1),
 /// joins every ordered pair of agents, and joins lane node l to agent i when their L1 distance is below
 /// `lane_radius_m`. A drawing aid for models that do not export their own snapshots.
-inline std::vector<GraphSnapshotView> snapshots_from_prediction(const Scenario& scenario, const Prediction& prediction,
-                                                                Index mode, Index interval, double lane_radius_m = 15) {
+DYNGRAPH_DECL std::vector<GraphSnapshotView> snapshots_from_prediction(const Scenario& scenario, const Prediction& prediction,
+                                                                Index mode, Index interval, double lane_radius_m = 15)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   prediction.validate(&scenario);
   if (mode < 0 || mode >= prediction.num_modes) throw Error("snapshots_from_prediction: no mode " + std::to_string(mode));
   if (interval < 1) throw Error("snapshots_from_prediction: interval must be >= 1 step");
@@ -189,5 +202,8 @@ inline std::vector<GraphSnapshotView> snapshots_from_prediction(const Scenario& 
   }
   return out;
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast::plot

@@ -22,6 +22,7 @@
 #include "dyngraph/forecast/plot/svg_canvas.hpp"
 #include "dyngraph/forecast/prediction.hpp"
 #include "dyngraph/forecast/scenario.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 
 namespace dyngraph::forecast::plot {
 
@@ -39,7 +40,9 @@ struct ScenarioFigureOptions {
 struct Footprint {
   double length, width;
 };
-inline Footprint default_footprint(AgentType t) {
+DYNGRAPH_DECL Footprint default_footprint(AgentType t)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   switch (t) {
     case AgentType::Car:
     case AgentType::Vehicle: return {4.0, 2.0};
@@ -49,6 +52,9 @@ inline Footprint default_footprint(AgentType t) {
     default: return {0.7, 0.7};
   }
 }
+#else
+;
+#endif
 
 namespace detail {
 
@@ -108,8 +114,10 @@ inline Coordinates valid_positions(const Agent& agent, Index from, Index to) {
 }  // namespace detail
 
 /// Draws `scenario` (and `prediction`, if not null; it must be valid for the scenario) into a new figure.
-inline SvgFigure scenario_figure(const Scenario& scenario, const Prediction* prediction,
-                                 const ScenarioFigureOptions& options = {}) {
+DYNGRAPH_DECL SvgFigure scenario_figure(const Scenario& scenario, const Prediction* prediction,
+                                 const ScenarioFigureOptions& options = {})
+#if DYNGRAPH_FUNCTION_BODIES
+{
   if (prediction) prediction->validate(&scenario);
   const Index present = scenario.split.present_step(), last = scenario.num_steps() - 1;
   const std::vector<Index> focus = prediction ? prediction->agents : default_prediction_targets(scenario);
@@ -183,5 +191,8 @@ inline SvgFigure scenario_figure(const Scenario& scenario, const Prediction* pre
   panel.overlay_label(options.width_px - 80, height - 12, scale, 11, "#707070");
   return fig;
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast::plot

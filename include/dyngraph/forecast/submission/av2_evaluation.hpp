@@ -15,6 +15,7 @@
 #include "dyngraph/forecast/metrics/av2_metrics.hpp"
 #include "dyngraph/forecast/submission/av2_predictions.hpp"
 #include "dyngraph/forecast/submission/interaction_evaluation.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 
 namespace dyngraph::forecast {
@@ -28,7 +29,9 @@ inline bool is_av2_scenario_directory(const std::filesystem::path& dir) {
 
 /// Reads AV2 ground truth from `path` (see the file comment), scenarios sorted by directory name. A bare parquet
 /// file gives a scenario without a map. Throws dyngraph::Error if nothing is found, InputError for bad files.
-inline std::vector<Scenario> read_av2_scenarios(const std::filesystem::path& path) {
+DYNGRAPH_DECL std::vector<Scenario> read_av2_scenarios(const std::filesystem::path& path)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   namespace fs = std::filesystem;
   std::error_code ec;
   if (fs::is_regular_file(path, ec)) return {av2::read_scenario(path)};
@@ -43,13 +46,18 @@ inline std::vector<Scenario> read_av2_scenarios(const std::filesystem::path& pat
   for (const fs::path& d : dirs) out.push_back(av2::read_scenario_directory(d));
   return out;
 }
+#else
+;
+#endif
 
 /// Scores the predictions of `pred_path` (a JSON file or a directory of *.json) against `ground_truth`. Every
 /// ground-truth scenario must be predicted exactly once and every predicted scenario must exist. Results in
 /// ground-truth order. Throws InputError naming the predictions file otherwise.
-inline std::vector<Av2CaseMetrics> evaluate_av2_predictions(const std::vector<Scenario>& ground_truth,
+DYNGRAPH_DECL std::vector<Av2CaseMetrics> evaluate_av2_predictions(const std::vector<Scenario>& ground_truth,
                                                             const std::filesystem::path& pred_path,
-                                                            const Av2Options& options = {}) {
+                                                            const Av2Options& options = {})
+#if DYNGRAPH_FUNCTION_BODIES
+{
   std::map<std::string, std::size_t> by_id;
   for (std::size_t i = 0; i < ground_truth.size(); ++i) by_id.emplace(ground_truth[i].id, i);
   std::vector<Prediction> preds(ground_truth.size());
@@ -76,5 +84,8 @@ inline std::vector<Av2CaseMetrics> evaluate_av2_predictions(const std::vector<Sc
   }
   return out;
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast

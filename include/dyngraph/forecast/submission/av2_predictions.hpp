@@ -25,6 +25,7 @@
 #include "dyngraph/forecast/scenario.hpp"
 #include "dyngraph/forecast/state_limits.hpp"
 #include "dyngraph/util/atomic_file.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 #include "dyngraph/util/input_file.hpp"
 #include "dyngraph/util/json_input.hpp"
@@ -44,7 +45,9 @@ struct Av2PredictionScenario {
 };
 
 /// The JSON document for `predictions[i]` of `cases[i]` (each prediction valid for its case).
-inline nlohmann::json av2_predictions_json(std::span<const Scenario> cases, std::span<const Prediction> predictions) {
+DYNGRAPH_DECL nlohmann::json av2_predictions_json(std::span<const Scenario> cases, std::span<const Prediction> predictions)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   if (cases.size() != predictions.size())
     throw Error("AV2 predictions writer: " + std::to_string(cases.size()) + " scenarios but " +
                 std::to_string(predictions.size()) + " predictions");
@@ -80,6 +83,9 @@ inline nlohmann::json av2_predictions_json(std::span<const Scenario> cases, std:
   }
   return doc;
 }
+#else
+;
+#endif
 
 /// Writes av2_predictions_json(...) to `path` atomically.
 inline void write_av2_predictions(const std::filesystem::path& path, std::span<const Scenario> cases,
@@ -91,7 +97,9 @@ inline void write_av2_predictions(const std::filesystem::path& path, std::span<c
 /// file, the byte offset for malformed JSON, and the JSON pointer of the field otherwise (wrong format tag or
 /// version, missing keys or a key twice, wrong types, non-finite numbers, positions state_limits.hpp refuses, tracks with other K or T than the scenario's first
 /// track, a probability count other than K, a repeated scenario or track id).
-inline std::vector<Av2PredictionScenario> parse_av2_predictions(std::string_view text, const std::string& file) {
+DYNGRAPH_DECL std::vector<Av2PredictionScenario> parse_av2_predictions(std::string_view text, const std::string& file)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const nlohmann::json doc = parse_json_input(text, file);
   auto fail = [&](const std::string& pointer, const std::string& problem) -> InputError {
     return InputError(file, InputError::Location::none(), pointer, problem);
@@ -172,6 +180,9 @@ inline std::vector<Av2PredictionScenario> parse_av2_predictions(std::string_view
   }
   return out;
 }
+#else
+;
+#endif
 
 inline std::vector<Av2PredictionScenario> read_av2_predictions(const std::filesystem::path& path) {
   const std::string text = read_text_file(path);
@@ -181,7 +192,9 @@ inline std::vector<Av2PredictionScenario> read_av2_predictions(const std::filesy
 /// The Prediction of one scenario for `gt` (same id, T = gt's future steps, every track an agent of gt).
 /// Probabilities are kept as written (the AV2 metrics check and normalise them). Throws InputError naming
 /// `file` and the field otherwise.
-inline Prediction to_prediction(const Av2PredictionScenario& s, const Scenario& gt, const std::string& file) {
+DYNGRAPH_DECL Prediction to_prediction(const Av2PredictionScenario& s, const Scenario& gt, const std::string& file)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const std::string at = "scenario '" + s.scenario_id + "'";
   if (s.scenario_id != gt.id) throw InputError(file, InputError::Location::none(), "scenario_id", at + " matched with " + gt.id);
   if (s.num_steps != gt.split.future_steps)
@@ -203,5 +216,8 @@ inline Prediction to_prediction(const Av2PredictionScenario& s, const Scenario& 
       p.trajectory(k, n) = s.positions[static_cast<std::size_t>(n)].middleRows(k * s.num_steps, s.num_steps);
   return p;
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast

@@ -3,6 +3,7 @@
 /// Canonical spelling of case and track ids when matching submissions to ground truth: writers such as FJMP's
 /// emit integer ids as floats ("12.0"), readers keep ids as strings ("12").
 
+#include "dyngraph/util/compiled_functions.hpp"
 #include <charconv>
 #include <cstdint>
 #include <optional>
@@ -13,7 +14,9 @@
 namespace dyngraph::forecast {
 
 /// "12.0" and "12" give "12"; anything that is not an integer written in decimal is returned unchanged.
-inline std::string canonical_id(std::string_view id) {
+DYNGRAPH_DECL std::string canonical_id(std::string_view id)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   std::string_view digits = id;
   if (const auto dot = id.find('.'); dot != std::string_view::npos) {
     const std::string_view frac = id.substr(dot + 1);
@@ -25,6 +28,9 @@ inline std::string canonical_id(std::string_view id) {
   if (digits.empty() || ec != std::errc() || end != digits.data() + digits.size()) return std::string(id);
   return std::to_string(v);
 }
+#else
+;
+#endif
 
 /// Remembers the first spelling of each canonical id, to catch two spellings of one id ("1" and "1.0") that
 /// would otherwise silently become two cases or tracks, or overwrite each other when matched.

@@ -16,13 +16,16 @@
 #include "dyngraph/forecast/metrics/interaction_metrics.hpp"
 #include "dyngraph/forecast/submission/case_ids.hpp"
 #include "dyngraph/forecast/submission/interaction_submission.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 
 namespace dyngraph::forecast {
 
 /// `path` itself if it is a file; else the files directly in the directory whose names end in `suffix`,
 /// sorted by name. Throws dyngraph::Error if the path does not exist or the directory has no such file.
-inline std::vector<std::filesystem::path> input_files(const std::filesystem::path& path, std::string_view suffix) {
+DYNGRAPH_DECL std::vector<std::filesystem::path> input_files(const std::filesystem::path& path, std::string_view suffix)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   namespace fs = std::filesystem;
   std::error_code ec;
   if (fs::is_regular_file(path, ec)) return {path};
@@ -37,6 +40,9 @@ inline std::vector<std::filesystem::path> input_files(const std::filesystem::pat
   if (out.empty()) throw Error(path.string() + ": no *" + std::string(suffix) + " file in this directory");
   return out;
 }
+#else
+;
+#endif
 
 /// The scenario name of a submission file name: `DR_CHN_Merging_ZS0_sub.csv` -> `DR_CHN_Merging_ZS0`;
 /// other names give their stem.
@@ -64,8 +70,10 @@ inline CasesByLocation read_challenge_cases(const std::filesystem::path& path) {
 /// The submission files of `pred_path` by the ground-truth scenario they predict. A file must be named
 /// `<Scenario>_sub.csv` for a scenario of `ground_truth` (a directory's other files are ignored), and every
 /// scenario must have one. Throws InputError naming the file that matches no scenario, or the missing file.
-inline std::map<std::string, std::filesystem::path> match_submission_files(const CasesByLocation& ground_truth,
-                                                                           const std::filesystem::path& pred_path) {
+DYNGRAPH_DECL std::map<std::string, std::filesystem::path> match_submission_files(const CasesByLocation& ground_truth,
+                                                                           const std::filesystem::path& pred_path)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   std::map<std::string, std::filesystem::path> out;
   for (const auto& file : input_files(pred_path, "_sub.csv")) {
     const std::string location = location_from_submission_file_name(file);
@@ -84,6 +92,9 @@ inline std::map<std::string, std::filesystem::path> match_submission_files(const
                                         std::to_string(cases.size()) + " cases)");
   return out;
 }
+#else
+;
+#endif
 
 /// Scores one scenario's parsed submission (`subs`, read from `file`) against its ground-truth `cases`, driven by
 /// the ground truth: every case with an evaluated agent (interaction_evaluated_agents: the ground truth alone
@@ -91,11 +102,13 @@ inline std::map<std::string, std::filesystem::path> match_submission_files(const
 /// submission must exist in the ground truth (extra tracks are ignored). A case without evaluated agents need not
 /// be predicted; it is returned unscored (num_agents 0). Throws InputError naming `file` (and the case's first
 /// line) or dyngraph::Error otherwise. Results in ground-truth order.
-inline std::vector<InteractionCaseMetrics> evaluate_interaction_submission(const std::vector<Scenario>& cases,
+DYNGRAPH_DECL std::vector<InteractionCaseMetrics> evaluate_interaction_submission(const std::vector<Scenario>& cases,
                                                                            const std::vector<SubmissionCase>& subs,
                                                                            const std::string& location,
                                                                            const std::string& file,
-                                                                           InteractionVariant variant) {
+                                                                           InteractionVariant variant)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   std::map<std::string, std::size_t> by_id;
   for (std::size_t i = 0; i < cases.size(); ++i)
     if (!by_id.emplace(canonical_id(cases[i].id), i).second)
@@ -132,13 +145,18 @@ inline std::vector<InteractionCaseMetrics> evaluate_interaction_submission(const
   }
   return out;
 }
+#else
+;
+#endif
 
 /// Scores the submission files of `pred_path` against `ground_truth`: every scenario needs its
 /// `<Scenario>_sub.csv` (match_submission_files), each scored by evaluate_interaction_submission. Results in
 /// ground-truth order.
-inline std::vector<InteractionCaseMetrics> evaluate_interaction_submissions(const CasesByLocation& ground_truth,
+DYNGRAPH_DECL std::vector<InteractionCaseMetrics> evaluate_interaction_submissions(const CasesByLocation& ground_truth,
                                                                             const std::filesystem::path& pred_path,
-                                                                            InteractionVariant variant) {
+                                                                            InteractionVariant variant)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   std::vector<InteractionCaseMetrics> out;
   for (const auto& [location, file] : match_submission_files(ground_truth, pred_path)) {
     const std::vector<InteractionCaseMetrics> scored = evaluate_interaction_submission(
@@ -147,5 +165,8 @@ inline std::vector<InteractionCaseMetrics> evaluate_interaction_submissions(cons
   }
   return out;
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast

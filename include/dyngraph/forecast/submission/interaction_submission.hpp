@@ -26,6 +26,7 @@
 #include "dyngraph/forecast/scenario.hpp"
 #include "dyngraph/forecast/submission/case_ids.hpp"
 #include "dyngraph/util/atomic_file.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 #include "dyngraph/util/input_file.hpp"
 
@@ -60,7 +61,9 @@ inline std::string interaction_submission_file_name(const std::string& location)
 /// most 6 modes; every prediction must have the same K). Yaw: the prediction's, else yaw_from_positions.hpp.
 /// track_to_predict is the agent's role, or 1 for every predicted agent when no agent of the case has the
 /// role (train/val data); interesting_agent is the ego role. Throws dyngraph::Error on a mismatch.
-inline std::string format_interaction_submission(std::span<const Scenario> cases, std::span<const Prediction> predictions) {
+DYNGRAPH_DECL std::string format_interaction_submission(std::span<const Scenario> cases, std::span<const Prediction> predictions)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   if (cases.size() != predictions.size())
     throw Error("submission writer: " + std::to_string(cases.size()) + " cases but " +
                 std::to_string(predictions.size()) + " predictions");
@@ -119,6 +122,9 @@ inline std::string format_interaction_submission(std::span<const Scenario> cases
   }
   return out;
 }
+#else
+;
+#endif
 
 /// Writes format_interaction_submission(...) to `path` atomically.
 inline void write_interaction_submission(const std::filesystem::path& path, std::span<const Scenario> cases,
@@ -134,7 +140,9 @@ inline void write_interaction_submission(const std::filesystem::path& path, std:
 /// outside +-1e14 ms, a flag that is not 0/1 or changes within a track, a repeated (case, track, frame), two
 /// spellings of one case or track id ("1" and "1.0"), a timestamp off the 100 ms frame clock of its case, and a track whose frames are not the same consecutive range as the
 /// case's other tracks.
-inline std::vector<SubmissionCase> parse_interaction_submission(std::string_view text, const std::string& file) {
+DYNGRAPH_DECL std::vector<SubmissionCase> parse_interaction_submission(std::string_view text, const std::string& file)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   CsvReader r(text, file);
   const std::size_t case_col = r.require_column("case_id"), track_col = r.require_column("track_id");
   const std::size_t frame_col = r.require_column("frame_id"), ts_col = r.require_column("timestamp_ms");
@@ -274,6 +282,9 @@ inline std::vector<SubmissionCase> parse_interaction_submission(std::string_view
   }
   return out;
 }
+#else
+;
+#endif
 
 /// Reads a submission CSV from disk.
 inline std::vector<SubmissionCase> read_interaction_submission(const std::filesystem::path& path) {
@@ -302,7 +313,9 @@ inline Index agent_for_track(const Scenario& gt, const std::string& track_id) {
 /// present, T = gt's future steps, every track an agent of gt). Probabilities are uniform (the format has
 /// none; mode 1 is only "the most confident"). Throws InputError naming the submission file and the case's
 /// first line otherwise.
-inline Prediction to_prediction(const SubmissionCase& sub, const Scenario& gt) {
+DYNGRAPH_DECL Prediction to_prediction(const SubmissionCase& sub, const Scenario& gt)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   auto fail = [&](const std::string& field, const std::string& problem) {
     throw InputError(sub.file, InputError::Location::at_line(sub.first_line), field, "case " + sub.case_id + ": " + problem);
   };
@@ -331,5 +344,8 @@ inline Prediction to_prediction(const SubmissionCase& sub, const Scenario& gt) {
   }
   return p;
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast

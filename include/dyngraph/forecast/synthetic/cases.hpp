@@ -19,6 +19,7 @@
 #include "dyngraph/forecast/scenario.hpp"
 #include "dyngraph/forecast/synthetic/maps.hpp"
 #include "dyngraph/forecast/synthetic/simulation.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 
 namespace dyngraph::forecast::synthetic {
 
@@ -33,7 +34,9 @@ struct CaseOptions {
 
 /// Default options for a map kind: arrival rates that keep each kind below its capacity (an unsignalised
 /// intersection or a single-lane roundabout saturates long before a two-lane road).
-inline CaseOptions default_case_options(MapKind kind) {
+DYNGRAPH_DECL CaseOptions default_case_options(MapKind kind)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   CaseOptions o;
   switch (kind) {
     case MapKind::Intersection:
@@ -53,12 +56,17 @@ inline CaseOptions default_case_options(MapKind kind) {
   }
   return o;
 }
+#else
+;
+#endif
 
 /// The case of the window starting at `start` (length split.total_steps()), or nullopt if no vehicle is
 /// observed throughout it. `tracks` must be ordered by first_step (as TrafficSimulation records them) and
 /// `max_track_steps` bound every track's length. Draws the ego from `rng`.
-inline std::optional<Scenario> cut_case(const std::vector<Track>& tracks, Index max_track_steps, Index start,
-                                        const TimeSplit& split, Rng& rng) {
+DYNGRAPH_DECL std::optional<Scenario> cut_case(const std::vector<Track>& tracks, Index max_track_steps, Index start,
+                                        const TimeSplit& split, Rng& rng)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const Index T = split.total_steps(), end = start + T;
   auto first = std::lower_bound(tracks.begin(), tracks.end(), start - max_track_steps,
                                 [](const Track& tr, Index s) { return tr.first_step < s; });
@@ -91,12 +99,17 @@ inline std::optional<Scenario> cut_case(const std::vector<Track>& tracks, Index 
       .roles.is_ego = true;
   return sc;
 }
+#else
+;
+#endif
 
 /// `count` cases on `net`, numbered first_case_id, first_case_id + 1, ... (Scenario::id), located at the map's
 /// name and sharing `map` (may be null). Deterministic in (net, seed, options).
-inline std::vector<Scenario> generate_cases(const RoadNetwork& net, std::shared_ptr<const LaneMap> map,
+DYNGRAPH_DECL std::vector<Scenario> generate_cases(const RoadNetwork& net, std::shared_ptr<const LaneMap> map,
                                             std::uint64_t seed, Index count, const CaseOptions& options = {},
-                                            Index first_case_id = 1) {
+                                            Index first_case_id = 1)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   std::vector<Scenario> out;
   out.reserve(static_cast<std::size_t>(count));
   const Index T = options.split.total_steps();
@@ -126,5 +139,8 @@ inline std::vector<Scenario> generate_cases(const RoadNetwork& net, std::shared_
   }
   return out;
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast::synthetic

@@ -29,6 +29,7 @@
 #include "dyngraph/forecast/synthetic/cases.hpp"
 #include "dyngraph/forecast/synthetic/maps.hpp"
 #include "dyngraph/util/atomic_file.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 
 namespace dyngraph::forecast::synthetic {
 
@@ -51,7 +52,9 @@ struct WrittenFile {
 enum class Split { Train = 0, Val = 1, Test = 2 };
 
 /// Cases per kind (position in options.kinds) and split, as write_dataset shares them out.
-inline std::vector<std::array<Index, 3>> split_counts(const DatasetOptions& o) {
+DYNGRAPH_DECL std::vector<std::array<Index, 3>> split_counts(const DatasetOptions& o)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   if (o.kinds.empty()) throw Error("synthetic data set: no map kinds");
   if (o.cases < 0) throw Error("synthetic data set: negative case count");
   if (!(o.val_fraction >= 0 && o.test_fraction >= 0 && o.val_fraction + o.test_fraction <= 1))
@@ -66,6 +69,9 @@ inline std::vector<std::array<Index, 3>> split_counts(const DatasetOptions& o) {
   }
   return out;
 }
+#else
+;
+#endif
 
 /// The cases of one kind and split, as write_dataset writes them (map attached). Deterministic in
 /// (kind, split, seed, count): the stream depends on the kind itself, not on which other kinds are generated.
@@ -77,7 +83,9 @@ inline std::vector<Scenario> generate_split(MapKind kind, Split split, std::uint
 
 /// Generates and writes the data set into `dir` (created if missing; existing files of the same names are
 /// replaced). Returns the files written, maps first.
-inline std::vector<WrittenFile> write_dataset(const std::filesystem::path& dir, const DatasetOptions& o) {
+DYNGRAPH_DECL std::vector<WrittenFile> write_dataset(const std::filesystem::path& dir, const DatasetOptions& o)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const auto counts = split_counts(o);
   std::vector<WrittenFile> files;
   nlohmann::json manifest = {{"generator", "dyngraph synthetic traffic"}, {"seed", o.seed}, {"cases", o.cases},
@@ -109,5 +117,8 @@ inline std::vector<WrittenFile> write_dataset(const std::filesystem::path& dir, 
   files.push_back({"synthetic_manifest.json", 0});
   return files;
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast::synthetic

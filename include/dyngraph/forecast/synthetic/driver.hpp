@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "dyngraph/forecast/synthetic/random.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 
 namespace dyngraph::forecast::synthetic {
 
@@ -31,7 +32,9 @@ struct DriverParams {
 
 /// Draws a driver: class (75 % car, 17 % van, 8 % truck; `trucks` false gives cars and vans only), box size and
 /// behaviour parameters. The IDM ranges follow Treiber and Kesting's typical values with a spread.
-inline DriverParams sample_driver(Rng& rng, bool trucks = true) {
+DYNGRAPH_DECL DriverParams sample_driver(Rng& rng, bool trucks = true)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   DriverParams d;
   const double u = rng.uniform();
   if (u < 0.75) {
@@ -59,13 +62,18 @@ inline DriverParams sample_driver(Rng& rng, bool trucks = true) {
   d.lane_change_duration = rng.uniform(3.0, 5.0);
   return d;
 }
+#else
+;
+#endif
 
 /// Hard braking limit of the behaviour model (m/s^2, positive); the safety check handles anything beyond.
 inline constexpr double kMaxBraking = 8.0;
 
 /// IDM acceleration (m/s^2) at speed v with desired speed v0, following a leader at bumper-to-bumper `gap`
 /// metres driving at `leader_speed`. Pass gap = +infinity for a free road. Bounded below by -kMaxBraking.
-inline double idm_acceleration(const DriverParams& d, double v, double v0, double gap, double leader_speed) {
+DYNGRAPH_DECL double idm_acceleration(const DriverParams& d, double v, double v0, double gap, double leader_speed)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const double r = v / std::max(v0, 0.1);
   const double free = 1.0 - (r * r) * (r * r);
   double interaction = 0.0;
@@ -77,5 +85,8 @@ inline double idm_acceleration(const DriverParams& d, double v, double v0, doubl
   }
   return std::max(-kMaxBraking, d.max_accel * (free - interaction));
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast::synthetic

@@ -13,6 +13,7 @@
 
 #include "dyngraph/forecast/lane_map.hpp"
 #include "dyngraph/util/angle.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 
 namespace dyngraph::forecast::synthetic {
@@ -23,7 +24,9 @@ struct Vec2 {
 };
 
 /// A straight segment from a to b with `segments` + 1 evenly spaced vertices.
-inline Polyline line_points(Vec2 a, Vec2 b, Index segments = 1) {
+DYNGRAPH_DECL Polyline line_points(Vec2 a, Vec2 b, Index segments = 1)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   Polyline p(segments + 1, 2);
   for (Index i = 0; i < segments; ++i) {
     const double t = static_cast<double>(i) / static_cast<double>(segments);
@@ -33,11 +36,16 @@ inline Polyline line_points(Vec2 a, Vec2 b, Index segments = 1) {
   p.row(segments) << b.x, b.y;  // exact end point
   return p;
 }
+#else
+;
+#endif
 
 /// A circular arc around `centre` with this radius from angle `from` to angle `to` (radians; counter-clockwise
 /// when to > from, clockwise otherwise) with `segments` + 1 vertices. Concentric arcs with the same angles and
 /// segment count have corresponding vertices (lane bounds).
-inline Polyline arc_points(Vec2 centre, double radius, double from, double to, Index segments) {
+DYNGRAPH_DECL Polyline arc_points(Vec2 centre, double radius, double from, double to, Index segments)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   Polyline p(segments + 1, 2);
   for (Index i = 0; i <= segments; ++i) {
     const double a = i == segments ? to : from + (to - from) * static_cast<double>(i) / static_cast<double>(segments);
@@ -46,6 +54,9 @@ inline Polyline arc_points(Vec2 centre, double radius, double from, double to, I
   }
   return p;
 }
+#else
+;
+#endif
 
 /// Segments for an arc of this radius and sweep with vertices at most `max_step` metres apart (at least 2).
 inline Index arc_segments(double radius, double sweep, double max_step = 1.0) {
@@ -53,7 +64,9 @@ inline Index arc_segments(double radius, double sweep, double max_step = 1.0) {
 }
 
 /// The polyline rotated by `angle` radians about the origin of its frame.
-inline Polyline rotate_points(const Polyline& p, double angle) {
+DYNGRAPH_DECL Polyline rotate_points(const Polyline& p, double angle)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const double c = std::cos(angle), s = std::sin(angle);
   Polyline out(p.rows(), 2);
   for (Index i = 0; i < p.rows(); ++i) {
@@ -62,10 +75,15 @@ inline Polyline rotate_points(const Polyline& p, double angle) {
   }
   return out;
 }
+#else
+;
+#endif
 
 /// A cubic Hermite curve from `a` leaving with heading `ha` to `b` arriving with heading `hb`; the tangent
 /// handles have length `handle` metres. Resampled to vertices about `max_step` metres apart along the curve.
-inline Polyline hermite_points(Vec2 a, double ha, Vec2 b, double hb, double handle, double max_step = 1.0) {
+DYNGRAPH_DECL Polyline hermite_points(Vec2 a, double ha, Vec2 b, double hb, double handle, double max_step = 1.0)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   constexpr Index dense = 200;
   Polyline d(dense + 1, 2);
   const Vec2 p1{a.x + handle * std::cos(ha), a.y + handle * std::sin(ha)};
@@ -91,9 +109,14 @@ inline Polyline hermite_points(Vec2 a, double ha, Vec2 b, double hb, double hand
   p.row(n) << b.x, b.y;
   return p;
 }
+#else
+;
+#endif
 
 /// Concatenates polylines, dropping the first vertex of each piece after the first (pieces must join).
-inline Polyline join_points(const std::vector<Polyline>& pieces) {
+DYNGRAPH_DECL Polyline join_points(const std::vector<Polyline>& pieces)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   Index rows = 0;
   for (std::size_t i = 0; i < pieces.size(); ++i) rows += pieces[i].rows() - (i ? 1 : 0);
   Polyline out(rows, 2);
@@ -102,10 +125,15 @@ inline Polyline join_points(const std::vector<Polyline>& pieces) {
     for (Index k = i ? 1 : 0; k < pieces[i].rows(); ++k) out.row(r++) = pieces[i].row(k);
   return out;
 }
+#else
+;
+#endif
 
 /// Unit normals (pointing left of the driving direction) at the vertices: the average of the adjacent
 /// segment normals. rows x 2.
-inline Polyline vertex_normals(const Polyline& p) {
+DYNGRAPH_DECL Polyline vertex_normals(const Polyline& p)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const Index n = p.rows();
   Polyline out(n, 2);
   for (Index i = 0; i < n; ++i) {
@@ -117,6 +145,9 @@ inline Polyline vertex_normals(const Polyline& p) {
   }
   return out;
 }
+#else
+;
+#endif
 
 /// The polyline shifted sideways by `offset` metres (positive to the left) along the vertex normals.
 /// On straight pieces and uniformly sampled arcs this is exact (concentric arcs).

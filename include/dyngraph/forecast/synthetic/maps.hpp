@@ -13,6 +13,7 @@
 #include <string_view>
 
 #include "dyngraph/forecast/synthetic/map_builder.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 
 namespace dyngraph::forecast::synthetic {
 
@@ -22,7 +23,9 @@ inline constexpr std::array<MapKind, 5> kAllMapKinds = {MapKind::Intersection, M
                                                          MapKind::LaneChange, MapKind::Crosswalk};
 
 /// The command-line spelling: intersection, roundabout, merge, lanechange, crosswalk.
-inline std::string_view kind_name(MapKind k) {
+DYNGRAPH_DECL std::string_view kind_name(MapKind k)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   switch (k) {
     case MapKind::Intersection: return "intersection";
     case MapKind::Roundabout: return "roundabout";
@@ -32,6 +35,9 @@ inline std::string_view kind_name(MapKind k) {
   }
   return "intersection";
 }
+#else
+;
+#endif
 
 /// Parses a command-line spelling; nullopt if unknown.
 inline std::optional<MapKind> map_kind_from_name(std::string_view s) {
@@ -42,7 +48,9 @@ inline std::optional<MapKind> map_kind_from_name(std::string_view s) {
 
 /// The map (and scenario) name used for files: SYN_Intersection, SYN_Roundabout, SYN_Merging, SYN_LaneChange,
 /// SYN_Crosswalk.
-inline std::string map_name(MapKind k) {
+DYNGRAPH_DECL std::string map_name(MapKind k)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   switch (k) {
     case MapKind::Intersection: return "SYN_Intersection";
     case MapKind::Roundabout: return "SYN_Roundabout";
@@ -52,6 +60,9 @@ inline std::string map_name(MapKind k) {
   }
   return "SYN_Intersection";
 }
+#else
+;
+#endif
 
 /// Lane width of every synthetic lane, metres.
 inline constexpr double kLaneWidth = 3.5;
@@ -241,7 +252,9 @@ inline RoadNetwork crosswalk_map() {
 }  // namespace detail
 
 /// Builds the map of this kind (deterministic: the same kind always gives the same map).
-inline RoadNetwork make_map(MapKind kind) {
+DYNGRAPH_DECL RoadNetwork make_map(MapKind kind)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   switch (kind) {
     case MapKind::Intersection: return detail::intersection_map();
     case MapKind::Roundabout: return detail::roundabout_map();
@@ -251,5 +264,8 @@ inline RoadNetwork make_map(MapKind kind) {
   }
   return detail::intersection_map();
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast::synthetic

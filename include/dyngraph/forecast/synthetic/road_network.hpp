@@ -13,6 +13,7 @@
 
 #include "dyngraph/forecast/lane_map.hpp"
 #include "dyngraph/forecast/synthetic/geometry.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 
 namespace dyngraph::forecast::synthetic {
 
@@ -148,7 +149,9 @@ inline constexpr double kCrosswalkClearance = 1.5;
 
 /// Derives paths, routes, conflicts and crosswalk zones from `net.map` and the per-lane ranks already in
 /// `net.lanes` (paths are rebuilt from the centrelines). Assigns every derived member.
-inline void derive_network(RoadNetwork& net) {
+DYNGRAPH_DECL void derive_network(RoadNetwork& net)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   net.map.validate();
   const auto& L = net.map.lanes;
   const Index n = static_cast<Index>(L.size());
@@ -249,5 +252,8 @@ inline void derive_network(RoadNetwork& net) {
     }
   }
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast::synthetic

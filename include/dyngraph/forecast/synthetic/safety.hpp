@@ -6,6 +6,7 @@
 /// pair of centres is closer than (w1 + w2) / sqrt(3.8). Pedestrians and cyclists (no box) are points that must
 /// keep `kWalkerClearance` from every circle centre beyond w / sqrt(3.8). Pure functions.
 
+#include "dyngraph/util/compiled_functions.hpp"
 #include <cmath>
 
 namespace dyngraph::forecast::synthetic {
@@ -16,7 +17,9 @@ struct BoxPose {
 };
 
 /// Writes the circle centres of a box into cx, cy (room for 5); returns how many (2, 3 or 5).
-inline int circle_centres(const BoxPose& b, double* cx, double* cy) {
+DYNGRAPH_DECL int circle_centres(const BoxPose& b, double* cx, double* cy)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const double d = (b.length - b.width) / 2;
   const double c = std::cos(b.yaw), s = std::sin(b.yaw);
   double offsets[5];
@@ -39,12 +42,17 @@ inline int circle_centres(const BoxPose& b, double* cx, double* cy) {
   }
   return n;
 }
+#else
+;
+#endif
 
 /// Distance between vehicle circle centres below which two vehicles collide: (w1 + w2) / sqrt(3.8).
 inline double collision_threshold(double width1, double width2) { return (width1 + width2) / std::sqrt(3.8); }
 
 /// True when the two boxes are within the collision threshold plus `margin` metres under the circle model.
-inline bool boxes_conflict(const BoxPose& a, const BoxPose& b, double margin) {
+DYNGRAPH_DECL bool boxes_conflict(const BoxPose& a, const BoxPose& b, double margin)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const double reach = (a.length + b.length) / 2 + margin + 1.0;
   const double dx = a.x - b.x, dy = a.y - b.y;
   if (dx * dx + dy * dy > reach * reach) return false;
@@ -59,12 +67,17 @@ inline bool boxes_conflict(const BoxPose& a, const BoxPose& b, double margin) {
     }
   return false;
 }
+#else
+;
+#endif
 
 /// Clearance a pedestrian or cyclist keeps from a vehicle's circles beyond the vehicle's half-threshold, metres.
 inline constexpr double kWalkerClearance = 0.6;
 
 /// True when the point (px, py) is too close to the box.
-inline bool walker_conflict(const BoxPose& b, double px, double py) {
+DYNGRAPH_DECL bool walker_conflict(const BoxPose& b, double px, double py)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const double reach = b.length / 2 + 2.0;
   const double dx = b.x - px, dy = b.y - py;
   if (dx * dx + dy * dy > reach * reach) return false;
@@ -77,5 +90,8 @@ inline bool walker_conflict(const BoxPose& b, double px, double py) {
   }
   return false;
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph::forecast::synthetic
