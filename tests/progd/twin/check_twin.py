@@ -12,11 +12,20 @@ A gradient that is zero in exact arithmetic (a bias added to every key of a soft
 under the cross-entropy: both shift-invariant) is rounding noise on both sides; such a parameter (twin's largest
 entry below VANISHING times the largest gradient entry of the model) passes if the C++ gradient is below that
 floor as well.
+Near-ties of a max aggregation: where the two largest messages of a (destination, channel) differ by less than
+NEAR_TIE times the aggregation's largest message, but are not equal, float32 rounding decides which edge gets the
+gradient, and the two sides may decide differently (ablation 6 on the generated scenes: a gap of 1.5e-8 where
+the exact one, from the twin in float64, is 1.8e-9, a tenth of a float32 step, between two edges of different
+lanes). Either edge is a valid subgradient. If only gradients fail and such near-ties exist between messages that
+differ elsewhere (rows more than DISTINCT apart: swapping near-identical rows changes nothing), the twin's
+backward is repeated with one of them at a time (the MAX_RETRIES smallest gaps) routed to the runner-up edge; the
+case passes if one routing meets every gradient bound, and the routed near-tie is printed.
 The files of a passing case are removed. Exit status 1 on any failure.
 """
 import argparse
 import importlib.util
 import json
+import math
 import os
 import subprocess
 import sys
@@ -24,6 +33,7 @@ import sys
 import torch
 
 VANISHING = 1e-6
+NEAR_TIE, DISTINCT, MAX_RETRIES = 1e-6, 1e-3, 8
 INTERACTION = {"preset": "interaction"}
 GROUPS = {
     # the paper's model at the interaction preset's sizes, on generated and on real scenes
@@ -31,10 +41,8 @@ GROUPS = {
         ("synthetic", INTERACTION, "synthetic", 2),
         ("real", INTERACTION, "real", 2),
     ],
-    # the ablations of the paper's Tables 4-5 and the map-frame geometry, same sizes, generated scenes. Ablation 6
-    # (static graphs) is left out: its outputs and loss agree to 1e-7 but 33 parameter gradients differ by up to
-    # 3e-3 relative (an open finding, docs/progd.md).
-    "ablations": [(f"ablation{a}", {"preset": "interaction", "ablation": a}, "synthetic", 2) for a in (2, 3, 4, 7, 8)]
+    # the ablations of the paper's Tables 4-5 and the map-frame geometry, same sizes, generated scenes
+    "ablations": [(f"ablation{a}", {"preset": "interaction", "ablation": a}, "synthetic", 2) for a in (2, 3, 4, 6, 7, 8)]
     + [
         ("tau5", {"preset": "interaction", "steps_per_snapshot": 5}, "synthetic", 2),
         ("map_frame", {"preset": "interaction", "geometry": {"receiver_frame": False}}, "synthetic", 2),
@@ -48,15 +56,81 @@ def relative_error(ours, twin):
     return diff / scale if scale > 0 else (0.0 if diff == 0 else float("inf"))
 
 
-def check_case(twin, reference, work, name, config, source, scenes):
+class MaxRouting:
+    """Wraps the twin's scatter_max: counts its calls, records the consequential near-ties of each (see the module
+    comment) and routes the gradient of the near-ties in `routed` to the runner-up edge (values unchanged)."""
+
+    def __init__(self, twin):
+        self.plain, self.routed, self.near_ties, self.calls = twin.scatter_max, set(), [], 0
+        twin.scatter_max = self
+
+    def __call__(self, messages, dst, n):
+        call, self.calls = self.calls, self.calls + 1
+        out = self.plain(messages, dst, n)
+        if messages.shape[0] == 0:
+            return out
+        with torch.no_grad():
+            scale = float(messages.abs().max())
+            index = dst[:, None].expand_as(messages)
+            top = torch.zeros(n, messages.shape[1]).scatter_reduce(0, index, messages, "amax", include_self=False)
+            at_top = messages == top[dst]
+            runner_up = torch.full_like(top, -math.inf).scatter_reduce(
+                0, index, messages.masked_fill(at_top, -math.inf), "amax", include_self=True)
+            gap = top - runner_up
+            near = (gap > 0) & (gap <= NEAR_TIE * scale)
+        for d, ch in near.nonzero().tolist():
+            edges = (dst == d).nonzero().reshape(-1)
+            column = messages[edges, ch].detach()
+            first, second = int(edges[column == top[d, ch]][0]), int(edges[column == runner_up[d, ch]][0])
+            rows = messages[[first, second]].detach()
+            if float((rows[0] - rows[1]).abs().max()) > DISTINCT * scale:
+                key = (call, d, ch)
+                self.near_ties.append((float(gap[d, ch]) / scale, key))
+                if key in self.routed:  # the same value, the gradient through the runner-up
+                    swap = (messages[second, ch] - messages[second, ch].detach()) - (messages[first, ch] - messages[first, ch].detach())
+                    out = out + torch.zeros_like(out).index_put((torch.tensor([d]), torch.tensor([ch])), swap.reshape(1))
+        return out
+
+
+def run_twin(twin, routing, params, batch, routed=()):
+    """The twin's outputs, loss terms and k* with the parameters' gradients of the total loss."""
+    routing.routed, routing.near_ties, routing.calls = set(routed), [], 0
+    for p in params.t.values():
+        p.grad = None
+    out = twin.forward(params, batch)
+    terms, best = twin.loss(batch, out)
+    terms["total"].backward()
+    return out, terms, best
+
+
+def gradient_failures(ours, params):
+    """(failures, worst relative error, names of vanishing gradients) of the C++ gradients against the twin's."""
+    grads = {n: (p.grad if p.grad is not None else torch.zeros_like(p)) for n, p in params.t.items() if "grad." + n in ours}
+    floor = VANISHING * max(float(g.abs().max()) for g in grads.values())
+    failures, worst, vanishing = [], 0.0, []
+    for n, g in grads.items():
+        mine = ours["grad." + n].reshape(g.shape)
+        if float(g.abs().max()) < floor:  # zero in exact arithmetic: both sides must be rounding noise
+            vanishing.append(n)
+            if not float(mine.abs().max()) < floor:
+                failures.append(f"grad.{n}: twin {float(g.abs().max()):.3g}, C++ {float(mine.abs().max()):.3g}, "
+                                f"expected both below {floor:.3g}")
+            continue
+        error = relative_error(mine, g)
+        worst = max(worst, error)
+        if not error <= 1e-3:
+            failures.append(f"grad.{n}: relative error {error:.3g} > 0.001")
+    return failures, worst, vanishing
+
+
+def check_case(twin, routing, reference, work, name, config, source, scenes):
     prefix = os.path.join(work, name)
     subprocess.run([reference, json.dumps(config), source, str(scenes), prefix], check=True)
     files = [prefix + s for s in (".inputs.safetensors", ".weights.safetensors", ".outputs.safetensors")]
     batch, params = twin.load(files[0], files[1])
     ours, _ = twin.read_safetensors(files[2])
-    out = twin.forward(params, batch)
-    terms, best = twin.loss(batch, out)
-    terms["total"].backward()
+    out, terms, best = run_twin(twin, routing, params, batch)
+    near_ties = sorted(routing.near_ties)
     failures, worst = [], {}
 
     def expect(label, error, bound):
@@ -77,21 +151,21 @@ def check_case(twin, reference, work, name, config, source, scenes):
     missing = [n for n in params.t if "grad." + n not in ours]
     if missing:
         failures.append(f"parameters without a C++ gradient: {missing[:5]}")
-    grads = {n: (p.grad if p.grad is not None else torch.zeros_like(p)) for n, p in params.t.items() if "grad." + n in ours}
-    floor = VANISHING * max(float(g.abs().max()) for g in grads.values())
-    vanishing = []
-    for n, g in grads.items():
-        mine = ours["grad." + n].reshape(g.shape)
-        if float(g.abs().max()) < floor:  # zero in exact arithmetic: both sides must be rounding noise
-            vanishing.append(n)
-            if not float(mine.abs().max()) < floor:
-                failures.append(f"grad.{n}: twin {float(g.abs().max()):.3g}, C++ {float(mine.abs().max()):.3g}, "
-                                f"expected both below {floor:.3g}")
-            continue
-        expect("grad." + n, relative_error(mine, g), 1e-3)
+    gradients, worst["grad"], vanishing = gradient_failures(ours, params)
+    routed_note = ""
+    if gradients and not failures:  # outputs and loss agree: a near-tie routed the other way?
+        for gap, key in near_ties[:MAX_RETRIES]:
+            run_twin(twin, routing, params, batch, [key])
+            retry, error, _ = gradient_failures(ours, params)
+            if not retry:
+                gradients, worst["grad"] = [], error
+                routed_note = (f"; C++ routes the near-tie of max aggregation {key[0]} (destination {key[1]}, "
+                               f"channel {key[2]}, gap {gap:.2g} of its largest message) to the runner-up")
+                break
+    failures += gradients
     summary = ", ".join(f"{k} {v:.2e}" for k, v in worst.items())
     print(f"{name}: {len(params.t)} parameters; worst relative errors: {summary}; {len(vanishing)} vanishing gradients"
-          + (f" ({', '.join(vanishing)})" if len(vanishing) <= 6 else ""))
+          + (f" ({', '.join(vanishing)})" if len(vanishing) <= 6 else "") + routed_note)
     for f in failures[:20]:
         print(f"  FAIL {name} {f}")
     if not failures:
@@ -112,7 +186,8 @@ def main():
     spec.loader.exec_module(twin)
     torch.set_num_threads(1)
     os.makedirs(a.work, exist_ok=True)
-    ok = [check_case(twin, a.reference, a.work, *case) for case in GROUPS[a.group]]
+    routing = MaxRouting(twin)
+    ok = [check_case(twin, routing, a.reference, a.work, *case) for case in GROUPS[a.group]]
     print(f"{sum(ok)} of {len(ok)} cases agree")
     return 0 if all(ok) else 1
 
