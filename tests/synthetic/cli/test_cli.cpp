@@ -79,6 +79,22 @@ TEST_CASE("progd generate writes the cases asked for and progd inspect counts th
   CHECK(contains(mixed.output, "unreadable: 1 files"));
   CHECK(contains(mixed.output, "total: 9 files, 2 maps (24 lanes), 37 cases"));
 
+  // Every reader's failure is skipped the same way, whatever library raised it underneath (pugixml, the parquet
+  // reader, nlohmann's number range): each bad file is named and the directory listing goes on.
+  {
+    std::ofstream(dir.path() / "broken.osm") << "<osm version=\"0.6\"><node id=\"1\" lat=";
+    std::ofstream(dir.path() / "scenario_broken.parquet") << "PAR1 not a parquet file PAR1";
+    std::ofstream(dir.path() / "log_map_archive_broken.json") << R"({"lane_segments": {"1": {"id": 1e309}}})";
+  }
+  const Result hostile = progd("inspect '" + out + "'");
+  INFO(hostile.output);
+  CHECK(hostile.status == 0);
+  CHECK(contains(hostile.output, "broken.osm: cannot read: "));
+  CHECK(contains(hostile.output, "scenario_broken.parquet: cannot read: "));
+  CHECK(contains(hostile.output, "log_map_archive_broken.json: cannot read: "));
+  CHECK(contains(hostile.output, "unreadable: 4 files"));
+  CHECK(contains(hostile.output, "total: 9 files, 2 maps (24 lanes), 37 cases"));
+
   const Result map = progd("inspect --path '" + out + "/maps/SYN_Crosswalk.osm'");
   INFO(map.output);
   CHECK(map.status == 0);
