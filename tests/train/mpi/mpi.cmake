@@ -2,6 +2,7 @@
 # (CI containers run as root), and --oversubscribe lets 2 ranks share fewer cores.
 add_executable(test_mpi_fit ${CMAKE_CURRENT_SOURCE_DIR}/train/mpi/mpi_fit.cpp)
 target_link_libraries(test_mpi_fit PRIVATE dyngraph::mpi dyngraph_warnings)
+dyngraph_test_link_compiled(train test_mpi_fit)
 target_include_directories(test_mpi_fit PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 set(dyngraph_mpirun ${MPIEXEC_EXECUTABLE} --oversubscribe ${MPIEXEC_NUMPROC_FLAG})
 set(dyngraph_mpi_env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1)
