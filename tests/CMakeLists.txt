@@ -6,9 +6,9 @@ find_package(doctest REQUIRED)
 
 # Like the project's other programs, the test programs link dyngraph::compiled (the float and double templates
 # and the forecast readers are compiled once, not in every test file), except the suites listed here, which keep
-# plain header-only use tested: odr (every public header in two translation units) and nn (the layers, their
-# operations and the optimizers instantiated in the test itself). The install test builds a header-only
-# consumer too. Extra programs of a folder (extra.cmake) follow their folder.
+# plain header-only use tested: odr (every public header in two translation units) and nn (the layers and the
+# operations they call, instantiated in the test itself). The install test's consumers and the fuzzers are
+# header-only too. Extra programs of a folder (extra.cmake) follow their folder.
 set(DYNGRAPH_HEADER_ONLY_TEST_SUITES odr nn)
 # dyngraph_test_link_compiled(MODULE TARGET): links dyngraph::compiled into TARGET unless MODULE is header-only.
 function(dyngraph_test_link_compiled module target)
