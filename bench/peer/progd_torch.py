@@ -14,6 +14,7 @@ The decoder builds its snapshots G_p and G'_p itself from the positions it predi
 Usage:
   progd_torch.py forward --inputs BATCH --weights CKPT [--threads T]      prints the outputs' shapes and the loss
   progd_torch.py bench --inputs BATCH --weights CKPT --threads T --repeat N [--train] --json FILE
+    (median_cpu_ms: the process CPU time of a pass, all threads; on a shared machine the steadier figure)
 """
 import argparse
 import json
@@ -516,7 +517,7 @@ def main(argv):
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--repeat", type=int, default=10)
     ap.add_argument("--train", action="store_true", help="bench: time forward + loss + backward")
-    ap.add_argument("--json", help="bench: write {median_ms, min_ms, max_ms, threads} here")
+    ap.add_argument("--json", help="bench: write {median_ms, min_ms, max_ms, median_cpu_ms, threads} here")
     a = ap.parse_args(argv)
     torch.set_num_threads(a.threads)
     batch, P = load(a.inputs, a.weights)
@@ -529,9 +530,9 @@ def main(argv):
             with torch.no_grad():
                 print("loss", float(loss(batch, out)[0]["total"]))
         return 0
-    times = []
+    times, cpu_times = [], []
     for i in range(a.repeat + 1):
-        start = time.perf_counter()
+        start, cpu_start = time.perf_counter(), time.process_time()
         if a.train:
             for v in P.t.values():
                 v.grad = None
@@ -541,8 +542,10 @@ def main(argv):
                 forward(P, batch)
         if i > 0:  # the first pass warms up
             times.append((time.perf_counter() - start) * 1e3)
+            cpu_times.append((time.process_time() - cpu_start) * 1e3)
     med, lo, hi = median_spread(times)
-    result = {"median_ms": med, "min_ms": lo, "max_ms": hi, "threads": a.threads, "blas": blas_backend()}
+    result = {"median_ms": med, "min_ms": lo, "max_ms": hi, "median_cpu_ms": median_spread(cpu_times)[0],
+              "threads": a.threads, "blas": blas_backend()}
     print(json.dumps(result))
     if a.json:
         with open(a.json, "w") as f:

@@ -5,8 +5,9 @@ For every scene size, `progd bench --export-inputs --save-weights` writes the sy
 the weights once; then, round after round, the two implementations run interleaved (C++ 1 thread, torch 1
 thread, C++ 2 threads, torch 2 threads), each reporting the median of its timed passes after a warm-up. The
 table gives the median over rounds of those medians (and the spread over rounds), the peak resident memory of
-each process, the model's GFLOP per scenario (from progd bench) and GFLOP/s against the single-thread GEMM
-ceiling progd bench measures in the same run.
+each process, the CPU time per scenario (process CPU time of a pass, all threads: on a shared machine the steadier
+figure), the model's GFLOP per scenario (from progd bench) and GFLOP/s against the single-thread GEMM ceiling
+progd bench measures in the same run.
 
 torch runs as a CPU user would run it: Debian's python3-torch on OpenBLAS, with OPENBLAS_CORETYPE and
 OPENBLAS_L2_SIZE removed from its environment, intra-op threads = T, and the better of OMP_WAIT_POLICY
@@ -84,6 +85,7 @@ def main():
                 medians = [r["median_ms"] for r, _ in runs]
                 row = {"scene": name, "agents": agents, "targets": targets, "lanes": lanes, "impl": impl,
                        "threads": t, "train": train, "median_ms": statistics.median(medians),
+                       "median_cpu_ms": statistics.median(r["median_cpu_ms"] for r, _ in runs),
                        "spread_ms": [min(medians), max(medians)], "peak_rss_mb": max(rss for _, rss in runs),
                        "gflop": first["gflop"] * (3 if train else 1), "gemm_gflops": first["gemm_gflops"]}
                 if impl == "torch":
@@ -93,8 +95,9 @@ def main():
                 print(json.dumps(row), flush=True)
     with open(os.path.join(a.out, "results.json"), "w") as f:
         json.dump(rows, f, indent=1)
-    print("\n| scene | step | threads | C++ ms | torch ms | torch / C++ | C++ GFLOP/s | % of GEMM | C++ MB | torch MB |")
-    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("\n| scene | step | threads | C++ ms | torch ms | torch / C++ | CPU ms C++ / torch | CPU torch / C++ | "
+          "C++ GFLOP/s | % of GEMM | C++ MB | torch MB |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
         if r["impl"] != "C++":
             continue
@@ -104,7 +107,8 @@ def main():
         print(f"| {r['scene']} ({r['agents']}/{r['targets']}/{r['lanes']}) | {'train' if r['train'] else 'infer'} | "
               f"{r['threads']} | {r['median_ms']:.1f} ({r['spread_ms'][0]:.1f}-{r['spread_ms'][1]:.1f}) | "
               f"{peer['median_ms']:.1f} ({peer['spread_ms'][0]:.1f}-{peer['spread_ms'][1]:.1f}) | "
-              f"{peer['median_ms'] / r['median_ms']:.2f} | {rate:.1f} | {100 * rate / r['gemm_gflops']:.0f} | "
+              f"{peer['median_ms'] / r['median_ms']:.2f} | {r['median_cpu_ms']:.0f} / {peer['median_cpu_ms']:.0f} | "
+              f"{peer['median_cpu_ms'] / r['median_cpu_ms']:.2f} | {rate:.1f} | {100 * rate / r['gemm_gflops']:.0f} | "
               f"{r['peak_rss_mb']:.0f} | {peer['peak_rss_mb']:.0f} |")
     return 0
 

@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <string>
@@ -28,6 +29,14 @@ double ms_since(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
+// CPU time of the whole process so far, ms (every thread): on a shared machine a pass's CPU time is the figure
+// the other processes disturb least.
+double process_cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
+}
+
 // Single-thread GFLOP/s of a rows x d times d x d product (the machine's ceiling for the model's GEMMs).
 double gemm_gflops(dyngraph::Index rows, dyngraph::Index d) {
   const dyngraph::RowMatrix<float> a = dyngraph::RowMatrix<float>::Random(rows, d), w = dyngraph::RowMatrix<float>::Random(d, d);
@@ -48,7 +57,8 @@ int run(const std::vector<std::string>& argv) {
                         "Times ProgD on a synthetic straight-road scene of N agents (n to predict) and L lane nodes:\n"
                         "the median, min and max of R passes after one warm-up, per scenario. --threads T runs T\n"
                         "copies of the scene at once, one per thread (throughput: the time per round divided by T).\n"
-                        "Writes {\"median_ms\", \"min_ms\", \"max_ms\", \"gflop\", \"gflops\", \"gemm_gflops\", \"threads\"}.");
+                        "Writes {\"median_ms\", \"min_ms\", \"max_ms\", \"median_cpu_ms\" (process CPU time per\n"
+                        "scenario), \"gflop\", \"gflops\", \"gemm_gflops\", \"threads\"}.");
   args.option("preset", "a preset (interaction, av2, small) or a JSON config file", "interaction")
       .option("agents", "agents in the scene", "15")
       .option("interesting", "agents to predict", "6")
@@ -94,23 +104,28 @@ int run(const std::vector<std::string>& argv) {
     dyngraph::ad::NoGradGuard<float> no_grad(tape);
     (void)model.forward(tape, batch);
   };
-  std::vector<double> times;
+  std::vector<double> times, cpu_times;
   for (long long r = 0; r <= repeat; ++r) {
     const auto start = Clock::now();
+    const double cpu_start = process_cpu_ms();
     std::vector<std::thread> workers;
     for (long long t = 1; t < threads; ++t) workers.emplace_back(pass);
     pass();
     for (auto& w : workers) w.join();
-    if (r > 0) times.push_back(ms_since(start) / static_cast<double>(threads));  // r = 0 warms up
+    if (r == 0) continue;  // r = 0 warms up
+    times.push_back(ms_since(start) / static_cast<double>(threads));
+    cpu_times.push_back((process_cpu_ms() - cpu_start) / static_cast<double>(threads));
   }
   std::sort(times.begin(), times.end());
+  std::sort(cpu_times.begin(), cpu_times.end());
   const double median = times[times.size() / 2], gflop = flops * 1e-9 * (train ? 3.0 : 1.0);
   char json[512];
   std::snprintf(json, sizeof json,
-                "{\"median_ms\": %.4f, \"min_ms\": %.4f, \"max_ms\": %.4f, \"gflop\": %.5f, \"gflops\": %.2f, "
-                "\"gemm_gflops\": %.2f, \"threads\": %lld, \"train\": %s, \"agents\": %lld, \"targets\": %lld, "
-                "\"lane_nodes\": %lld}",
-                median, times.front(), times.back(), gflop, gflop / (median * 1e-3) * static_cast<double>(threads),
+                "{\"median_ms\": %.4f, \"min_ms\": %.4f, \"max_ms\": %.4f, \"median_cpu_ms\": %.4f, \"gflop\": %.5f, "
+                "\"gflops\": %.2f, \"gemm_gflops\": %.2f, \"threads\": %lld, \"train\": %s, \"agents\": %lld, "
+                "\"targets\": %lld, \"lane_nodes\": %lld}",
+                median, times.front(), times.back(), cpu_times[cpu_times.size() / 2], gflop,
+                gflop / (median * 1e-3) * static_cast<double>(threads),
                 gemm_gflops(std::max<dyngraph::Index>(batch.num_lanes(), 64), config.hidden), threads,
                 train ? "true" : "false", static_cast<long long>(batch.num_agents()),
                 static_cast<long long>(batch.num_targets()), static_cast<long long>(batch.num_lanes()));

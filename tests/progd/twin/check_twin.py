@@ -42,7 +42,8 @@ GROUPS = {
         ("real", INTERACTION, "real", 2),
     ],
     # the ablations of the paper's Tables 4-5 and the map-frame geometry, same sizes, generated scenes
-    "ablations": [(f"ablation{a}", {"preset": "interaction", "ablation": a}, "synthetic", 2) for a in (2, 3, 4, 6, 7, 8)]
+    "ablations": [(f"ablation{a}", {"preset": "interaction", "ablation": a}, "synthetic", 2)
+                  for a in (2, 3, 4, 6, 7, 8)]
     + [
         ("tau5", {"preset": "interaction", "steps_per_snapshot": 5}, "synthetic", 2),
         ("map_frame", {"preset": "interaction", "geometry": {"receiver_frame": False}}, "synthetic", 2),
@@ -87,8 +88,10 @@ class MaxRouting:
                 key = (call, d, ch)
                 self.near_ties.append((float(gap[d, ch]) / scale, key))
                 if key in self.routed:  # the same value, the gradient through the runner-up
-                    swap = (messages[second, ch] - messages[second, ch].detach()) - (messages[first, ch] - messages[first, ch].detach())
-                    out = out + torch.zeros_like(out).index_put((torch.tensor([d]), torch.tensor([ch])), swap.reshape(1))
+                    def moving(e):  # zero in value, the message's gradient path
+                        return messages[e, ch] - messages[e, ch].detach()
+                    entry = (torch.tensor([d]), torch.tensor([ch]))
+                    out = out + torch.zeros_like(out).index_put(entry, (moving(second) - moving(first)).reshape(1))
         return out
 
 
@@ -105,7 +108,8 @@ def run_twin(twin, routing, params, batch, routed=()):
 
 def gradient_failures(ours, params):
     """(failures, worst relative error, names of vanishing gradients) of the C++ gradients against the twin's."""
-    grads = {n: (p.grad if p.grad is not None else torch.zeros_like(p)) for n, p in params.t.items() if "grad." + n in ours}
+    grads = {n: (p.grad if p.grad is not None else torch.zeros_like(p))
+             for n, p in params.t.items() if "grad." + n in ours}
     floor = VANISHING * max(float(g.abs().max()) for g in grads.values())
     failures, worst, vanishing = [], 0.0, []
     for n, g in grads.items():
