@@ -373,6 +373,35 @@ def tile_origin(origin, m):
     return origin.repeat(1, m)
 
 
+def velocity_motion(batch):
+    """R x T_f x 2: how far each replicated target moves from its present position by future step t = 1..T_f if
+    it keeps the velocity (history vx, vy) of its last observed step, t + g steps of dt after it, g counting the
+    missing steps between that step and the present; zeros when the heads predict plain offsets (the paper)."""
+    c = batch.c
+    T, Tf = c["observed_steps"], c["future_steps"]
+    R = batch.source.numel()
+    if not c["decoder"]["constant_velocity_offsets"]:
+        return torch.zeros(R, Tf, 2)
+    rows = batch.t["targets.rows"][batch.source]
+    observed = batch.t["agents.history_padding"][rows] == 0  # R x T_o
+    history = batch.t["agents.history"].double().reshape(-1, T, batch.t["agents.history"].shape[1])[rows]
+    out = torch.zeros(R, Tf, 2, dtype=torch.float64)
+    steps = torch.arange(1, Tf + 1, dtype=torch.float64)
+    for r in range(R):
+        seen = observed[r].nonzero().flatten()
+        if seen.numel() == 0:
+            continue
+        last = int(seen[-1])
+        out[r] = history[r, last, 2:4][None, :] * (c["dt"] * (steps + (T - 1 - last)))[:, None]
+    return out.to(torch.get_default_dtype())
+
+
+def motion_between(motion, start, steps):
+    """R x 2 len(steps): the motion at the 1-based future `steps` minus the motion at step `start` (0: present)."""
+    base = motion[:, start - 1] if start > 0 else torch.zeros_like(motion[:, 0])
+    return (motion[:, [t - 1 for t in steps]] - base[:, None, :]).reshape(motion.shape[0], -1)
+
+
 def decoder(P, batch, h, lanes):
     c, d = batch.c, batch.c["decoder"]
     K, Tf, tau = c["modes"], c["future_steps"], c["steps_per_snapshot"]
@@ -387,7 +416,9 @@ def decoder(P, batch, h, lanes):
         tokens = h_k.repeat_interleave(Tf, dim=0)
     present = batch.t["agents.position"][batch.t["targets.rows"][batch.source]]  # c_i0, float64
     origin = present.to(torch.get_default_dtype())
-    marginal = mlp(P, tokens, "decoder.marginal_head.mlp", 2).reshape(R, 2 * Tf) + tile_origin(origin, Tf)
+    motion = velocity_motion(batch)
+    marginal = mlp(P, tokens, "decoder.marginal_head.mlp", 2).reshape(R, 2 * Tf) + \
+        motion_between(motion, 0, list(range(1, Tf + 1))) + tile_origin(origin, Tf)
     wide = tokens.reshape(R, Tf * width)
     graphs = d["graphs"] != "none"
     relations = ["agent__near__agent", "lane__candidate__agent"]
@@ -401,14 +432,16 @@ def decoder(P, batch, h, lanes):
         x = linear(P, wide[:, p * tau * width : (p + 1) * tau * width], s + "enter") + previous
         if d["multiscale"]:
             z = hetero_conv(P, g, {"agent": x, "lane": lanes}, ["agent"], relations, s + "coarse_layer")["agent"]
-            offsets = mlp(P, z, s + "coarse_head", 2)
+            offsets = mlp(P, z, s + "coarse_head", 2) + \
+                motion_between(motion, p * tau, [p * tau + max(tau // 2, 1), (p + 1) * tau])
             points = offsets + tile_origin(origin, 2)
             coarse.append(points)
             g = first if first is not None else decoder_graph(batch, points[:, 2:4].detach().double())
             x = z + mlp(P, offsets, s + "update", 2)
         if graphs:
             x = hetero_conv(P, g, {"agent": x, "lane": lanes}, ["agent"], relations, s + "refine_layer")["agent"]
-        points = mlp(P, x, s + "joint_head", 3) + tile_origin(origin, tau)
+        interval = list(range(p * tau + 1, (p + 1) * tau + 1))
+        points = mlp(P, x, s + "joint_head", 3) + motion_between(motion, p * tau, interval) + tile_origin(origin, tau)
         joint.append(points)
         origin = points[:, 2 * tau - 2 :]
         coords = origin.detach().double()

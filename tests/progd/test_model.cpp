@@ -7,6 +7,7 @@
 #include <set>
 
 #include "dyngraph/forecast/av2.hpp"
+#include "dyngraph/forecast/baselines/constant_velocity.hpp"
 #include "dyngraph/forecast/dataset_loader.hpp"
 #include "dyngraph/forecast/interaction.hpp"
 #include "dyngraph/io/checkpoint.hpp"
@@ -364,6 +365,58 @@ TEST_CASE("model: one target, pedestrians, missing observed steps, no lane nearb
     check(s);
     s.map = nullptr;
     check(s);
+  }
+}
+
+TEST_CASE("model: with the last layer of every head zeroed, the forecast is the constant-velocity baseline's") {
+  // The oracle is forecast::ConstantVelocityPredictor on the raw scenario (dataset frame, double). ProgD's
+  // positions are float32 scene-frame values of up to ~100 m (ulp ~1e-5 m), so 1e-3 m is rounding only; a wrong
+  // time step, velocity or gap is off by at least dt x 1 m/s = 0.1 m.
+  Config c = tiny_config();
+  fc::Scenario s = synthetic_cases(c, 1)[0];
+  // Two interesting agents miss their last observed steps: constant velocity runs from their last valid one.
+  for (std::size_t a = 0, hidden = 0; a < s.agents.size() && hidden < 2; ++a) {
+    if (!s.agents[a].roles.to_predict) continue;
+    for (Index t = c.observed_steps - 1 - static_cast<Index>(hidden); t < c.observed_steps; ++t)
+      s.agents[a].valid[static_cast<std::size_t>(t)] = 0;
+    ++hidden;
+  }
+  auto zero_heads = [&](Predictor& model) {
+    std::vector<std::string> last_layers{"decoder.marginal_head.mlp.layers.1"};
+    for (Index p = 0; p < c.num_snapshots(); ++p) {
+      const std::string snapshot = "decoder.snapshots." + std::to_string(p);
+      last_layers.push_back(snapshot + ".coarse_head.layers.1");
+      last_layers.push_back(snapshot + ".joint_head.layers.2");
+    }
+    for (const std::string& layer : last_layers)
+      for (const char* part : {".weight", ".bias"}) model.parameters().at(layer + part).value.setZero();
+  };
+  const fc::Prediction cv = fc::ConstantVelocityPredictor().predict(s);
+  REQUIRE(cv.num_agents() >= 2);
+
+  SUBCASE("offsets from constant velocity (the default): every mode is the baseline") {
+    Predictor model(c);
+    zero_heads(model);
+    const fc::Prediction p = model.predict(s);
+    REQUIRE(p.agents == cv.agents);
+    for (Index k = 0; k < c.modes; ++k)
+      for (Index n = 0; n < p.num_agents(); ++n)
+        CHECK((p.trajectory(k, n) - cv.trajectory(0, n)).cwiseAbs().maxCoeff() < 1e-3);
+  }
+  SUBCASE("the paper's offsets: every mode stays at the last observed position") {
+    c.decoder.constant_velocity_offsets = false;
+    Predictor model(c);
+    zero_heads(model);
+    const fc::Prediction p = model.predict(s);
+    REQUIRE(p.agents == cv.agents);
+    for (Index n = 0; n < p.num_agents(); ++n) {
+      const fc::Agent& agent = s.agents[static_cast<std::size_t>(p.agents[static_cast<std::size_t>(n)])];
+      Index last = c.observed_steps - 1;
+      while (!agent.is_valid(last)) --last;
+      const Eigen::RowVector2d seen(agent.at(last).x, agent.at(last).y);
+      for (Index k = 0; k < c.modes; ++k)
+        CHECK((p.trajectory(k, n).rowwise() - seen).cwiseAbs().maxCoeff() < 1e-3);
+    }
   }
 }
 

@@ -65,6 +65,10 @@ struct DecoderConfig {
   std::optional<double> agent_radius_m;  ///< agent->agent only within this L2 distance (none: fully connected)
   double lane_radius_m = 15.0;   ///< lane->agent when the L1 distance to a DFS candidate is below this
   bool lane_radius_inclusive = false;  ///< false: d < eps (the paper); true: d <= eps
+  /// true: every head (marginal, coarse, joint) predicts offsets from each target's constant-velocity
+  /// extrapolation (present velocity, progd/constant_velocity_prior.hpp), so zero head outputs forecast constant
+  /// velocity; false: offsets from the interval's start position alone (the paper).
+  bool constant_velocity_offsets = true;
 };
 
 /// Edge geometry fed to every message and attention layer.
@@ -139,6 +143,7 @@ inline Config small_preset() {
   c.fusion.layers = 2;
   c.decoder.heads = 4;
   c.decoder.feedforward = 128;
+  c.optimizer.learning_rate = 2e-3;  // measured on the demo's set: 7 minutes of batch 8 end 36% below constant velocity
   return c;
 }
 
@@ -365,6 +370,7 @@ inline Config config_from_json(const nlohmann::json& j) {
       r.read("agent_radius_m", c.decoder.agent_radius_m);
       r.read("lane_radius_m", c.decoder.lane_radius_m);
       r.read("lane_radius_inclusive", c.decoder.lane_radius_inclusive);
+      r.read("constant_velocity_offsets", c.decoder.constant_velocity_offsets);
     });
     root.object("geometry", [&](detail::ObjectReader& r) {
       r.read("receiver_frame", c.geometry.receiver_frame);
@@ -429,7 +435,8 @@ inline nlohmann::json to_json(const Config& c) {
                   {"multiscale", c.decoder.multiscale},
                   {"agent_radius_m", c.decoder.agent_radius_m ? nlohmann::json(*c.decoder.agent_radius_m) : nlohmann::json()},
                   {"lane_radius_m", c.decoder.lane_radius_m},
-                  {"lane_radius_inclusive", c.decoder.lane_radius_inclusive}};
+                  {"lane_radius_inclusive", c.decoder.lane_radius_inclusive},
+                  {"constant_velocity_offsets", c.decoder.constant_velocity_offsets}};
   j["geometry"] = {{"receiver_frame", c.geometry.receiver_frame}, {"position_scale_m", c.geometry.position_scale_m}};
   j["loss"] = {{"mid", c.loss.mid}, {"marginal", c.loss.marginal}, {"classification", c.loss.classification}};
   j["optimizer"] = {{"learning_rate", c.optimizer.learning_rate},

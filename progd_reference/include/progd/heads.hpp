@@ -1,8 +1,8 @@
 #pragma once
 /// \file
 /// ProgD's prediction heads (paper Sec. 3.3.3, "Prediction headers"; all MLPs) and the mode head:
-///  - marginal head: 2-layer MLP per temporal token -> the position offset of that step from c_i0 (the K
-///    marginal predictions of agent i, one per mode row);
+///  - marginal head: 2-layer MLP per temporal token -> the position offset of that step from c_i0 plus a given
+///    reference motion (the K marginal predictions of agent i, one per mode row);
 ///  - coarse head (per snapshot p): 2-layer MLP z_ip -> midpoint and last position of the interval, as offsets
 ///    from c_i,p-1 (4 columns: mid x, y, last x, y);
 ///  - snapshot-update MLP (per p): the coarse offsets -> d, added to z_ip to give G'_p's agent features;
@@ -40,7 +40,8 @@ ad::Var<Scalar> add_origin(ad::Tape<Scalar>& tape, ad::Var<Scalar> origin, ad::V
   return ad::add(offsets, ad::matmul(origin, tape.constant(std::move(tile))));
 }
 
-/// Marginal head: tokens (R * T_f) x d -> R x 2 T_f absolute positions (origin: the present position c_i0).
+/// Marginal head: tokens (R * T_f) x d -> R x 2 T_f absolute positions: present position c_i0 (`present`,
+/// R x 2) + `reference` (R x 2 T_f, the motion the outputs are offsets from; zeros: the paper) + MLP output.
 template <class Scalar = float>
 class MarginalHead : public nn::Module<Scalar> {
 public:
@@ -48,9 +49,10 @@ public:
       : nn::Module<Scalar>(store, std::move(prefix)), steps_(future_steps),
         mlp_(store, this->child_name("mlp"), head_options(hidden, hidden, 2, 2), rng) {}
 
-  ad::Var<Scalar> forward(ad::Tape<Scalar>& tape, ad::Var<Scalar> tokens, ad::Var<Scalar> present) const {
+  ad::Var<Scalar> forward(ad::Tape<Scalar>& tape, ad::Var<Scalar> tokens, ad::Var<Scalar> present,
+                          ad::Var<Scalar> reference) const {
     const ad::Var<Scalar> offsets = ad::reshape(mlp_.forward(tape, tokens), tokens.rows() / steps_, 2 * steps_);
-    return add_origin(tape, present, offsets);
+    return add_origin(tape, present, ad::add(offsets, reference));
   }
 
 private:

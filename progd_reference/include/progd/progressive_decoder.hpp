@@ -17,11 +17,15 @@
 /// G_p, then the joint head).
 ///
 /// Positions are absolute scene-frame metres, differentiable through the chain c_i,p = c_i,p-1 + offsets;
-/// graph construction reads their values (edges and edge geometry carry no gradient).
+/// graph construction reads their values (edges and edge geometry carry no gradient). With
+/// decoder.constant_velocity_offsets every head's output is added to the constant-velocity displacement over
+/// its steps (progd/constant_velocity_prior.hpp) before it becomes an offset: the offsets of the paper, but
+/// zero head outputs extrapolate the present velocity. The update MLP reads the coarse offsets so formed.
 /// Rows: R = K n replicated targets in SceneBatch::replication order. Parameters: `mode_embeddings` (K x d),
 /// `temporal.*`, `marginal_head.*`, `snapshots.<p>.{enter, coarse_layer, coarse_head, update, refine_layer,
 /// joint_head}.*`, `mode_head.*`.
 
+#include <algorithm>
 #include <optional>
 #include <string>
 #include <vector>
@@ -30,6 +34,7 @@
 #include "dyngraph/core/snapshot_sequence.hpp"
 #include "dyngraph/mp.hpp"
 #include "dyngraph/mp/progressive.hpp"
+#include "progd/constant_velocity_prior.hpp"
 #include "progd/fusion_gcn.hpp"
 #include "progd/heads.hpp"
 #include "progd/scene_batch.hpp"
@@ -124,7 +129,15 @@ public:
     }
     DecoderOutputs<Scalar> out;
     const ad::Var<Scalar> present = tape.constant(start.template cast<Scalar>());
-    out.marginal = marginal_head_.forward(tape, tokens, present);
+    const std::vector<Index> future = step_range(1, c_.future_steps);
+    const RowMatrix<Scalar> velocity_motion =
+        c_.decoder.constant_velocity_offsets ? constant_velocity_displacements(b, c_.dt)
+                                             : RowMatrix<Scalar>::Zero(b.num_targets(), 2 * c_.future_steps);
+    // What the heads' outputs are offsets from, as tape constants: the motion over `steps` since step `from`.
+    const auto reference = [&](ad::Tape<Scalar>& t, Index from, const std::vector<Index>& steps) {
+      return t.constant(displacement_since(velocity_motion, source, from, steps));
+    };
+    out.marginal = marginal_head_.forward(tape, tokens, present, reference(tape, 0, future));
     const ad::Var<Scalar> wide_tokens = ad::reshape(tokens, R, c_.future_steps * d);
 
     // The loop. `origin` is c_i,p-1 as a tape variable (the positions are a differentiable chain).
@@ -146,7 +159,9 @@ public:
     stages.coarse = [&](ad::Tape<Scalar>& t, Index p, const DecoderGraph<Scalar>& g, const Features& x, const Coordinates&) {
       const SnapshotModules& m = snapshots_[static_cast<std::size_t>(p)];
       Features z = m.coarse_layer->forward(t, g, x);
-      const ad::Var<Scalar> offsets = m.coarse_head->forward(t, z.template get<AgentNode>());
+      const Index mid = tau * p + std::max<Index>(tau / 2, 1), last = tau * (p + 1);
+      const ad::Var<Scalar> offsets =
+          ad::add(m.coarse_head->forward(t, z.template get<AgentNode>()), reference(t, tau * p, {mid, last}));
       const ad::Var<Scalar> points = add_origin(t, origin, offsets);
       coarse.push_back(points);
       return dyngraph::mp::StepResult<DecoderSchema, Scalar>{z, offsets, last_point(points)};
@@ -160,7 +175,9 @@ public:
     stages.refine = [&](ad::Tape<Scalar>& t, Index p, const DecoderGraph<Scalar>& g, const Features& x, const Coordinates&) {
       const SnapshotModules& m = snapshots_[static_cast<std::size_t>(p)];
       const Features z = graphs ? m.refine_layer->forward(t, g, x) : x;
-      const ad::Var<Scalar> points = add_origin(t, origin, m.joint_head->forward(t, z.template get<AgentNode>()));
+      const ad::Var<Scalar> offsets = ad::add(m.joint_head->forward(t, z.template get<AgentNode>()),
+                                              reference(t, tau * p, step_range(tau * p + 1, tau * (p + 1))));
+      const ad::Var<Scalar> points = add_origin(t, origin, offsets);
       joint.push_back(points);
       origin = ad::slice_cols(points, 2 * tau - 2, 2);
       return dyngraph::mp::StepResult<DecoderSchema, Scalar>{z, points, last_point(points)};
@@ -189,6 +206,13 @@ private:
     std::optional<dyngraph::mp::HeteroConv<DecoderSchema, Scalar>> refine_layer;  // layer 2_p on G'_p
     std::optional<nn::MLP<Scalar>> joint_head;                         // d -> 2 tau
   };
+
+  // The 1-based future steps first..last.
+  static std::vector<Index> step_range(Index first, Index last) {
+    std::vector<Index> steps;
+    for (Index t = first; t <= last; ++t) steps.push_back(t);
+    return steps;
+  }
 
   // The last (x, y) of a row of positions, as coordinates for the next graph.
   static Coordinates last_point(ad::Var<Scalar> points) {

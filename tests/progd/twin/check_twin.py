@@ -31,13 +31,15 @@ GROUPS = {
         ("synthetic", INTERACTION, "synthetic", 2),
         ("real", INTERACTION, "real", 2),
     ],
-    # the ablations of the paper's Tables 4-5 and the map-frame geometry, same sizes, generated scenes. Ablation 6
+    # the ablations of the paper's Tables 4-5, the map-frame geometry and the paper's head offsets (from the
+    # interval's start, without the constant-velocity motion), same sizes, generated scenes. Ablation 6
     # (static graphs) is left out: its outputs and loss agree to 1e-7 but 33 parameter gradients differ by up to
     # 3e-3 relative (an open finding, docs/progd.md).
     "ablations": [(f"ablation{a}", {"preset": "interaction", "ablation": a}, "synthetic", 2) for a in (2, 3, 4, 7, 8)]
     + [
         ("tau5", {"preset": "interaction", "steps_per_snapshot": 5}, "synthetic", 2),
         ("map_frame", {"preset": "interaction", "geometry": {"receiver_frame": False}}, "synthetic", 2),
+        ("paper_offsets", {"preset": "interaction", "decoder": {"constant_velocity_offsets": False}}, "synthetic", 2),
     ],
 }
 
