@@ -68,15 +68,14 @@ auto loss_fn(ad::ParameterStore<float>& s, const Problem& p, std::int64_t kill_c
   };
 }
 
+// 1 thread per rank, seed 1 (the defaults).
 train::TrainOptions options() {
   train::TrainOptions o;
   o.epochs = 0;
   o.max_steps = kSteps;
   o.batch_size = 5;
-  o.threads = 1;
-  o.seed = 7;
   o.adam.lr = 0.05;
-  o.progress = train::ProgressMode::lines;
+  o.progress = train::ProgressMode::lines;  // not a bar: the kill test reads the "resuming" message
   return o;
 }
 
