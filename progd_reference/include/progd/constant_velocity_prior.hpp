@@ -11,6 +11,7 @@
 /// present) adds D_i(s_j) - D_i(from) to its offsets, so zero head outputs give the constant-velocity forecast
 /// along the whole differentiable chain c_i,p = c_i,p-1 + offsets. Plain values (no gradient); metres.
 
+#include <cmath>
 #include <span>
 #include <vector>
 
@@ -19,7 +20,8 @@
 namespace progd {
 
 /// n x 2 T_f: row i = D_i(1), ..., D_i(T_f) (x, y per step) of target i of `b` for `dt` seconds per step. A
-/// target without any valid observed step gets zeros.
+/// target without any valid observed step, or whose velocity is not finite, gets zeros: non-finite inputs then
+/// reach the training loop's NaN guard through the gradient instead of breaking the decoder's graphs.
 template <class Scalar>
 RowMatrix<Scalar> constant_velocity_displacements(const SceneBatch<Scalar>& b, double dt) {
   const Index T = b.observed_steps, Tf = b.future_steps, n = b.num_targets();
@@ -30,6 +32,7 @@ RowMatrix<Scalar> constant_velocity_displacements(const SceneBatch<Scalar>& b, d
     while (last >= 0 && b.history_padding(agent, last)) --last;
     if (last < 0) continue;
     const double vx = double(b.history(agent * T + last, 2)), vy = double(b.history(agent * T + last, 3));
+    if (!std::isfinite(vx) || !std::isfinite(vy)) continue;
     const auto lead = static_cast<double>(T - 1 - last);
     for (Index t = 0; t < Tf; ++t) {
       const double elapsed = dt * (static_cast<double>(t + 1) + lead);
