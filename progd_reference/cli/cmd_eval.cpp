@@ -15,6 +15,7 @@
 #include "cli/models.hpp"
 #include "cli/scoring.hpp"
 #include "dyngraph/forecast/baselines.hpp"
+#include "dyngraph/forecast/baselines/predict_all.hpp"
 #include "dyngraph/util/atomic_file.hpp"
 
 namespace {
@@ -51,7 +52,7 @@ int run(const std::vector<std::string>& argv) {
   for (const Predictor* model : models) {
     std::vector<std::vector<Prediction>> predictions;
     for (const progd::cli::CaseGroup& g : groups)
-      predictions.push_back(progd::cli::predict_cases(*model, g.cases, progd::cli::thread_count(args)));
+      predictions.push_back(predict_all(*model, g.cases, progd::cli::thread_count(args)));
     reports.push_back(format == DatasetFormat::av2 ? progd::cli::score_av2(groups.front(), predictions.front(), {})
                                                    : progd::cli::score_interaction(groups, predictions, variant));
   }

@@ -9,6 +9,7 @@
 #include "cli/cases.hpp"
 #include "cli/command.hpp"
 #include "cli/models.hpp"
+#include "dyngraph/forecast/baselines/predict_all.hpp"
 #include "dyngraph/forecast/submission.hpp"
 
 namespace {
@@ -36,7 +37,7 @@ int run(const std::vector<std::string>& argv) {
   const std::filesystem::path out = args.get("out");
   std::size_t total = 0;
   for (const progd::cli::CaseGroup& g : groups) {
-    const std::vector<Prediction> predictions = progd::cli::predict_cases(*model, g.cases, progd::cli::thread_count(args));
+    const std::vector<Prediction> predictions = predict_all(*model, g.cases, progd::cli::thread_count(args));
     const std::filesystem::path file = progd::cli::submission_file(out, g, format);
     if (format == DatasetFormat::av2)
       write_av2_predictions(file, g.cases, predictions);

@@ -7,12 +7,8 @@
 // The functions that build ProgD are defined in models.cpp, the one translation unit of the command that
 // compiles the model.
 #include <algorithm>
-#include <atomic>
-#include <exception>
 #include <filesystem>
 #include <memory>
-#include <mutex>
-#include <span>
 #include <string>
 #include <thread>
 #include <vector>
@@ -63,35 +59,6 @@ CaseForecast forecast_case(const std::filesystem::path& run_dir, const dyngraph:
 inline unsigned thread_count(const Args& args) {
   const long long n = args.get_int("threads");
   return n > 0 ? static_cast<unsigned>(n) : std::max(1u, std::thread::hardware_concurrency());
-}
-
-/// model.predict(c) for every case, on up to `threads` threads (the model's predict must be thread safe, as the
-/// baselines' and progd::Predictor's are). Each case is predicted on its own, so the results are the same for
-/// any thread count. If predictions throw, the remaining cases are skipped and one of the exceptions is rethrown.
-inline std::vector<dyngraph::forecast::Prediction> predict_cases(const dyngraph::forecast::Predictor& model,
-                                                                 std::span<const dyngraph::forecast::Scenario> cases,
-                                                                 unsigned threads) {
-  std::vector<dyngraph::forecast::Prediction> out(cases.size());
-  std::atomic<std::size_t> next{0};
-  std::exception_ptr failure;
-  std::mutex failure_mutex;
-  auto work = [&] {
-    for (std::size_t i = next++; i < cases.size(); i = next++) {
-      try {
-        out[i] = model.predict(cases[i]);
-      } catch (...) {
-        const std::lock_guard lock(failure_mutex);
-        if (!failure) failure = std::current_exception();
-        next = cases.size();
-      }
-    }
-  };
-  std::vector<std::jthread> pool;
-  for (unsigned t = 1; t < std::min<std::size_t>(threads, cases.size()); ++t) pool.emplace_back(work);
-  work();
-  pool.clear();  // joins
-  if (failure) std::rethrow_exception(failure);
-  return out;
 }
 
 }  // namespace progd::cli

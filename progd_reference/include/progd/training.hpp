@@ -20,12 +20,13 @@
 #include <filesystem>
 #include <iostream>
 #include <limits>
+#include <optional>
 #include <ostream>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "dyngraph/forecast/baselines/constant_velocity.hpp"
+#include "dyngraph/forecast/baselines/predict_all.hpp"
 #include "dyngraph/forecast/dataset_loader.hpp"
 #include "dyngraph/forecast/metrics/av2_metrics.hpp"
 #include "dyngraph/forecast/metrics/interaction_metrics.hpp"
@@ -65,28 +66,20 @@ inline PreprocessedData preprocess(const std::filesystem::path& data, const Conf
   std::vector<fc::Scenario> scenarios = fc::load_scenarios(data, o.format, o.strict ? nullptr : &skipped);
   PreprocessedData out;
   for (const auto& e : skipped) out.skipped.push_back(e.what());
-  std::vector<std::optional<fc::SceneInputs>> scenes(scenarios.size());
-  std::vector<std::string> errors(scenarios.size());
+  std::vector<std::string> errors(scenarios.size());  // entry i written by the thread of case i only
   fc::LaneGraphCache cache;
   const fc::SceneInputOptions options{config.observed_steps, config.future_steps, config.candidates};
-  auto work = [&](std::size_t t, std::size_t threads) {
-    for (std::size_t i = t; i < scenarios.size(); i += threads) {
-      try {
-        fc::SceneInputs s = fc::make_scene_inputs(scenarios[i], cache, options);
-        if (s.targets.empty() || !s.has_future())
+  std::vector<std::optional<fc::SceneInputs>> scenes = fc::for_each_case_parallel(
+      scenarios.size(), static_cast<unsigned>(std::max(1, o.threads)), [&](std::size_t i) -> std::optional<fc::SceneInputs> {
+        try {
+          fc::SceneInputs s = fc::make_scene_inputs(scenarios[i], cache, options);
+          if (!s.targets.empty() && s.has_future()) return s;
           errors[i] = "case '" + scenarios[i].id + "': no agent to predict with a ground-truth future";
-        else
-          scenes[i] = std::move(s);
-      } catch (const dyngraph::Error& e) {
-        errors[i] = "case '" + scenarios[i].id + "': " + e.what();
-      }
-    }
-  };
-  const auto threads = static_cast<std::size_t>(std::max(1, o.threads));
-  std::vector<std::thread> pool;
-  for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(work, t, threads);
-  work(0, threads);
-  for (auto& th : pool) th.join();
+        } catch (const dyngraph::Error& e) {
+          errors[i] = "case '" + scenarios[i].id + "': " + e.what();
+        }
+        return std::nullopt;
+      });
   for (std::size_t i = 0; i < scenarios.size(); ++i) {
     if (!scenes[i]) {
       if (o.strict) throw dyngraph::Error(data.string() + ": " + errors[i]);
@@ -207,25 +200,21 @@ inline dyngraph::train::Metrics forecast_metrics(const PreprocessedData& val,
   return m;
 }
 
-/// ProgD's forecasts of every case of `val` (chunks of 8 scenes on `threads` threads), in case order.
+/// ProgD's forecasts of every case of `val` (chunks of 8 scenes on `threads` threads; forecast::
+/// for_each_case_parallel), in case order. An exception of a chunk reaches the caller.
 inline std::vector<dyngraph::forecast::Prediction> predict_cases(const Predictor& predictor, const PreprocessedData& val,
                                                                  int threads) {
   const std::size_t n = val.scenes.size(), chunk = 8, chunks = (n + chunk - 1) / chunk;
-  std::vector<dyngraph::forecast::Prediction> out(n);
-  auto work = [&](std::size_t t, std::size_t stride) {
-    for (std::size_t c = t; c < chunks; c += stride) {
-      const std::size_t first = c * chunk, last = std::min(n, first + chunk);
-      std::vector<dyngraph::forecast::SceneInputs> scenes(val.scenes.begin() + static_cast<std::ptrdiff_t>(first),
-                                                          val.scenes.begin() + static_cast<std::ptrdiff_t>(last));
-      auto forecasts = predictor.predict_scenes(std::move(scenes));
-      for (std::size_t i = first; i < last; ++i) out[i] = std::move(forecasts[i - first].prediction);
-    }
-  };
-  const auto stride = static_cast<std::size_t>(std::max(1, threads));
-  std::vector<std::thread> pool;
-  for (std::size_t t = 1; t < stride; ++t) pool.emplace_back(work, t, stride);
-  work(0, stride);
-  for (auto& th : pool) th.join();
+  const auto forecasts = dyngraph::forecast::for_each_case_parallel(
+      chunks, static_cast<unsigned>(std::max(1, threads)), [&](std::size_t c) {
+        const std::size_t first = c * chunk, last = std::min(n, first + chunk);
+        return predictor.predict_scenes({val.scenes.begin() + static_cast<std::ptrdiff_t>(first),
+                                         val.scenes.begin() + static_cast<std::ptrdiff_t>(last)});
+      });
+  std::vector<dyngraph::forecast::Prediction> out;
+  out.reserve(n);
+  for (const auto& chunk_forecasts : forecasts)
+    for (const Forecast& f : chunk_forecasts) out.push_back(f.prediction);
   return out;
 }
 
