@@ -188,6 +188,7 @@ int train(const progd::cli::Args& args, const std::shared_ptr<dyngraph::train::C
   const std::string cache = options["cache"].get<std::string>();
   data_options.cache_dir = cache == "none" ? fs::path() : fs::path(cache);
   data_options.threads = static_cast<int>(threads);
+  if (!lead) data_options.messages = nullptr;  // every rank reads the same files: rank 0 speaks for them
   progd::PreprocessedData train_data = progd::load_training_data(options["data"].get<std::string>(), config, data_options);
   progd::PreprocessedData val_data;
   if (!options["val"].get<std::string>().empty()) {

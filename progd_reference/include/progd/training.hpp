@@ -42,7 +42,7 @@ struct TrainingDataOptions {
   bool strict = false;                ///< a bad data file is an error (else it is skipped and reported)
   std::filesystem::path cache_dir;    ///< where cache files live; empty: no cache
   int threads = 1;                    ///< preprocessing threads
-  std::ostream* messages = &std::cerr;
+  std::ostream* messages = &std::cerr;  ///< what was read, skipped or cached; nullptr: say nothing
 };
 
 /// What load_training_data did.
@@ -102,7 +102,8 @@ inline PreprocessedData load_training_data(const std::filesystem::path& data, co
                                            const TrainingDataOptions& o, LoadReport* report = nullptr) {
   LoadReport local;
   LoadReport& r = report != nullptr ? *report : local;
-  std::ostream& msg = *o.messages;
+  std::ostream discard(nullptr);  // no buffer: every write is dropped
+  std::ostream& msg = o.messages != nullptr ? *o.messages : discard;
   PreprocessedData out;
   std::uint64_t key = 0;
   if (!o.cache_dir.empty()) {
