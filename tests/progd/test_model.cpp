@@ -394,7 +394,8 @@ TEST_CASE("model: with the last layer of every head zeroed, the forecast is the 
   const fc::Prediction cv = fc::ConstantVelocityPredictor().predict(s);
   REQUIRE(cv.num_agents() >= 2);
 
-  SUBCASE("offsets from constant velocity (the default): every mode is the baseline") {
+  SUBCASE("offsets from constant velocity: every mode is the baseline") {
+    c.decoder.constant_velocity_offsets = true;
     Predictor model(c);
     zero_heads(model);
     const fc::Prediction p = model.predict(s);

@@ -67,8 +67,9 @@ struct DecoderConfig {
   bool lane_radius_inclusive = false;  ///< false: d < eps (the paper); true: d <= eps
   /// true: every head (marginal, coarse, joint) predicts offsets from each target's constant-velocity
   /// extrapolation (present velocity, progd/constant_velocity_prior.hpp), so zero head outputs forecast constant
-  /// velocity; false: offsets from the interval's start position alone (the paper).
-  bool constant_velocity_offsets = true;
+  /// velocity; false: offsets from the interval's start position alone (the paper, and the paper's presets
+  /// interaction and av2; the small preset turns it on).
+  bool constant_velocity_offsets = false;
 };
 
 /// Edge geometry fed to every message and attention layer.
@@ -144,6 +145,7 @@ inline Config small_preset() {
   c.decoder.heads = 4;
   c.decoder.feedforward = 128;
   c.optimizer.learning_rate = 2e-3;  // measured on the demo's set: 7 minutes of batch 8 end 36% below constant velocity
+  c.decoder.constant_velocity_offsets = true;  // a short CPU run cannot learn the extrapolation (docs/progd.md)
   return c;
 }
 

@@ -41,14 +41,14 @@ GROUPS = {
         ("synthetic", INTERACTION, "synthetic", 2),
         ("real", INTERACTION, "real", 2),
     ],
-    # the ablations of the paper's Tables 4-5, the map-frame geometry and the paper's head offsets (from the
-    # interval's start, without the constant-velocity motion), same sizes, generated scenes
+    # the ablations of the paper's Tables 4-5 and the map-frame geometry at the same sizes, and the small preset
+    # (heads offset from constant velocity), generated scenes
     "ablations": [(f"ablation{a}", {"preset": "interaction", "ablation": a}, "synthetic", 2)
                   for a in (2, 3, 4, 6, 7, 8)]
     + [
         ("tau5", {"preset": "interaction", "steps_per_snapshot": 5}, "synthetic", 2),
         ("map_frame", {"preset": "interaction", "geometry": {"receiver_frame": False}}, "synthetic", 2),
-        ("paper_offsets", {"preset": "interaction", "decoder": {"constant_velocity_offsets": False}}, "synthetic", 2),
+        ("small", {"preset": "small"}, "synthetic", 2),
     ],
 }
 
