@@ -207,7 +207,7 @@ inline dyngraph::train::Metrics forecast_metrics(const PreprocessedData& val,
 inline std::vector<dyngraph::forecast::Prediction> predict_cases(const Predictor& predictor, const PreprocessedData& val,
                                                                  int threads) {
   const std::size_t n = val.scenes.size(), chunk = 8, chunks = (n + chunk - 1) / chunk;
-  const auto forecasts = dyngraph::forecast::for_each_case_parallel(
+  auto forecasts = dyngraph::forecast::for_each_case_parallel(
       chunks, static_cast<unsigned>(std::max(1, threads)), [&](std::size_t c) {
         const std::size_t first = c * chunk, last = std::min(n, first + chunk);
         return predictor.predict_scenes({val.scenes.begin() + static_cast<std::ptrdiff_t>(first),
@@ -215,8 +215,8 @@ inline std::vector<dyngraph::forecast::Prediction> predict_cases(const Predictor
       });
   std::vector<dyngraph::forecast::Prediction> out;
   out.reserve(n);
-  for (const auto& chunk_forecasts : forecasts)
-    for (const Forecast& f : chunk_forecasts) out.push_back(f.prediction);
+  for (auto& chunk_forecasts : forecasts)
+    for (Forecast& f : chunk_forecasts) out.push_back(std::move(f.prediction));
   return out;
 }
 
