@@ -1,8 +1,7 @@
 #pragma once
-// Scoring predictions held in memory exactly as `progd metrics` scores the files `progd predict` writes from
-// them: each group is formatted as its submission (INTERACTION CSV, AV2 predictions JSON; numbers are written in
-// shortest round-trip form), read back with the submission reader and scored with the metrics library, so
-// `progd eval` and `predict` + `metrics` agree to the bit. Also the side-by-side table of several models.
+// The metrics reports of `progd eval`: each group's forecasts scored by the library's in-memory submission scoring
+// (dyngraph/forecast/submission/prediction_scoring.hpp), so `progd eval` and `predict` + `metrics` agree to the
+// bit. Also the side-by-side table of several models.
 #include <cstdio>
 #include <ostream>
 #include <span>
@@ -14,7 +13,7 @@
 #include "cli/cases.hpp"
 #include "dyngraph/forecast/metrics.hpp"
 #include "dyngraph/forecast/metrics/report.hpp"
-#include "dyngraph/forecast/submission.hpp"
+#include "dyngraph/forecast/submission/prediction_scoring.hpp"
 
 namespace progd::cli {
 
@@ -25,10 +24,8 @@ inline nlohmann::json score_interaction(const std::vector<CaseGroup>& groups,
   using namespace dyngraph::forecast;
   std::vector<InteractionCaseMetrics> scored;
   for (std::size_t g = 0; g < groups.size(); ++g) {
-    const std::string file = interaction_submission_file_name(groups[g].location);
-    const std::vector<InteractionCaseMetrics> group_scores = evaluate_interaction_submission(
-        groups[g].cases, parse_interaction_submission(format_interaction_submission(groups[g].cases, predictions[g]), file),
-        groups[g].location, file, variant);
+    const std::vector<InteractionCaseMetrics> group_scores =
+        score_interaction_predictions(groups[g].cases, predictions[g], groups[g].location, variant);
     scored.insert(scored.end(), group_scores.begin(), group_scores.end());
   }
   return metrics_report_json("interaction", summarize_interaction(scored, variant), scored);
@@ -38,12 +35,7 @@ inline nlohmann::json score_interaction(const std::vector<CaseGroup>& groups,
 inline nlohmann::json score_av2(const CaseGroup& group, std::span<const dyngraph::forecast::Prediction> predictions,
                                 const dyngraph::forecast::Av2Options& options) {
   using namespace dyngraph::forecast;
-  const std::string file = "av2_predictions.json";
-  const std::vector<Av2PredictionScenario> parsed =
-      parse_av2_predictions(av2_predictions_json(group.cases, predictions).dump(), file);
-  std::vector<Av2CaseMetrics> scored;
-  for (std::size_t i = 0; i < group.cases.size(); ++i)
-    scored.push_back(evaluate_av2_case(group.cases[i], to_prediction(parsed[i], group.cases[i], file), options));
+  const std::vector<Av2CaseMetrics> scored = score_av2_predictions(group.cases, predictions, options);
   return metrics_report_json("av2", summarize_av2(scored), scored);
 }
 

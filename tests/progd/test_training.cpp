@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 
@@ -177,6 +178,63 @@ TEST_CASE("progd training: a few steps on the real INTERACTION and AV2 fixtures,
     CHECK(std::isfinite(r.last_metrics.at("minFDE")));
     CHECK(r.state.best_metric == "minFDE");
   }
+}
+
+TEST_CASE("progd training: validation metrics are the numbers progd metrics gives for the written submission") {
+  // Cases without roles (train/val data): the ground truth decides who is evaluated, official variant (vehicles
+  // observed at every future step). One car gets a gap in its future: it is not evaluated, so even a forecast
+  // 1 km off leaves the metrics unchanged, while the same error on an evaluated car changes them.
+  const Config c = testing::tiny_config();
+  PreprocessedData val;
+  val.ground_truth = testing::synthetic_cases(c, 6);
+  for (fc::Scenario& s : val.ground_truth)
+    for (fc::Agent& a : s.agents) a.roles = {};
+  fc::Scenario& first = val.ground_truth[0];
+  const Index present = first.split.present_step(), last = first.num_steps() - 1;
+  std::vector<Index> throughout;
+  for (Index a = 0; a < first.num_agents(); ++a) {
+    const fc::Agent& agent = first.agents[static_cast<std::size_t>(a)];
+    bool all = fc::is_vehicle(agent.type);
+    for (Index t = present; t <= last; ++t) all = all && agent.is_valid(t);
+    if (all) throughout.push_back(a);
+  }
+  REQUIRE(throughout.size() >= 2);
+  const Index gapped = throughout[0], evaluated = throughout[1];
+  first.agents[static_cast<std::size_t>(gapped)].valid[static_cast<std::size_t>(present + 2)] = 0;
+
+  const fc::ConstantVelocityPredictor cv;
+  std::vector<fc::Prediction> predictions;
+  for (const fc::Scenario& s : val.ground_truth) predictions.push_back(cv.predict(s));
+  const auto metrics = forecast_metrics(val, predictions, fc::DatasetFormat::interaction);
+  CHECK(metrics.at("skipped_cases") == 0);
+
+  // The oracle: the submission files written from the same forecasts, scored from disk.
+  dyngraph::testing::ScratchDir dir("progd-val-metrics");
+  fc::CasesByLocation by_location;
+  std::map<std::string, std::vector<fc::Prediction>> predictions_by_location;
+  for (std::size_t i = 0; i < predictions.size(); ++i) {
+    by_location[val.ground_truth[i].location].push_back(val.ground_truth[i]);
+    predictions_by_location[val.ground_truth[i].location].push_back(predictions[i]);
+  }
+  for (const auto& [location, cases] : by_location)
+    fc::write_interaction_submission(dir.path() / fc::interaction_submission_file_name(location), cases,
+                                     predictions_by_location.at(location));
+  const fc::InteractionSummary from_files = fc::summarize_interaction(
+      fc::evaluate_interaction_submissions(by_location, dir.path(), fc::InteractionVariant::Official),
+      fc::InteractionVariant::Official);
+  CHECK(metrics.at("minJointADE") == from_files.min_joint_ade);
+  CHECK(metrics.at("minJointFDE") == from_files.min_joint_fde);
+  CHECK(metrics.at("minJointMR") == from_files.min_joint_mr);
+
+  auto moved_by_a_kilometre = [&](Index agent) {
+    std::vector<fc::Prediction> p = predictions;
+    const Index slot = p[0].slot_of(agent);
+    REQUIRE(slot >= 0);
+    p[0].trajectory(0, slot).col(0).array() += 1000.0;
+    return forecast_metrics(val, p, fc::DatasetFormat::interaction).at("minJointFDE");
+  };
+  CHECK(moved_by_a_kilometre(gapped) == metrics.at("minJointFDE"));
+  CHECK(moved_by_a_kilometre(evaluated) > metrics.at("minJointFDE") + 1.0);
 }
 
 TEST_CASE("progd training: NaN observed tracks stop the run at the gradient-norm check; last stays loadable") {

@@ -41,6 +41,7 @@
 #include "dyngraph/forecast/submission/case_ids.hpp"
 #include "dyngraph/forecast/submission/interaction_evaluation.hpp"
 #include "dyngraph/forecast/submission/interaction_submission.hpp"
+#include "dyngraph/forecast/submission/prediction_scoring.hpp"
 #include "dyngraph/forecast/synthetic/cases.hpp"
 #include "dyngraph/forecast/synthetic/dataset.hpp"
 #include "dyngraph/forecast/synthetic/driver.hpp"

@@ -7,3 +7,4 @@
 #include "dyngraph/forecast/submission/case_ids.hpp"
 #include "dyngraph/forecast/submission/interaction_evaluation.hpp"
 #include "dyngraph/forecast/submission/interaction_submission.hpp"
+#include "dyngraph/forecast/submission/prediction_scoring.hpp"

@@ -22,14 +22,14 @@
 #include <limits>
 #include <optional>
 #include <ostream>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "dyngraph/forecast/baselines/constant_velocity.hpp"
 #include "dyngraph/forecast/baselines/predict_all.hpp"
 #include "dyngraph/forecast/dataset_loader.hpp"
-#include "dyngraph/forecast/metrics/av2_metrics.hpp"
-#include "dyngraph/forecast/metrics/interaction_metrics.hpp"
+#include "dyngraph/forecast/submission/prediction_scoring.hpp"
 #include "dyngraph/train/fit.hpp"
 #include "progd/prediction_bytes.hpp"
 #include "progd/predictor.hpp"
@@ -159,44 +159,44 @@ inline std::string best_metric_name(dyngraph::forecast::DatasetFormat f) {
   return f == dyngraph::forecast::DatasetFormat::av2 ? "minFDE" : "minJointFDE";
 }
 
-/// Metrics of `predictions` (one per case of `val`): INTERACTION (official variant where a case names agents to
-/// predict, else the fjmp variant): minJointADE, minJointFDE, minJointMR; AV2: minADE, minFDE. Cases the metrics
-/// reject are left out and counted in "skipped_cases"; with no case left the metrics are NaN (never "best").
+/// Metrics of `predictions` (one per case of `val`), scored as `progd eval` and `progd metrics` score them
+/// (forecast::score_interaction_predictions, score_av2_predictions: the ground truth decides who is evaluated).
+/// INTERACTION, official variant: minJointADE, minJointFDE, minJointMR; AV2: minADE, minFDE (the joint minJADE /
+/// minJFDE). A case the scoring rejects (e.g. a non-finite forecast of a diverged model) is left out and counted in
+/// "skipped_cases"; with no case left the metrics are NaN (never "best").
 inline dyngraph::train::Metrics forecast_metrics(const PreprocessedData& val,
                                                  const std::vector<dyngraph::forecast::Prediction>& predictions,
                                                  dyngraph::forecast::DatasetFormat format) {
   namespace fc = dyngraph::forecast;
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-  dyngraph::train::Metrics m;
+  // Scores case i alone, appending to `scored`; a rejected case counts as skipped.
   double skipped = 0;
-  if (format == fc::DatasetFormat::av2) {
-    std::vector<fc::Av2CaseMetrics> cases;
+  auto score_each = [&](auto& scored, auto&& score_one) {
     for (std::size_t i = 0; i < predictions.size(); ++i) {
       try {
-        cases.push_back(fc::evaluate_av2_case(val.ground_truth[i], predictions[i]));
+        const auto one = score_one(std::span<const fc::Scenario>(&val.ground_truth[i], 1),
+                                   std::span<const fc::Prediction>(&predictions[i], 1));
+        scored.insert(scored.end(), one.begin(), one.end());
       } catch (const dyngraph::Error&) {
         ++skipped;
       }
     }
+  };
+  dyngraph::train::Metrics m;
+  if (format == fc::DatasetFormat::av2) {
+    std::vector<fc::Av2CaseMetrics> cases;
+    score_each(cases, [](auto gt, auto pred) { return fc::score_av2_predictions(gt, pred); });
     const fc::Av2Summary s = fc::summarize_av2(cases);
     m = {{"minADE", s.min_jade}, {"minFDE", s.min_jfde}};
     if (cases.empty()) m = {{"minADE", kNaN}, {"minFDE", kNaN}};
   } else {
     std::vector<fc::InteractionCaseMetrics> cases;
-    for (std::size_t i = 0; i < predictions.size(); ++i) {
-      const fc::Scenario& gt = val.ground_truth[i];
-      const bool official = std::any_of(gt.agents.begin(), gt.agents.end(),
-                                        [](const fc::Agent& a) { return a.roles.to_predict && !a.roles.is_ego; });
-      try {
-        cases.push_back(fc::evaluate_interaction_case(
-            gt, predictions[i], official ? fc::InteractionVariant::Official : fc::InteractionVariant::Fjmp));
-      } catch (const dyngraph::Error&) {
-        ++skipped;
-      }
-    }
+    score_each(cases, [](auto gt, auto pred) {
+      return fc::score_interaction_predictions(gt, pred, gt[0].location, fc::InteractionVariant::Official);
+    });
     const fc::InteractionSummary s = fc::summarize_interaction(cases, fc::InteractionVariant::Official);
     m = {{"minJointADE", s.min_joint_ade}, {"minJointFDE", s.min_joint_fde}, {"minJointMR", s.min_joint_mr}};
-    if (cases.empty()) m = {{"minJointADE", kNaN}, {"minJointFDE", kNaN}, {"minJointMR", kNaN}};
+    if (s.num_cases == 0) m = {{"minJointADE", kNaN}, {"minJointFDE", kNaN}, {"minJointMR", kNaN}};
   }
   m["skipped_cases"] = skipped;
   return m;

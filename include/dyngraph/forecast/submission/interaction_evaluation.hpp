@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <map>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -102,7 +103,7 @@ DYNGRAPH_DECL std::map<std::string, std::filesystem::path> match_submission_file
 /// submission must exist in the ground truth (extra tracks are ignored). A case without evaluated agents need not
 /// be predicted; it is returned unscored (num_agents 0). Throws InputError naming `file` (and the case's first
 /// line) or dyngraph::Error otherwise. Results in ground-truth order.
-DYNGRAPH_DECL std::vector<InteractionCaseMetrics> evaluate_interaction_submission(const std::vector<Scenario>& cases,
+DYNGRAPH_DECL std::vector<InteractionCaseMetrics> evaluate_interaction_submission(std::span<const Scenario> cases,
                                                                            const std::vector<SubmissionCase>& subs,
                                                                            const std::string& location,
                                                                            const std::string& file,
