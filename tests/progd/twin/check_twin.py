@@ -20,6 +20,12 @@ lanes). Either edge is a valid subgradient. If only gradients fail and such near
 differ elsewhere (rows more than DISTINCT apart: swapping near-identical rows changes nothing), the twin's
 backward is repeated with one of them at a time (the MAX_RETRIES smallest gaps) routed to the runner-up edge; the
 case passes if one routing meets every gradient bound, and the routed near-tie is printed.
+Rounding of the twin's own float32 backward: where outputs and loss agree but gradients still fail, the twin is
+run once more in float64 (the same inputs and weights, upcast) as the judge of exact arithmetic. The case passes
+if every C++ gradient meets the same 1e-3 bound against the float64 gradients: then the float32 twin, not the C++
+model, is the side that is off (the constant-velocity offsets at the interaction preset's sizes: the C++ float32
+gradients agree with the float64 twin to 3e-6 where the float32 twin is off by up to 1.8e-2). The errors of both
+float32 sides against the float64 twin are printed.
 The files of a passing case are removed. Exit status 1 on any failure.
 """
 import argparse
@@ -48,6 +54,9 @@ GROUPS = {
     + [
         ("tau5", {"preset": "interaction", "steps_per_snapshot": 5}, "synthetic", 2),
         ("map_frame", {"preset": "interaction", "geometry": {"receiver_frame": False}}, "synthetic", 2),
+        ("cv_offsets", {"preset": "interaction", "decoder": {"constant_velocity_offsets": True}}, "synthetic", 2),
+        ("cv_offsets_map_frame", {"preset": "interaction", "geometry": {"receiver_frame": False},
+                                  "decoder": {"constant_velocity_offsets": True}}, "synthetic", 2),
         ("small", {"preset": "small"}, "synthetic", 2),
     ],
 }
@@ -108,14 +117,33 @@ def run_twin(twin, routing, params, batch, routed=()):
     return out, terms, best
 
 
-def gradient_failures(ours, params):
-    """(failures, worst relative error, names of vanishing gradients) of the C++ gradients against the twin's."""
-    grads = {n: (p.grad if p.grad is not None else torch.zeros_like(p))
-             for n, p in params.t.items() if "grad." + n in ours}
+def twin_gradients_in_float64(twin, files):
+    """The twin's parameter gradients of the total loss in float64 on the case's files (inputs and weights upcast)."""
+    def upcast(tensors):
+        return {k: (v.double() if v.is_floating_point() else v) for k, v in tensors.items()}
+    torch.set_default_dtype(torch.float64)
+    try:
+        tensors, meta = twin.read_safetensors(files[0])
+        weights, _ = twin.read_safetensors(files[1])
+        batch, params = twin.Batch(upcast(tensors), json.loads(meta["config"])), twin.Params(upcast(weights))
+        out = twin.forward(params, batch)
+        terms, _ = twin.loss(batch, out)
+        terms["total"].backward()
+        return {n: (p.grad if p.grad is not None else torch.zeros_like(p)) for n, p in params.t.items()}
+    finally:
+        torch.set_default_dtype(torch.float32)
+
+
+def gradient_failures(ours, params=None, grads=None):
+    """(failures, worst relative error, names of vanishing gradients) of the C++ gradients against the twin's
+    (the gradients of `params`, or `grads` by parameter name)."""
+    if grads is None:
+        grads = {n: (p.grad if p.grad is not None else torch.zeros_like(p)) for n, p in params.t.items()}
+    grads = {n: g for n, g in grads.items() if "grad." + n in ours}
     floor = VANISHING * max(float(g.abs().max()) for g in grads.values())
     failures, worst, vanishing = [], 0.0, []
     for n, g in grads.items():
-        mine = ours["grad." + n].reshape(g.shape)
+        mine = ours["grad." + n].reshape(g.shape).to(g.dtype)
         if float(g.abs().max()) < floor:  # zero in exact arithmetic: both sides must be rounding noise
             vanishing.append(n)
             if not float(mine.abs().max()) < floor:
@@ -158,6 +186,7 @@ def check_case(twin, routing, reference, work, name, config, source, scenes):
     if missing:
         failures.append(f"parameters without a C++ gradient: {missing[:5]}")
     gradients, worst["grad"], vanishing = gradient_failures(ours, params)
+    twin32 = {n: (p.grad if p.grad is not None else torch.zeros_like(p)).double() for n, p in params.t.items()}
     routed_note = ""
     if gradients and not failures:  # outputs and loss agree: a near-tie routed the other way?
         for gap, key in near_ties[:MAX_RETRIES]:
@@ -168,6 +197,15 @@ def check_case(twin, routing, reference, work, name, config, source, scenes):
                 routed_note = (f"; C++ routes the near-tie of max aggregation {key[0]} (destination {key[1]}, "
                                f"channel {key[2]}, gap {gap:.2g} of its largest message) to the runner-up")
                 break
+    if gradients and not failures:  # the float32 twin's own rounding? exact arithmetic decides
+        routing.routed, routing.near_ties, routing.calls = set(), [], 0
+        exact = twin_gradients_in_float64(twin, files)
+        retry, error, _ = gradient_failures(ours, grads=exact)
+        _, twin32_error, _ = gradient_failures({"grad." + n: g for n, g in twin32.items()}, grads=exact)
+        routed_note = (f"; against the twin in float64: C++ gradients {error:.2e}, the float32 twin's {twin32_error:.2e}"
+                       + ("" if retry else " (the float32 twin is the side that is off)"))
+        if not retry:
+            gradients, worst["grad"] = [], error
     failures += gradients
     summary = ", ".join(f"{k} {v:.2e}" for k, v in worst.items())
     print(f"{name}: {len(params.t)} parameters; worst relative errors: {summary}; {len(vanishing)} vanishing gradients"
