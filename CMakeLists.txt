@@ -70,6 +70,22 @@ if(NOT DYNGRAPH_TOP_LEVEL)
   set_target_properties(dyngraph_compiled PROPERTIES EXCLUDE_FROM_ALL ON)  # built only when a target links it
 endif()
 
+# --- dyngraph::progd_compiled (optional): the float instantiations of the ProgD model's templates
+# (network blocks, losses, batch builder) compiled once into a static library, the same pattern as
+# dyngraph::compiled (progd/explicit_instantiation.hpp; sources in progd_reference/compiled/). Linking it defines
+# PROGD_COMPILED, which turns the lists at the end of the progd headers into `extern template` declarations. The
+# project's own ProgD programs link it (the progd command, the ProgD tests, the benchmarks); dyngraph::progd alone
+# stays header-only (the install test's ProgD consumer).
+file(GLOB dyngraph_progd_compiled_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/progd_reference/compiled/*.cpp)
+add_library(dyngraph_progd_compiled STATIC ${dyngraph_progd_compiled_sources})
+add_library(dyngraph::progd_compiled ALIAS dyngraph_progd_compiled)
+set_target_properties(dyngraph_progd_compiled PROPERTIES EXPORT_NAME progd_compiled POSITION_INDEPENDENT_CODE ON)
+target_link_libraries(dyngraph_progd_compiled PUBLIC dyngraph_progd dyngraph_compiled)
+target_compile_definitions(dyngraph_progd_compiled PUBLIC PROGD_COMPILED)
+if(NOT DYNGRAPH_TOP_LEVEL)
+  set_target_properties(dyngraph_progd_compiled PROPERTIES EXCLUDE_FROM_ALL ON)  # built only when a target links it
+endif()
+
 include(dyngraphMpi)  # dyngraph::mpi, optional (DYNGRAPH_MPI)
 
 # Warnings for project-owned code (tests, examples, benchmarks, progd); never pushed onto consumers.
@@ -96,11 +112,12 @@ if(DYNGRAPH_EIGEN_BLAS)
   target_link_libraries(dyngraph_warnings INTERFACE BLAS::BLAS)
 endif()
 target_link_libraries(dyngraph_compiled PRIVATE $<BUILD_INTERFACE:dyngraph_warnings>)
+target_link_libraries(dyngraph_progd_compiled PRIVATE $<BUILD_INTERFACE:dyngraph_warnings>)
 
 # --- install + CMake package
 install(TARGETS dyngraph dyngraph_forecast dyngraph_progd EXPORT dyngraphTargets)
 if(DYNGRAPH_TOP_LEVEL)
-  install(TARGETS dyngraph_compiled EXPORT dyngraphTargets)
+  install(TARGETS dyngraph_compiled dyngraph_progd_compiled EXPORT dyngraphTargets)
 endif()
 install(DIRECTORY include/dyngraph DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY progd_reference/include/progd DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

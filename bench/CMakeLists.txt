@@ -6,7 +6,7 @@ file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cp
 foreach(src IN LISTS bench_sources)
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE dyngraph::progd dyngraph::compiled dyngraph_warnings benchmark::benchmark_main)
+  target_link_libraries(${name} PRIVATE dyngraph::progd_compiled dyngraph_warnings benchmark::benchmark_main)
   target_compile_definitions(${name} PRIVATE DYNGRAPH_DATA_DIR="${DYNGRAPH_DATA_DIR}")
   add_dependencies(dyngraph_benchmarks ${name})
 endforeach()

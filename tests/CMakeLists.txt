@@ -75,12 +75,12 @@ function(dyngraph_expect_compile_errors name source)
 endfunction()
 
 # End-to-end tests of the progd executable: dyngraph_progd_cli_test(NAME SOURCES...) builds the doctest SOURCES into
-# test_NAME (with dyngraph::progd and PROGD_EXECUTABLE defined) and registers ctest entry NAME. A separate executable per suite, so
+# test_NAME (with dyngraph::progd_compiled and PROGD_EXECUTABLE defined) and registers ctest entry NAME. A separate executable per suite, so
 # the module's own test executable does not need progd built.
 function(dyngraph_progd_cli_test name)
   if(DYNGRAPH_BUILD_PROGD)
     add_executable(test_${name} ${ARGN})
-    target_link_libraries(test_${name} PRIVATE dyngraph_test_main dyngraph::progd dyngraph::compiled)
+    target_link_libraries(test_${name} PRIVATE dyngraph_test_main dyngraph::progd_compiled)
     target_compile_definitions(test_${name} PRIVATE PROGD_EXECUTABLE="$<TARGET_FILE:progd>")
     add_dependencies(test_${name} progd)
     add_test(NAME ${name} COMMAND test_${name})

@@ -16,6 +16,7 @@
 #include "dyngraph/forecast/scene_inputs.hpp"
 #include "dyngraph/nn.hpp"
 #include "progd/config.hpp"
+#include "progd/explicit_instantiation.hpp"
 
 namespace progd {
 
@@ -69,5 +70,11 @@ private:
   nn::SinusoidalTable<Scalar> time_;
   std::vector<nn::TransformerEncoderLayer<Scalar>> layers_;
 };
+
+// The float instantiations of this header: extern with PROGD_COMPILED, defined once in the
+// dyngraph::progd_compiled library (see progd/explicit_instantiation.hpp).
+#define PROGD_INSTANTIATIONS_AGENT_ENCODER(PREFIX, Scalar) \
+  PREFIX template class AgentEncoder<Scalar>;
+PROGD_EXTERN_FLOAT(PROGD_INSTANTIATIONS_AGENT_ENCODER)
 
 }  // namespace progd

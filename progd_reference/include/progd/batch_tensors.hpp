@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "dyngraph/io/safetensors.hpp"
+#include "progd/explicit_instantiation.hpp"
 #include "progd/scene_batch.hpp"
 
 namespace progd {
@@ -107,5 +108,11 @@ dyngraph::io::TensorFile batch_tensors(const SceneBatch<Scalar>& b, const Config
   }
   return f;
 }
+
+// The float instantiations of this header: extern with PROGD_COMPILED, defined once in the
+// dyngraph::progd_compiled library (see progd/explicit_instantiation.hpp).
+#define PROGD_INSTANTIATIONS_BATCH_TENSORS(PREFIX, Scalar) \
+  PREFIX template dyngraph::io::TensorFile batch_tensors<Scalar>(const SceneBatch<Scalar>&, const Config&);
+PROGD_EXTERN_FLOAT(PROGD_INSTANTIATIONS_BATCH_TENSORS)
 
 }  // namespace progd

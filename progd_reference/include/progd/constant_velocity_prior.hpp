@@ -15,6 +15,7 @@
 #include <span>
 #include <vector>
 
+#include "progd/explicit_instantiation.hpp"
 #include "progd/scene_batch.hpp"
 
 namespace progd {
@@ -62,5 +63,12 @@ RowMatrix<Scalar> displacement_since(const RowMatrix<Scalar>& displacements, std
   }
   return out;
 }
+
+// The float instantiations of this header: extern with PROGD_COMPILED, defined once in the
+// dyngraph::progd_compiled library (see progd/explicit_instantiation.hpp).
+#define PROGD_INSTANTIATIONS_CONSTANT_VELOCITY_PRIOR(PREFIX, Scalar) \
+  PREFIX template RowMatrix<Scalar> constant_velocity_displacements<Scalar>(const SceneBatch<Scalar>&, double); \
+  PREFIX template RowMatrix<Scalar> displacement_since<Scalar>(const RowMatrix<Scalar>&, std::span<const Index>, Index, std::span<const Index>);
+PROGD_EXTERN_FLOAT(PROGD_INSTANTIATIONS_CONSTANT_VELOCITY_PRIOR)
 
 }  // namespace progd

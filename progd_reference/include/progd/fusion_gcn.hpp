@@ -14,6 +14,7 @@
 
 #include "dyngraph/mp.hpp"
 #include "progd/config.hpp"
+#include "progd/explicit_instantiation.hpp"
 #include "progd/schema.hpp"
 
 namespace progd {
@@ -62,5 +63,11 @@ private:
   std::vector<dyngraph::mp::HeteroConv<FusionSchema, Scalar>> layers_;
   std::vector<nn::LayerNorm<Scalar>> agent_norms_, lane_norms_;
 };
+
+// The float instantiations of this header: extern with PROGD_COMPILED, defined once in the
+// dyngraph::progd_compiled library (see progd/explicit_instantiation.hpp).
+#define PROGD_INSTANTIATIONS_FUSION_GCN(PREFIX, Scalar) \
+  PREFIX template class FusionGcn<Scalar>;
+PROGD_EXTERN_FLOAT(PROGD_INSTANTIATIONS_FUSION_GCN)
 
 }  // namespace progd

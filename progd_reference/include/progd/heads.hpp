@@ -16,6 +16,7 @@
 
 #include "dyngraph/mp/pooling.hpp"
 #include "dyngraph/nn.hpp"
+#include "progd/explicit_instantiation.hpp"
 
 namespace progd {
 
@@ -79,5 +80,13 @@ private:
   Index modes_;
   nn::MLP<Scalar> mlp_;
 };
+
+// The float instantiations of this header: extern with PROGD_COMPILED, defined once in the
+// dyngraph::progd_compiled library (see progd/explicit_instantiation.hpp).
+#define PROGD_INSTANTIATIONS_HEADS(PREFIX, Scalar) \
+  PREFIX template ad::Var<Scalar> add_origin<Scalar>(ad::Tape<Scalar>&, ad::Var<Scalar>, ad::Var<Scalar>); \
+  PREFIX template class MarginalHead<Scalar>; \
+  PREFIX template class ModeHead<Scalar>;
+PROGD_EXTERN_FLOAT(PROGD_INSTANTIATIONS_HEADS)
 
 }  // namespace progd

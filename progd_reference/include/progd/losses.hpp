@@ -36,6 +36,7 @@
 #include "dyngraph/autodiff/reduce.hpp"
 #include "dyngraph/autodiff/segment.hpp"
 #include "dyngraph/core/mode_replication.hpp"
+#include "progd/explicit_instantiation.hpp"
 
 namespace progd {
 
@@ -289,5 +290,13 @@ LossTerms<Scalar> progd_loss(const dyngraph::ModeReplication& modes, dyngraph::I
                                 ad::scale(terms.classification, Scalar(weights.classification))));
   return terms;
 }
+
+// The float instantiations of this header: extern with PROGD_COMPILED, defined once in the
+// dyngraph::progd_compiled library (see progd/explicit_instantiation.hpp).
+#define PROGD_INSTANTIATIONS_LOSSES(PREFIX, Scalar) \
+  PREFIX template struct LossTargets<Scalar>; \
+  PREFIX template struct LossTerms<Scalar>; \
+  PREFIX template LossTerms<Scalar> progd_loss<Scalar>(const dyngraph::ModeReplication&, dyngraph::Index, ad::Var<Scalar>, ad::Var<Scalar>, ad::Var<Scalar>, ad::Var<Scalar>, const LossTargets<Scalar>&, const LossWeights&);
+PROGD_EXTERN_FLOAT(PROGD_INSTANTIATIONS_LOSSES)
 
 }  // namespace progd

@@ -14,6 +14,7 @@
 #include <string>
 
 #include "progd/agent_encoder.hpp"
+#include "progd/explicit_instantiation.hpp"
 #include "progd/fusion_gcn.hpp"
 #include "progd/losses.hpp"
 #include "progd/progressive_decoder.hpp"
@@ -38,34 +39,14 @@ public:
 
   /// Runs the network on a batch (see the file comment).
   DecoderOutputs<Scalar> forward(ad::Tape<Scalar>& tape, const SceneBatch<Scalar>& b,
-                                 const ForwardOptions& options = {}) const {
-    const ad::Var<Scalar> motion = agent_encoder_.forward(tape, b.history, b.history_padding, options.dropout);
-    dyngraph::mp::NodeFeatures<FusionSchema, Scalar> x;
-    x.template get<AgentNode>() = motion;
-    x.template get<LaneNode>() = road_gcn_.forward(tape, b.lane_graph, b.polyline_graph, b.polyline_of);
-    x = fusion_.forward(tape, b.fusion_graph, x);
-    const ad::Var<Scalar> h = ad::gather_rows(x.template get<AgentNode>(), b.targets);
-    return decoder_.forward(tape, b, h, x.template get<LaneNode>(), options.record_snapshots);
-  }
+                                 const ForwardOptions& options = {}) const;
 
   /// The training objective of `outputs` against the batch's ground truth (Config::loss weights). Throws
   /// dyngraph::Error if the batch has no ground truth.
-  LossTerms<Scalar> loss(const SceneBatch<Scalar>& b, const DecoderOutputs<Scalar>& outputs) const {
-    if (!b.has_future()) throw dyngraph::Error("ProgD loss: the batch has no ground truth future");
-    LossWeights w{.mid = config_.loss.mid, .marginal = config_.loss.marginal,
-                  .classification = config_.loss.classification};
-    return progd_loss<Scalar>(b.replication, config_.steps_per_snapshot, outputs.joint, outputs.coarse,
-                              outputs.marginal, outputs.logits, LossTargets<Scalar>{b.future, b.future_valid}, w);
-  }
+  LossTerms<Scalar> loss(const SceneBatch<Scalar>& b, const DecoderOutputs<Scalar>& outputs) const;
 
 private:
-  Model(ad::ParameterStore<Scalar>& store, const Config& config, std::string prefix, nn::Rng rng)
-      : nn::Module<Scalar>(store, std::move(prefix)),
-        config_(config),
-        agent_encoder_(store, this->child_name("agent_encoder"), config, rng),
-        road_gcn_(store, this->child_name("road_gcn"), config, rng),
-        fusion_(store, this->child_name("fusion"), config, rng),
-        decoder_(store, this->child_name("decoder"), config, rng) {}
+  Model(ad::ParameterStore<Scalar>& store, const Config& config, std::string prefix, nn::Rng rng);
 
   static nn::Rng validated_rng(const Config& c) {
     c.validate();
@@ -78,5 +59,44 @@ private:
   FusionGcn<Scalar> fusion_;
   ProgressiveDecoder<Scalar> decoder_;
 };
+
+// The bodies are outside the class, so they are not inline: with dyngraph::progd_compiled (extern Model<float>,
+// below) a translation unit that builds or runs the model instantiates none of the network's blocks; inline
+// members would be instantiated anyway, for inlining (progd/explicit_instantiation.hpp).
+template <class Scalar>
+Model<Scalar>::Model(ad::ParameterStore<Scalar>& store, const Config& config, std::string prefix, nn::Rng rng)
+    : nn::Module<Scalar>(store, std::move(prefix)),
+      config_(config),
+      agent_encoder_(store, this->child_name("agent_encoder"), config, rng),
+      road_gcn_(store, this->child_name("road_gcn"), config, rng),
+      fusion_(store, this->child_name("fusion"), config, rng),
+      decoder_(store, this->child_name("decoder"), config, rng) {}
+
+template <class Scalar>
+DecoderOutputs<Scalar> Model<Scalar>::forward(ad::Tape<Scalar>& tape, const SceneBatch<Scalar>& b,
+                                              const ForwardOptions& options) const {
+  const ad::Var<Scalar> motion = agent_encoder_.forward(tape, b.history, b.history_padding, options.dropout);
+  dyngraph::mp::NodeFeatures<FusionSchema, Scalar> x;
+  x.template get<AgentNode>() = motion;
+  x.template get<LaneNode>() = road_gcn_.forward(tape, b.lane_graph, b.polyline_graph, b.polyline_of);
+  x = fusion_.forward(tape, b.fusion_graph, x);
+  const ad::Var<Scalar> h = ad::gather_rows(x.template get<AgentNode>(), b.targets);
+  return decoder_.forward(tape, b, h, x.template get<LaneNode>(), options.record_snapshots);
+}
+
+template <class Scalar>
+LossTerms<Scalar> Model<Scalar>::loss(const SceneBatch<Scalar>& b, const DecoderOutputs<Scalar>& outputs) const {
+  if (!b.has_future()) throw dyngraph::Error("ProgD loss: the batch has no ground truth future");
+  LossWeights w{.mid = config_.loss.mid, .marginal = config_.loss.marginal,
+                .classification = config_.loss.classification};
+  return progd_loss<Scalar>(b.replication, config_.steps_per_snapshot, outputs.joint, outputs.coarse,
+                            outputs.marginal, outputs.logits, LossTargets<Scalar>{b.future, b.future_valid}, w);
+}
+
+// The float instantiations of this header: extern with PROGD_COMPILED, defined once in the
+// dyngraph::progd_compiled library (see progd/explicit_instantiation.hpp).
+#define PROGD_INSTANTIATIONS_MODEL(PREFIX, Scalar) \
+  PREFIX template class Model<Scalar>;
+PROGD_EXTERN_FLOAT(PROGD_INSTANTIATIONS_MODEL)
 
 }  // namespace progd

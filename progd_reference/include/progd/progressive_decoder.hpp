@@ -35,6 +35,7 @@
 #include "dyngraph/mp.hpp"
 #include "dyngraph/mp/progressive.hpp"
 #include "progd/constant_velocity_prior.hpp"
+#include "progd/explicit_instantiation.hpp"
 #include "progd/fusion_gcn.hpp"
 #include "progd/heads.hpp"
 #include "progd/scene_batch.hpp"
@@ -226,5 +227,13 @@ private:
   ModeHead<Scalar> mode_head_;
   std::vector<SnapshotModules> snapshots_;
 };
+
+// The float instantiations of this header: extern with PROGD_COMPILED, defined once in the
+// dyngraph::progd_compiled library (see progd/explicit_instantiation.hpp).
+#define PROGD_INSTANTIATIONS_PROGRESSIVE_DECODER(PREFIX, Scalar) \
+  PREFIX template struct DecoderOutputs<Scalar>; \
+  PREFIX template DecoderGraph<Scalar> decoder_snapshot<Scalar>(const SceneBatch<Scalar>&, const DecoderConfig&, const Coordinates&, const RowMatrix<Scalar>&); \
+  PREFIX template class ProgressiveDecoder<Scalar>;
+PROGD_EXTERN_FLOAT(PROGD_INSTANTIATIONS_PROGRESSIVE_DECODER)
 
 }  // namespace progd

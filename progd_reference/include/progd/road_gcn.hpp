@@ -14,6 +14,7 @@
 
 #include "dyngraph/mp.hpp"
 #include "progd/config.hpp"
+#include "progd/explicit_instantiation.hpp"
 #include "progd/schema.hpp"
 
 namespace progd {
@@ -69,5 +70,11 @@ private:
   dyngraph::mp::GraphTransformerLayer<PolylineSchema, PolylineNode, Scalar> polyline_layer_;
   nn::Linear<Scalar> fuse_;
 };
+
+// The float instantiations of this header: extern with PROGD_COMPILED, defined once in the
+// dyngraph::progd_compiled library (see progd/explicit_instantiation.hpp).
+#define PROGD_INSTANTIATIONS_ROAD_GCN(PREFIX, Scalar) \
+  PREFIX template class RoadGcn<Scalar>;
+PROGD_EXTERN_FLOAT(PROGD_INSTANTIATIONS_ROAD_GCN)
 
 }  // namespace progd

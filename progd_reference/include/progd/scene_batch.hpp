@@ -22,6 +22,7 @@
 #include "dyngraph/edges.hpp"
 #include "dyngraph/forecast/scene_inputs.hpp"
 #include "progd/config.hpp"
+#include "progd/explicit_instantiation.hpp"
 #include "progd/schema.hpp"
 
 namespace progd {
@@ -228,5 +229,12 @@ SceneBatch<Scalar> make_scene_batch(std::vector<dyngraph::forecast::SceneInputs>
   batch.scenes = std::move(scenes);
   return batch;
 }
+
+// The float instantiations of this header: extern with PROGD_COMPILED, defined once in the
+// dyngraph::progd_compiled library (see progd/explicit_instantiation.hpp).
+#define PROGD_INSTANTIATIONS_SCENE_BATCH(PREFIX, Scalar) \
+  PREFIX template struct SceneBatch<Scalar>; \
+  PREFIX template SceneBatch<Scalar> make_scene_batch<Scalar>(std::vector<dyngraph::forecast::SceneInputs>, const Config&);
+PROGD_EXTERN_FLOAT(PROGD_INSTANTIATIONS_SCENE_BATCH)
 
 }  // namespace progd

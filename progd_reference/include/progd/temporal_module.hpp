@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "progd/agent_encoder.hpp"
+#include "progd/explicit_instantiation.hpp"
 
 namespace progd {
 
@@ -56,5 +57,11 @@ private:
   std::optional<nn::Conv1dK1<Scalar>> lift_;
   std::optional<nn::TransformerEncoderLayer<Scalar>> attention_;
 };
+
+// The float instantiations of this header: extern with PROGD_COMPILED, defined once in the
+// dyngraph::progd_compiled library (see progd/explicit_instantiation.hpp).
+#define PROGD_INSTANTIATIONS_TEMPORAL_MODULE(PREFIX, Scalar) \
+  PREFIX template class TemporalModule<Scalar>;
+PROGD_EXTERN_FLOAT(PROGD_INSTANTIATIONS_TEMPORAL_MODULE)
 
 }  // namespace progd
