@@ -50,6 +50,45 @@ TEST_CASE("matmul, matmul_nt and linear gradients (including 0 rows and 0 inner 
   CHECK(y.value() == mat(1, 2, {11, 31}));
 }
 
+TEST_CASE("linear_relu: hand values, the values and gradients of relu(linear), 0 rows") {
+  Tape<double> t;
+  // x W^T + b = (1 + 10, 11 - 40) = (11, -29): the second column is cut to 0.
+  auto y = linear_relu(t.input(mat(1, 2, {1, 2})), t.input(mat(2, 2, {1, 0, 3, 4})), t.input(mat(1, 2, {10, -40})));
+  CHECK(y.value() == mat(1, 2, {11, 0}));
+  const M x = rnd(6, 4, 11), w = rnd(5, 4, 12), b = rnd(1, 5, 13);
+  auto fused = linear_relu(t.input(x), t.input(w), t.input(b));
+  auto composed = relu(linear(t.input(x), t.input(w), t.input(b)));
+  CHECK(fused.value() == composed.value());
+  CHECK((fused.value().array() == 0).any());  // the kink is exercised
+  for (Index n : {0, 6}) {
+    CAPTURE(n);
+    grad_ok([](Tape<double>&, const Vs& v) { return linear_relu(v[0], v[1], v[2]); },
+            {rnd(n, 4, 14), rnd(5, 4, 15), rnd(1, 5, 16)});
+  }
+  CHECK_THROWS_WITH_AS(linear_relu(t.input(x), t.input(w), t.input(M::Zero(1, 4))),
+                       doctest::Contains("linear_relu: bias must be 1x5"), Error);
+}
+
+TEST_CASE("add_n: hand values, one node for many terms, gradients to every term, errors") {
+  Tape<double> t;
+  std::vector<Var<double>> terms = {t.input(mat(1, 2, {1, 2})), t.input(mat(1, 2, {10, 20})),
+                                    t.input(mat(1, 2, {100, 200}))};
+  auto y = add_n(std::span<const Var<double>>(terms));
+  CHECK(y.value() == mat(1, 2, {111, 222}));
+  t.backward(y, mat(1, 2, {3, 4}));
+  for (const auto& v : terms) CHECK(v.grad() == mat(1, 2, {3, 4}));
+  grad_ok([](Tape<double>&, const Vs& v) { return add_n(std::span<const Var<double>>(v)); },
+          {rnd(4, 3, 21), rnd(4, 3, 22), rnd(4, 3, 23), rnd(4, 3, 24)});
+  // The same variable twice gets the gradient twice.
+  grad_ok([](Tape<double>&, const Vs& v) { return add_n(std::span<const Var<double>>(Vs{v[0], v[0], v[1]})); },
+          {rnd(4, 3, 25), rnd(4, 3, 26)});
+  grad_ok([](Tape<double>&, const Vs& v) { return add_n(std::span<const Var<double>>(v)); }, {M(0, 3), M(0, 3)});
+  CHECK_THROWS_WITH_AS(add_n(std::span<const Var<double>>()), doctest::Contains("add_n: no terms"), Error);
+  std::vector<Var<double>> bad = {t.input(M::Zero(2, 3)), t.input(M::Zero(1, 3))};
+  CHECK_THROWS_WITH_AS(add_n(std::span<const Var<double>>(bad)), doctest::Contains("term 1 is 1x3, the first is 2x3"),
+                       Error);
+}
+
 TEST_CASE("elementwise ops broadcast rows, columns and scalars") {
   const std::vector<std::pair<Index, Index>> shapes = {{3, 4}, {1, 4}, {3, 1}, {1, 1}};
   for (auto [r, c] : shapes) {
@@ -282,6 +321,39 @@ TEST_CASE("gather_add_rows: hand-computed values and scatter-added gradients, ra
   const std::vector<Index> none;
   grad_ok([&](Tape<double>&, const Vs& v) { return gather_add_rows(v[0], none, v[1], none); },
           {rnd(5, 3, 96), rnd(0, 3, 97)});
+}
+
+TEST_CASE("relu_gather_add_rows: hand values, the values and gradients of relu(gather_add_rows + c), errors") {
+  Tape<double> t;
+  auto a = t.input(mat(3, 2, {1, 2, 3, 4, 5, 6}));
+  auto b = t.input(mat(2, 2, {10, 20, 30, 40}));
+  auto c = t.input(mat(4, 2, {-40, 0, 0, -50, 1, 1, -13, -30}));
+  const std::vector<Index> ia = {2, 0, 2, 1}, ib = {1, 1, 0, 0};
+  // gather_add_rows gives (35, 46, 31, 42, 15, 26, 13, 24); + c, then cut below 0.
+  auto y = relu_gather_add_rows(a, ia, b, ib, c);
+  CHECK(y.value() == mat(4, 2, {0, 46, 31, 0, 16, 27, 0, 0}));
+  // Only the positive entries pass the cotangent: to c as it is, to a's and b's rows scatter-added.
+  t.backward(y, mat(4, 2, {1, 2, 3, 4, 5, 6, 7, 8}));
+  CHECK(c.grad() == mat(4, 2, {0, 2, 3, 0, 5, 6, 0, 0}));
+  CHECK(a.grad() == mat(3, 2, {3, 0, 0, 0, 5, 8}));
+  CHECK(b.grad() == mat(2, 2, {5, 6, 3, 2}));
+
+  const std::vector<Index> ga = {4, 0, 0, 3, 1, 4}, gb = {1, 1, 0, 2, 2, 0};
+  const M xa = rnd(5, 3, 101), xb = rnd(3, 3, 102), xc = rnd(6, 3, 103);
+  auto fused = relu_gather_add_rows(t.input(xa), ga, t.input(xb), gb, t.input(xc));
+  auto composed = relu(add(gather_add_rows(t.input(xa), ga, t.input(xb), gb), t.input(xc)));
+  CHECK(fused.value() == composed.value());
+  grad_ok([&](Tape<double>&, const Vs& v) { return relu_gather_add_rows(v[0], ga, v[1], gb, v[2]); },
+          {xa, xb, xc});
+  grad_ok([&](Tape<double>& tp, const Vs& v) { return relu_gather_add_rows(v[0], ga, v[0], ga, tp.constant(xc)); },
+          {xa});
+  const std::vector<Index> none;
+  grad_ok([&](Tape<double>&, const Vs& v) { return relu_gather_add_rows(v[0], none, v[1], none, v[2]); },
+          {rnd(5, 3, 104), rnd(0, 3, 105), M(0, 3)});
+  CHECK_THROWS_WITH_AS(relu_gather_add_rows(a, ia, b, ib, t.input(M::Zero(3, 2))),
+                       doctest::Contains("relu_gather_add_rows: c is 3x2, expected 4x2"), Error);
+  CHECK_THROWS_WITH_AS(relu_gather_add_rows(a, std::vector<Index>{0, 3}, b, std::vector<Index>{0, 0}, c),
+                       doctest::Contains("ia[1] = 3 is outside [0, 3)"), Error);
 }
 
 TEST_CASE("segment softmax normalises each segment and column") {

@@ -66,6 +66,17 @@ TEST_CASE("Linear: torch layout, init bound, forward, gradients, empty batch") {
   for (Index n : {0, 1, 4})
     grad_ok([&](Tape<double>& tp, const Vs& v) { return nobias.forward(tp, small.forward(tp, v[0])); },
             {rnd(n, 3, 3)}, s2);
+  // forward_relu is relu(forward), with and without a bias, as one node when there is a bias.
+  const M x3 = rnd(5, 3, 6), x2 = rnd(5, 2, 7);
+  const Index before = t.size();
+  const auto fused = small.forward_relu(t, t.constant(x3));
+  CHECK(t.size() == before + 4);  // input, weight, bias, the fused node
+  CHECK(fused.value() == ad::relu(small.forward(t, t.constant(x3))).value());
+  CHECK((fused.value().array() == 0).any());
+  CHECK(nobias.forward_relu(t, t.constant(x2)).value() == ad::relu(nobias.forward(t, t.constant(x2))).value());
+  CHECK_THROWS_AS(small.forward_relu(t, t.constant(M(2, 4))), Error);
+  grad_ok([&](Tape<double>& tp, const Vs& v) { return nobias.forward_relu(tp, small.forward_relu(tp, v[0])); },
+          {rnd(4, 3, 8)}, s2);
 }
 
 TEST_CASE("LayerNorm and MLP (depth, activation, optional LayerNorm)") {

@@ -1,13 +1,17 @@
 #pragma once
 /// \file
-/// Elementwise binary operations with broadcasting: add, sub, mul, div, plus scalar forms and operators.
+/// Elementwise binary operations with broadcasting: add, sub, mul, div, plus scalar forms and operators; add_n
+/// (a sum of many same-shape terms as one node).
 ///
 /// Broadcasting: each operand is rows x cols where every dimension either equals the result's or is 1
 /// (a 1 x C row broadcasts down the rows, an R x 1 column across the columns, 1 x 1 everywhere). The result
 /// dimension is the non-1 one (0 if either operand has 0 there and the other 1). Gradients of a broadcast
 /// operand are summed over the broadcast dimension and accumulated (+=).
 
+#include <span>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "dyngraph/autodiff/tape.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
@@ -115,6 +119,40 @@ Var<Scalar> add(Var<Scalar> a, Var<Scalar> b) {
       a, b, "add", [](Scalar x, Scalar y) { return x + y; }, [](Scalar, Scalar, Scalar) { return Scalar(1); },
       [](Scalar, Scalar, Scalar) { return Scalar(1); });
 }
+/// terms[0] + terms[1] + ... (left to right, so the same rounding as chained add) as one node: every term
+/// has the same shape (no broadcasting), at least one term. Backward adds the gradient into every term's.
+/// Throws dyngraph::Error on an empty list or a shape that differs from the first term's.
+template <class Scalar>
+Var<Scalar> add_n(std::span<const Var<Scalar>> terms) {
+  if (terms.empty()) throw Error("add_n: no terms");
+  Tape<Scalar>& t = *terms[0].tape;
+  std::vector<Index> ids;
+  for (const Var<Scalar>& v : terms) {
+    t.check_var(v, "add_n");
+    if (v.rows() != terms[0].rows() || v.cols() != terms[0].cols())
+      throw Error("add_n: term " + std::to_string(ids.size()) + " is " + std::to_string(v.rows()) + "x" +
+                  std::to_string(v.cols()) + ", the first is " + std::to_string(terms[0].rows()) + "x" +
+                  std::to_string(terms[0].cols()));
+    ids.push_back(v.id);
+  }
+  const Index out = t.push_op(terms[0].rows(), terms[0].cols(), ids);
+  {
+    Scalar* y = t.value_mut(out).data();
+    const Index n = t.value(out).size();
+    const Scalar* first = t.value(ids[0]).data();
+    for (Index k = 0; k < n; ++k) y[k] = first[k];
+    for (std::size_t i = 1; i < ids.size(); ++i) {
+      const Scalar* x = t.value(ids[i]).data();
+      for (Index k = 0; k < n; ++k) y[k] += x[k];
+    }
+  }
+  if (t.requires_grad(out))
+    t.set_backward(out, [ids = std::move(ids), out](Tape<Scalar>& tp) {
+      for (Index id : ids)
+        if (tp.requires_grad(id)) tp.grad_acc(id) += tp.grad(out);
+    });
+  return t.var(out);
+}
 /// a - b with broadcasting.
 template <class Scalar>
 Var<Scalar> sub(Var<Scalar> a, Var<Scalar> b) {
@@ -174,6 +212,7 @@ Var<Scalar> operator*(Var<Scalar> a, Scalar s) {
 // dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
 #define DYNGRAPH_INSTANTIATIONS_AD_ELEMENTWISE(PREFIX, Scalar) \
   PREFIX template Var<Scalar> add<Scalar>(Var<Scalar>, Var<Scalar>); \
+  PREFIX template Var<Scalar> add_n<Scalar>(std::span<const Var<Scalar>>); \
   PREFIX template Var<Scalar> sub<Scalar>(Var<Scalar>, Var<Scalar>); \
   PREFIX template Var<Scalar> mul<Scalar>(Var<Scalar>, Var<Scalar>); \
   PREFIX template Var<Scalar> div<Scalar>(Var<Scalar>, Var<Scalar>); \

@@ -1,6 +1,7 @@
 #pragma once
 /// \file
-/// Matrix products: matmul (a b), matmul_nt (a b^T) and linear (x W^T + bias, torch.nn.Linear's layout).
+/// Matrix products: matmul (a b), matmul_nt (a b^T), linear (x W^T + bias, torch.nn.Linear's layout) and
+/// linear_relu (max(linear, 0) as one node).
 /// Forward and backward are whole-matrix GEMMs (`.noalias()`); backward accumulates (+=).
 
 #include <string>
@@ -57,32 +58,57 @@ Var<Scalar> matmul_nt(Var<Scalar> a, Var<Scalar> b) {
   return t.var(out);
 }
 
-/// x (n x in) W^T + bias, with W out x in (torch layout) and bias 1 x out -> n x out.
+namespace detail {
+
+// x W^T + bias (then max(., 0) if `relu`) as one node. The output starts as the broadcast bias and the GEMM adds
+// into it, so it is written without a zero-fill and without a separate bias pass; the activation runs on the
+// same rows right after. Backward: the activation's mask comes from the output (y > 0 iff x W^T + b > 0).
 template <class Scalar>
-Var<Scalar> linear(Var<Scalar> x, Var<Scalar> weight, Var<Scalar> bias) {
+Var<Scalar> linear_node(Var<Scalar> x, Var<Scalar> weight, Var<Scalar> bias, bool relu, const char* op) {
   Tape<Scalar>& t = *x.tape;
-  t.check_var(x, "linear");
-  t.check_var(weight, "linear");
-  t.check_var(bias, "linear");
-  detail::check_inner("linear", x.cols(), weight.cols(), "x cols", "weight cols (in features)");
+  t.check_var(x, op);
+  t.check_var(weight, op);
+  t.check_var(bias, op);
+  detail::check_inner(op, x.cols(), weight.cols(), "x cols", "weight cols (in features)");
   if (bias.rows() != 1 || bias.cols() != weight.rows())
-    throw Error("linear: bias must be 1x" + std::to_string(weight.rows()) + ", got " +
+    throw Error(std::string(op) + ": bias must be 1x" + std::to_string(weight.rows()) + ", got " +
                 std::to_string(bias.rows()) + "x" + std::to_string(bias.cols()));
   const Index out = t.push_op(x.rows(), weight.rows(), {x.id, weight.id, bias.id});
   {
     auto& y = t.value_mut(out);
-    y.noalias() = t.value(x.id) * t.value(weight.id).transpose();
-    y.rowwise() += t.value(bias.id).row(0);
+    y.rowwise() = t.value(bias.id).row(0);
+    y.noalias() += t.value(x.id) * t.value(weight.id).transpose();
+    if (relu) {
+      Scalar* v = y.data();
+      for (Index k = 0; k < y.size(); ++k) v[k] = v[k] > Scalar(0) ? v[k] : Scalar(0);
+    }
   }
   if (t.requires_grad(out)) {
-    t.set_backward(out, [ix = x.id, iw = weight.id, ib = bias.id, out](Tape<Scalar>& tp) {
-      const auto& g = tp.grad(out);
+    t.set_backward(out, [ix = x.id, iw = weight.id, ib = bias.id, out, relu](Tape<Scalar>& tp) {
+      RowMatrix<Scalar> masked;
+      if (relu) masked = (tp.value(out).array() > Scalar(0)).select(tp.grad(out), Scalar(0));
+      const RowMatrix<Scalar>& g = relu ? masked : tp.grad(out);
       if (tp.requires_grad(ix)) tp.grad_acc(ix).noalias() += g * tp.value(iw);
       if (tp.requires_grad(iw)) tp.grad_acc(iw).noalias() += g.transpose() * tp.value(ix);
       if (tp.requires_grad(ib)) tp.grad_acc(ib).row(0) += g.colwise().sum();
     });
   }
   return t.var(out);
+}
+
+}  // namespace detail
+
+/// x (n x in) W^T + bias, with W out x in (torch layout) and bias 1 x out -> n x out.
+template <class Scalar>
+Var<Scalar> linear(Var<Scalar> x, Var<Scalar> weight, Var<Scalar> bias) {
+  return detail::linear_node(x, weight, bias, false, "linear");
+}
+
+/// max(x W^T + bias, 0): relu(linear(x, weight, bias)) as one node (the same values and gradients, one pass
+/// and one n x out matrix fewer). The gradient at exactly 0 is 0, as relu's.
+template <class Scalar>
+Var<Scalar> linear_relu(Var<Scalar> x, Var<Scalar> weight, Var<Scalar> bias) {
+  return detail::linear_node(x, weight, bias, true, "linear_relu");
 }
 
 /// x (n x in) W^T with W out x in -> n x out (linear without bias).
@@ -97,6 +123,7 @@ Var<Scalar> linear(Var<Scalar> x, Var<Scalar> weight) {
   PREFIX template Var<Scalar> matmul<Scalar>(Var<Scalar>, Var<Scalar>); \
   PREFIX template Var<Scalar> matmul_nt<Scalar>(Var<Scalar>, Var<Scalar>); \
   PREFIX template Var<Scalar> linear<Scalar>(Var<Scalar>, Var<Scalar>, Var<Scalar>); \
+  PREFIX template Var<Scalar> linear_relu<Scalar>(Var<Scalar>, Var<Scalar>, Var<Scalar>); \
   PREFIX template Var<Scalar> linear<Scalar>(Var<Scalar>, Var<Scalar>);
 DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_LINALG)
 

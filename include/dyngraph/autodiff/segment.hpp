@@ -1,6 +1,7 @@
 #pragma once
 /// \file
-/// Row gathers and segment reductions for message passing: gather_rows, gather_add_rows, scatter_add_rows,
+/// Row gathers and segment reductions for message passing: gather_rows, gather_add_rows (and
+/// relu_gather_add_rows, the fused hidden layer of a split edge MLP), scatter_add_rows,
 /// scatter_mean_rows, scatter_max_rows and segment_softmax. A "segment index" gives, for each row of the
 /// source (an edge), the destination row (a node) in [0, num_segments). Indices are validated (dyngraph::Error
 /// on an out-of-range index) and copied into the backward closure, so the caller's vector may die.
@@ -77,6 +78,64 @@ Var<Scalar> gather_rows(Var<Scalar> a, std::span<const Index> index) {
   return t.var(out);
 }
 
+namespace detail {
+
+// a(ia[e], :) + b(ib[e], :) [+ c(e, :)] [then max(., 0)] as one node (gather_add_rows, relu_gather_add_rows).
+template <class Scalar>
+Var<Scalar> gather_add_node(Var<Scalar> a, std::span<const Index> ia, Var<Scalar> b, std::span<const Index> ib,
+                            const Var<Scalar>* c, bool relu, const char* op) {
+  Tape<Scalar>& t = *a.tape;
+  t.check_var(a, op);
+  t.check_var(b, op);
+  if (ia.size() != ib.size())
+    throw Error(std::string(op) + ": index ia has " + std::to_string(ia.size()) + " entries, ib has " +
+                std::to_string(ib.size()));
+  if (a.cols() != b.cols())
+    throw Error(std::string(op) + ": a has " + std::to_string(a.cols()) + " columns, b has " +
+                std::to_string(b.cols()));
+  check_indices(ia, a.rows(), op, "ia");
+  check_indices(ib, b.rows(), op, "ib");
+  const Index m = static_cast<Index>(ia.size()), cols = a.cols();
+  if (c != nullptr) {
+    t.check_var(*c, op);
+    if (c->rows() != m || c->cols() != cols)
+      throw Error(std::string(op) + ": c is " + std::to_string(c->rows()) + "x" + std::to_string(c->cols()) +
+                  ", expected " + std::to_string(m) + "x" + std::to_string(cols) + " (one row per index entry)");
+  }
+  const Index ic = c != nullptr ? c->id : -1;
+  const Index out = c != nullptr ? t.push_op(m, cols, {a.id, b.id, ic}) : t.push_op(m, cols, {a.id, b.id});
+  {
+    const Scalar* xa = t.value(a.id).data();
+    const Scalar* xb = t.value(b.id).data();
+    const Scalar* xc = c != nullptr ? t.value(ic).data() : nullptr;
+    Scalar* y = t.value_mut(out).data();
+    for (Index k = 0; k < m; ++k) {
+      const Scalar* ra = xa + ia[static_cast<std::size_t>(k)] * cols;
+      const Scalar* rb = xb + ib[static_cast<std::size_t>(k)] * cols;
+      Scalar* to = y + k * cols;
+      for (Index j = 0; j < cols; ++j) to[j] = ra[j] + rb[j];
+      if (xc != nullptr)
+        for (Index j = 0; j < cols; ++j) to[j] += xc[k * cols + j];
+      if (relu)
+        for (Index j = 0; j < cols; ++j) to[j] = to[j] > Scalar(0) ? to[j] : Scalar(0);
+    }
+  }
+  if (t.requires_grad(out))
+    t.set_backward(out, [id_a = a.id, id_b = b.id, ic, out, cols, relu,
+                         idx_a = std::vector<Index>(ia.begin(), ia.end()),
+                         idx_b = std::vector<Index>(ib.begin(), ib.end())](Tape<Scalar>& tp) {
+      RowMatrix<Scalar> masked;
+      if (relu) masked = (tp.value(out).array() > Scalar(0)).select(tp.grad(out), Scalar(0));
+      const RowMatrix<Scalar>& g = relu ? masked : tp.grad(out);
+      if (tp.requires_grad(id_a)) add_scattered_rows(g.data(), std::span<const Index>(idx_a), tp.grad_acc(id_a).data(), cols);
+      if (tp.requires_grad(id_b)) add_scattered_rows(g.data(), std::span<const Index>(idx_b), tp.grad_acc(id_b).data(), cols);
+      if (ic >= 0 && tp.requires_grad(ic)) tp.grad_acc(ic) += g;
+    });
+  return t.var(out);
+}
+
+}  // namespace detail
+
 /// out(e, :) = a(ia[e], :) + b(ib[e], :): a is Na x c, b is Nb x c, ia and ib have E entries -> E x c, one
 /// tape node (a per-edge sum of a receiver and a sender term, e.g. x_i W_i^T + x_j W_j^T, without the two
 /// E x c gathers). Backward scatter-adds (+=) the gradient rows into a's and b's rows. a and b may be the
@@ -84,40 +143,17 @@ Var<Scalar> gather_rows(Var<Scalar> a, std::span<const Index> index) {
 /// outside its matrix's rows.
 template <class Scalar>
 Var<Scalar> gather_add_rows(Var<Scalar> a, std::span<const Index> ia, Var<Scalar> b, std::span<const Index> ib) {
-  Tape<Scalar>& t = *a.tape;
-  t.check_var(a, "gather_add_rows");
-  t.check_var(b, "gather_add_rows");
-  if (ia.size() != ib.size())
-    throw Error("gather_add_rows: index ia has " + std::to_string(ia.size()) + " entries, ib has " +
-                std::to_string(ib.size()));
-  if (a.cols() != b.cols())
-    throw Error("gather_add_rows: a has " + std::to_string(a.cols()) + " columns, b has " +
-                std::to_string(b.cols()));
-  detail::check_indices(ia, a.rows(), "gather_add_rows", "ia");
-  detail::check_indices(ib, b.rows(), "gather_add_rows", "ib");
-  const Index m = static_cast<Index>(ia.size()), c = a.cols();
-  const Index out = t.push_op(m, c, {a.id, b.id});
-  {
-    const Scalar* xa = t.value(a.id).data();
-    const Scalar* xb = t.value(b.id).data();
-    Scalar* y = t.value_mut(out).data();
-    for (Index k = 0; k < m; ++k) {
-      const Scalar* ra = xa + ia[static_cast<std::size_t>(k)] * c;
-      const Scalar* rb = xb + ib[static_cast<std::size_t>(k)] * c;
-      Scalar* to = y + k * c;
-      for (Index j = 0; j < c; ++j) to[j] = ra[j] + rb[j];
-    }
-  }
-  if (t.requires_grad(out))
-    t.set_backward(out, [id_a = a.id, id_b = b.id, out, c, idx_a = std::vector<Index>(ia.begin(), ia.end()),
-                         idx_b = std::vector<Index>(ib.begin(), ib.end())](Tape<Scalar>& tp) {
-      const Scalar* g = tp.grad(out).data();
-      if (tp.requires_grad(id_a))
-        detail::add_scattered_rows(g, std::span<const Index>(idx_a), tp.grad_acc(id_a).data(), c);
-      if (tp.requires_grad(id_b))
-        detail::add_scattered_rows(g, std::span<const Index>(idx_b), tp.grad_acc(id_b).data(), c);
-    });
-  return t.var(out);
+  return detail::gather_add_node<Scalar>(a, ia, b, ib, nullptr, false, "gather_add_rows");
+}
+
+/// out(e, :) = max(a(ia[e], :) + b(ib[e], :) + c(e, :), 0) with c E x c: relu(add(gather_add_rows(a, ia, b, ib),
+/// c)) as one node (the hidden layer of a split edge MLP: receiver term, sender term, per-edge term with the
+/// bias). Same values and gradients (0 at exactly 0, as relu); the same errors as gather_add_rows, and one if c
+/// is not E x c.
+template <class Scalar>
+Var<Scalar> relu_gather_add_rows(Var<Scalar> a, std::span<const Index> ia, Var<Scalar> b, std::span<const Index> ib,
+                                 Var<Scalar> c) {
+  return detail::gather_add_node<Scalar>(a, ia, b, ib, &c, true, "relu_gather_add_rows");
 }
 
 /// out(s, :) = sum of src(k, :) over k with segment[k] == s: src is E x c -> num_segments x c.
@@ -274,6 +310,7 @@ Var<Scalar> segment_softmax(Var<Scalar> scores, std::span<const Index> segment, 
 #define DYNGRAPH_INSTANTIATIONS_AD_SEGMENT(PREFIX, Scalar) \
   PREFIX template Var<Scalar> gather_rows<Scalar>(Var<Scalar>, std::span<const Index>); \
   PREFIX template Var<Scalar> gather_add_rows<Scalar>(Var<Scalar>, std::span<const Index>, Var<Scalar>, std::span<const Index>); \
+  PREFIX template Var<Scalar> relu_gather_add_rows<Scalar>(Var<Scalar>, std::span<const Index>, Var<Scalar>, std::span<const Index>, Var<Scalar>); \
   PREFIX template Var<Scalar> scatter_add_rows<Scalar>(Var<Scalar>, std::span<const Index>, Index); \
   PREFIX template Var<Scalar> scatter_mean_rows<Scalar>(Var<Scalar>, std::span<const Index>, Index); \
   PREFIX template Var<Scalar> scatter_max_rows<Scalar>(Var<Scalar>, std::span<const Index>, Index); \

@@ -10,8 +10,9 @@
 ///           R_i (c_j - c_i) (RelativeFrame::receiver: rotated into i's `heading` attribute), the three geometry
 ///           columns divided by `position_scale` (metres per unit; the graph itself stays in metres). The first
 ///           layer runs split by columns of its weight W = [W_i | W_j | W_r]: x W_i^T once per destination node
-///           and x W_j^T once per source node, gathered and added per edge (ad::gather_add_rows), plus
-///           [geometry, edge attributes] W_r^T + b per edge; the same function as the concatenation, with
+///           and x W_j^T once per source node, gathered and added per edge, plus
+///           [geometry, edge attributes] W_r^T + b per edge, with the ReLU, in one ad::relu_gather_add_rows node;
+///           the same function as the concatenation, with
 ///           O(N d h) instead of O(E d h) work for the node terms. MessageKind::SourceLinear: W_r x_j + b_r (no
 ///           receiver or geometry terms, no edge attributes), which runs the fused kernel (aggregate_neighbors)
 ///           for sum, mean and max: no E x F matrix is built.
@@ -30,6 +31,7 @@
 /// Thread safety: forward only reads the parameters, so one layer may run on several tapes at once.
 
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -37,7 +39,6 @@
 #include "dyngraph/autodiff/linalg.hpp"
 #include "dyngraph/autodiff/segment.hpp"
 #include "dyngraph/autodiff/shape.hpp"
-#include "dyngraph/autodiff/unary.hpp"
 #include "dyngraph/mp/aggregation.hpp"
 #include "dyngraph/mp/node_features.hpp"
 #include "dyngraph/nn/linear.hpp"
@@ -170,9 +171,7 @@ public:
         out.at(t) = x.at(t);
         continue;
       }
-      ad::Var<Scalar> z = terms[t][0];
-      for (std::size_t k = 1; k < terms[t].size(); ++k) z = ad::add(z, terms[t][k]);
-      out.at(t) = z;
+      out.at(t) = terms[t].size() == 1 ? terms[t][0] : ad::add_n(std::span<const ad::Var<Scalar>>(terms[t]));
     }
     return out;
   }
@@ -225,8 +224,7 @@ private:
     const ad::Var<Scalar> sender = ad::linear(x.at(si), ad::slice_cols(w, in_dst, in_src));  // N_src x hidden
     const ad::Var<Scalar> per_edge = ad::linear(tape.constant(std::move(edge_inputs)),
                                                 ad::slice_cols(w, in_dst + in_src, edge_cols), tape.param(*first.bias()));
-    const ad::Var<Scalar> hidden =
-        ad::relu(ad::add(ad::gather_add_rows(receiver, edges.dst(), sender, edges.src()), per_edge));
+    const ad::Var<Scalar> hidden = ad::relu_gather_add_rows(receiver, edges.dst(), sender, edges.src(), per_edge);
     return rel_[ri].message_second->forward(tape, hidden);
   }
 

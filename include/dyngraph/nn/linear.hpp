@@ -7,6 +7,7 @@
 #include <string>
 
 #include "dyngraph/autodiff/linalg.hpp"
+#include "dyngraph/autodiff/unary.hpp"
 #include "dyngraph/nn/init.hpp"
 #include "dyngraph/nn/module.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
@@ -26,11 +27,15 @@ public:
 
   /// x: n x in_features -> n x out_features.
   Var<Scalar> forward(Tape<Scalar>& tape, Var<Scalar> x) const {
-    if (x.cols() != in_)
-      throw Error("Linear '" + this->prefix() + "': input has " + std::to_string(x.cols()) + " columns, expected " +
-                  std::to_string(in_));
+    check_input(x);
     if (bias_ == nullptr) return ad::linear(x, tape.param(*weight_));
     return ad::linear(x, tape.param(*weight_), tape.param(*bias_));
+  }
+  /// relu(forward(tape, x)) as one tape node (ad::linear_relu when the layer has a bias).
+  Var<Scalar> forward_relu(Tape<Scalar>& tape, Var<Scalar> x) const {
+    if (bias_ == nullptr) return ad::relu(forward(tape, x));
+    check_input(x);
+    return ad::linear_relu(x, tape.param(*weight_), tape.param(*bias_));
   }
 
   Index in_features() const noexcept { return in_; }
@@ -40,6 +45,12 @@ public:
   Parameter<Scalar>* bias() const noexcept { return bias_; }
 
 private:
+  void check_input(Var<Scalar> x) const {
+    if (x.cols() != in_)
+      throw Error("Linear '" + this->prefix() + "': input has " + std::to_string(x.cols()) + " columns, expected " +
+                  std::to_string(in_));
+  }
+
   Index in_, out_;
   Parameter<Scalar>* weight_ = nullptr;
   Parameter<Scalar>* bias_ = nullptr;

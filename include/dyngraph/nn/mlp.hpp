@@ -39,8 +39,13 @@ public:
   /// x: n x in -> n x out.
   Var<Scalar> forward(Tape<Scalar>& tape, Var<Scalar> x) const {
     for (std::size_t i = 0; i < layers_.size(); ++i) {
+      const bool hidden = i + 1 < layers_.size();
+      if (hidden && !opt_.layer_norm && opt_.activation == Activation::ReLU) {  // one node for Linear + ReLU
+        x = layers_[i].forward_relu(tape, x);
+        continue;
+      }
       x = layers_[i].forward(tape, x);
-      if (i + 1 == layers_.size()) break;
+      if (!hidden) break;
       if (opt_.layer_norm) x = norms_[i].forward(tape, x);
       x = activate(opt_.activation, x);
     }
