@@ -17,12 +17,13 @@ function(dyngraph_test_link_compiled module target)
   endif()
 endfunction()
 
-add_library(dyngraph_test_main STATIC main.cpp)
+# The build's absolute paths are defined for test_support.cpp and progd_executable.cpp only (see test_support.hpp):
+# the other test objects stay free of them, so a clone in another folder gets ccache hits.
+set_source_files_properties(test_support.cpp PROPERTIES COMPILE_DEFINITIONS
+  "DYNGRAPH_DATA_DIR=\"${DYNGRAPH_DATA_DIR}\";DYNGRAPH_TEST_SOURCE_DIR=\"${CMAKE_CURRENT_SOURCE_DIR}\"")
+add_library(dyngraph_test_main STATIC main.cpp test_support.cpp)
 target_link_libraries(dyngraph_test_main PUBLIC doctest::doctest dyngraph::forecast dyngraph_warnings)
 target_include_directories(dyngraph_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(dyngraph_test_main PUBLIC
-  DYNGRAPH_DATA_DIR="${DYNGRAPH_DATA_DIR}"
-  DYNGRAPH_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
 function(dyngraph_test_suite module)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
@@ -75,13 +76,13 @@ function(dyngraph_expect_compile_errors name source)
 endfunction()
 
 # End-to-end tests of the progd executable: dyngraph_progd_cli_test(NAME SOURCES...) builds the doctest SOURCES into
-# test_NAME (with dyngraph::progd and PROGD_EXECUTABLE defined) and registers ctest entry NAME. A separate executable per suite, so
+# test_NAME (with dyngraph::progd and testing::progd_executable()) and registers ctest entry NAME. A separate executable per suite, so
 # the module's own test executable does not need progd built.
+set_source_files_properties(progd_executable.cpp PROPERTIES COMPILE_DEFINITIONS "PROGD_EXECUTABLE=\"$<TARGET_FILE:progd>\"")
 function(dyngraph_progd_cli_test name)
   if(DYNGRAPH_BUILD_PROGD)
-    add_executable(test_${name} ${ARGN})
+    add_executable(test_${name} ${ARGN} ${CMAKE_CURRENT_SOURCE_DIR}/progd_executable.cpp)
     target_link_libraries(test_${name} PRIVATE dyngraph_test_main dyngraph::progd dyngraph::compiled)
-    target_compile_definitions(test_${name} PRIVATE PROGD_EXECUTABLE="$<TARGET_FILE:progd>")
     add_dependencies(test_${name} progd)
     add_test(NAME ${name} COMMAND test_${name})
   endif()

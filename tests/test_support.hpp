@@ -6,8 +6,16 @@
 
 namespace dyngraph::testing {
 
+// The build's absolute paths are compiled into one small object (test_support.cpp, progd_executable.cpp), never
+// into the test files themselves, so every other test object is the same in any checkout and a clone in another
+// folder gets ccache hits.
+
 /// Root of the real data files (`../shared/data` beside the repository).
-inline std::filesystem::path data_dir() { return std::filesystem::path(DYNGRAPH_DATA_DIR); }
+std::filesystem::path data_dir();
+/// The repository's `tests/` folder (fixtures, fuzz regressions).
+std::filesystem::path test_source_dir();
+/// The progd program built beside the tests; defined only in the CLI test programs (dyngraph_progd_cli_test).
+const char* progd_executable();
 
 /// A fresh, empty directory under the system temp directory, removed when the object dies.
 class ScratchDir {

@@ -9,12 +9,10 @@ if(DYNGRAPH_BUILD_FUZZERS)
   add_library(dyngraph_fuzz_support INTERFACE)
   target_link_libraries(dyngraph_fuzz_support INTERFACE dyngraph::forecast dyngraph_warnings)
   target_include_directories(dyngraph_fuzz_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_compile_definitions(dyngraph_fuzz_support INTERFACE
-    DYNGRAPH_DATA_DIR="${DYNGRAPH_DATA_DIR}"
-    DYNGRAPH_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
   add_custom_target(dyngraph_fuzzers)
-  add_executable(fuzz_write_seeds ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/targets/write_seeds.cpp)
+  add_executable(fuzz_write_seeds ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/targets/write_seeds.cpp
+                                  ${CMAKE_CURRENT_SOURCE_DIR}/test_support.cpp)  # where the seed files are
   target_link_libraries(fuzz_write_seeds PRIVATE dyngraph_fuzz_support)
   add_dependencies(dyngraph_fuzzers fuzz_write_seeds)
   # The readers are compiled once, with libFuzzer's coverage instrumentation; each program adds its name.

@@ -26,17 +26,18 @@
 #include "dyngraph/io/safetensors.hpp"
 #include "dyngraph/util/atomic_file.hpp"
 #include "fuzz/fuzz_targets.hpp"
+#include "test_support.hpp"
 
 namespace dyngraph::fuzzing {
 
 namespace detail {
 
-// The real data files and the test fixtures, as compiled into the test targets.
+// The real data files and the test fixtures (test_support.hpp).
 inline std::filesystem::path data_file(const std::string& relative) {
-  return std::filesystem::path(DYNGRAPH_DATA_DIR) / relative;
+  return dyngraph::testing::data_dir() / relative;
 }
 inline std::filesystem::path fixture_file(const std::string& relative) {
-  return std::filesystem::path(DYNGRAPH_TEST_SOURCE_DIR) / relative;
+  return dyngraph::testing::test_source_dir() / relative;
 }
 
 inline const std::string kTrackFile = "interaction/recorded_trackfiles/.TestScenarioForScripts/vehicle_tracks_000.csv";

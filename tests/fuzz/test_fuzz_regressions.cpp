@@ -30,7 +30,7 @@ TEST_CASE("fuzz seeds: every target parses every seed it is fuzzed from") {
 }
 
 TEST_CASE("fuzz regressions: every saved crasher is parsed or refused with InputError") {
-  const fs::path root = fs::path(DYNGRAPH_TEST_SOURCE_DIR) / "fuzz" / "regressions";
+  const fs::path root = dyngraph::testing::test_source_dir() / "fuzz" / "regressions";
   for (const fs::directory_entry& folder : fs::directory_iterator(root)) {
     if (!folder.is_directory()) continue;
     const std::string name = folder.path().filename().string();

@@ -4,11 +4,11 @@ target_link_libraries(test_progd PRIVATE dyngraph::progd)
 # The PyTorch twin (bench/peer/progd_torch.py) as the oracle of the whole model: progd_twin_reference writes a
 # batch, the weights and the C++ outputs, loss and gradients; check_twin.py runs the twin on the same files and
 # compares. One ctest entry per group of cases (see check_twin.py); a missing torch makes them fail, never skip.
-add_executable(progd_twin_reference ${CMAKE_CURRENT_SOURCE_DIR}/progd/twin/reference.cpp)
+add_executable(progd_twin_reference ${CMAKE_CURRENT_SOURCE_DIR}/progd/twin/reference.cpp
+                                    ${CMAKE_CURRENT_SOURCE_DIR}/test_support.cpp)  # where the data is
 target_link_libraries(progd_twin_reference PRIVATE dyngraph::progd dyngraph_warnings)
 dyngraph_test_link_compiled(progd progd_twin_reference)
 target_include_directories(progd_twin_reference PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(progd_twin_reference PRIVATE DYNGRAPH_DATA_DIR="${DYNGRAPH_DATA_DIR}")
 foreach(group IN ITEMS interaction ablations)
   add_test(NAME progd_torch_twin_${group}
     COMMAND ${DYNGRAPH_TORCH_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/progd/twin/check_twin.py

@@ -25,7 +25,7 @@ namespace fs = std::filesystem;
 namespace {
 
 int progd(const std::vector<std::string>& args, const fs::path& log) {
-  std::string cmd = std::string("\"") + PROGD_EXECUTABLE + "\"";
+  std::string cmd = std::string("\"") + dyngraph::testing::progd_executable() + "\"";
   for (const auto& a : args) cmd += " \"" + a + "\"";
   cmd += " > \"" + log.string() + "\" 2>&1";
   return std::system(cmd.c_str());
@@ -76,13 +76,13 @@ TEST_CASE("progd train: kill -9 mid-run, then --resume, ends with the weights of
   REQUIRE(child >= 0);
   if (child == 0) {
     const auto args = train_args(data / "train", config, killed, cache);
-    std::vector<char*> argv{const_cast<char*>(PROGD_EXECUTABLE)};
+    std::vector<char*> argv{const_cast<char*>(dyngraph::testing::progd_executable())};
     for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);
     const std::string log = (dir.path() / "killed.log").string();
     std::freopen(log.c_str(), "w", stderr);
     std::freopen(log.c_str(), "a", stdout);
-    execv(PROGD_EXECUTABLE, argv.data());
+    execv(dyngraph::testing::progd_executable(), argv.data());
     _exit(127);
   }
   bool saved = false;

@@ -10,6 +10,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "test_support.hpp"
+
 namespace progd_test {
 
 struct Run {
@@ -19,7 +21,7 @@ struct Run {
 
 /// Runs `progd ARGS` (ARGS as a shell would split them) in directory `cwd`, output captured in `log`.
 inline Run progd(const std::string& args, const std::filesystem::path& log, const std::filesystem::path& cwd = ".") {
-  const std::string cmd = "cd \"" + cwd.string() + "\" && \"" + PROGD_EXECUTABLE + "\" " + args + " > \"" +
+  const std::string cmd = "cd \"" + cwd.string() + "\" && \"" + dyngraph::testing::progd_executable() + "\" " + args + " > \"" +
                           std::filesystem::absolute(log).string() + "\" 2>&1";
   const int raw = std::system(cmd.c_str());
   std::ifstream in(log);

@@ -19,7 +19,7 @@ using progd_test::progd;
 using progd_test::read_json;
 using progd_test::Run;
 
-const std::string kData = std::string(DYNGRAPH_TEST_SOURCE_DIR) + "/submission/data/TestMerge_val.csv";
+const std::string kData = (dyngraph::testing::test_source_dir() / "submission" / "data" / "TestMerge_val.csv").string();
 
 // Hand-computed: case 1 scores 0; case 2 has targets car 1 (exact) and car 2 (errors 0.005 j^2, j = 1..30).
 constexpr double kCase2Ade = 0.005 * 9455.0 / 60.0;  // sum j^2 = 9455 over 2 agents x 30 steps

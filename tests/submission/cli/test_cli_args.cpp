@@ -207,7 +207,7 @@ TEST_CASE("options come from an options file; the command line wins") {
 
 TEST_CASE("progd plot and predict refuse bad arguments before writing anything") {
   dyngraph::testing::ScratchDir dir("progd-plot-args");
-  const fs::path data = fs::path(DYNGRAPH_TEST_SOURCE_DIR) / "submission" / "data" / "TestMerge_val.csv";
+  const fs::path data = dyngraph::testing::test_source_dir() / "submission" / "data" / "TestMerge_val.csv";
   Run r = progd("predict --model kinematic --data " + quoted(data) + " --out " + quoted(dir.path() / "pred"),
                 dir.path() / "log");
   REQUIRE_MESSAGE(r.status == 0, r.output);

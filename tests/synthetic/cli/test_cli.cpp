@@ -20,7 +20,7 @@ struct Result {
 
 Result progd(const std::string& args) {
   Result r;
-  const std::string cmd = std::string("'") + PROGD_EXECUTABLE + "' " + args + " 2>&1";
+  const std::string cmd = std::string("'") + dyngraph::testing::progd_executable() + "' " + args + " 2>&1";
   FILE* pipe = ::popen(cmd.c_str(), "r");
   REQUIRE(pipe != nullptr);
   std::array<char, 4096> buf{};

@@ -6,6 +6,12 @@ dyngraph_test_link_compiled(train test_mpi_fit)
 target_include_directories(test_mpi_fit PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 set(dyngraph_mpirun ${MPIEXEC_EXECUTABLE} --oversubscribe ${MPIEXEC_NUMPROC_FLAG})
 set(dyngraph_mpi_env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1)
+if(DYNGRAPH_SANITIZE)
+  # Open MPI leaks at exit inside its own libraries (tests/lsan_suppressions.txt). Its plugins are unloaded and built
+  # without frame pointers, so only the slow unwinder records an allocation's stack back to a named library.
+  list(APPEND dyngraph_mpi_env ASAN_OPTIONS=fast_unwind_on_malloc=0
+    LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/lsan_suppressions.txt)
+endif()
 
 # 3 ranks as well: with 2 the sum of two slices is the same in any order, with 3 only the rank order matches.
 add_test(NAME mpi_same_as_threads COMMAND ${dyngraph_mpirun} 2 $<TARGET_FILE:test_mpi_fit> same-as-threads)
