@@ -46,6 +46,8 @@ void check_equal(const Graph& a, const Graph& b) {
     const auto &x = a.nodes<T>(), &y = b.nodes<T>();
     REQUIRE(x.size() == y.size());
     CHECK(std::equal(x.ids().begin(), x.ids().end(), y.ids().begin()));
+    // Shapes first: with assertions off (NDEBUG) Eigen's == does not compare sizes.
+    REQUIRE(x.features().cols() == y.features().cols());
     CHECK(x.coordinates() == y.coordinates());
     CHECK(x.features() == y.features());
     CHECK(x.attributes() == y.attributes());
@@ -56,6 +58,7 @@ void check_equal(const Graph& a, const Graph& b) {
     REQUIRE(x.num_edges() == y.num_edges());
     CHECK(std::equal(x.src().begin(), x.src().end(), y.src().begin()));
     CHECK(std::equal(x.offsets().begin(), x.offsets().end(), y.offsets().begin(), y.offsets().end()));
+    REQUIRE(x.edge_attr().cols() == y.edge_attr().cols());
     CHECK(x.edge_attr() == y.edge_attr());
   });
 }

@@ -98,8 +98,9 @@ private:
 };
 
 /// Collates a range of graphs (HeteroGraph or Snapshot, one schema and scalar) into a Batch. Feature and edge
-/// attribute widths and the attribute names of each node type must agree across graphs; throws GraphError
-/// naming the graph, node type or relation otherwise. An empty range gives a batch of 0 graphs.
+/// attribute widths and the attribute names of each node type must agree across graphs (the edge attributes of
+/// a graph without edges of the relation are not compared); throws GraphError naming the graph, node type or
+/// relation otherwise. An empty range gives a batch of 0 graphs.
 template <std::ranges::forward_range Graphs>
 auto collate(const Graphs& graphs) {
   using G = std::ranges::range_value_t<Graphs>;
@@ -180,6 +181,10 @@ auto collate(const Graphs& graphs) {
       }
       eoff.push_back(eoff.back() + e.num_edges());
     }
+    // No graph has an edge of R: the union keeps the first graph's attribute width (split() gives it back, and a
+    // layer reading the attributes sees the width it was built for).
+    if (attr_cols < 0 && num_graphs > 0)
+      attr_cols = std::ranges::begin(graphs)->template edges<R>().edge_attr().cols();
     const Index ne = eoff.back();
     std::vector<Index> src(static_cast<std::size_t>(ne)), dst(static_cast<std::size_t>(ne));
     RowMatrix<Scalar> attr(ne, std::max<Index>(attr_cols, 0));
