@@ -297,7 +297,9 @@ TEST_CASE("TransformerEncoderLayer: dropout masks come from the generator in the
       const Var<double> h = norm1.forward(t, add(x, self_attention(x)));
       expect = norm2.forward(t, add(h, feed_forward(h)));
     }
-    CHECK(layer.forward(t, x, 2, {}, &for_layer).value() == expect.value());
+    // Both values are read after the last operation is recorded (a value is a reference into the tape).
+    const Var<double> got = layer.forward(t, x, 2, {}, &for_layer);
+    CHECK(got.value() == expect.value());
     CHECK(for_layer == for_parts);
   }
 }

@@ -124,9 +124,10 @@ public:
   void get(std::vector<T>& v) {
     const auto n = length(std::is_trivially_copyable_v<T> ? sizeof(T) : sizeof(std::uint64_t));
     v.resize(n);
-    if constexpr (std::is_trivially_copyable_v<T>)
-      std::memcpy(v.data(), take(n * sizeof(T)), n * sizeof(T));
-    else
+    if constexpr (std::is_trivially_copyable_v<T>) {
+      const char* bytes = take(n * sizeof(T));
+      if (n > 0) std::memcpy(v.data(), bytes, n * sizeof(T));  // an empty vector's data() may be null
+    } else
       for (T& x : v) get(x);
   }
   template <class Derived>
