@@ -69,11 +69,15 @@ TEST_CASE("Linear: torch layout, init bound, forward, gradients, empty batch") {
   // forward_relu is relu(forward), with and without a bias, as one node when there is a bias.
   const M x3 = rnd(5, 3, 6), x2 = rnd(5, 2, 7);
   const Index before = t.size();
-  const auto fused = small.forward_relu(t, t.constant(x3));
+  // Values are copied out before more operations are recorded: recording may move the tape's nodes.
+  const M fused = small.forward_relu(t, t.constant(x3)).value();
   CHECK(t.size() == before + 4);  // input, weight, bias, the fused node
-  CHECK(fused.value() == ad::relu(small.forward(t, t.constant(x3))).value());
-  CHECK((fused.value().array() == 0).any());
-  CHECK(nobias.forward_relu(t, t.constant(x2)).value() == ad::relu(nobias.forward(t, t.constant(x2))).value());
+  const M composed = ad::relu(small.forward(t, t.constant(x3))).value();
+  CHECK(fused == composed);
+  CHECK((fused.array() == 0).any());
+  const M fused_nobias = nobias.forward_relu(t, t.constant(x2)).value();
+  const M composed_nobias = ad::relu(nobias.forward(t, t.constant(x2))).value();
+  CHECK(fused_nobias == composed_nobias);
   CHECK_THROWS_AS(small.forward_relu(t, t.constant(M(2, 4))), Error);
   grad_ok([&](Tape<double>& tp, const Vs& v) { return nobias.forward_relu(tp, small.forward_relu(tp, v[0])); },
           {rnd(4, 3, 8)}, s2);
