@@ -22,9 +22,11 @@ include(CMakePackageConfigHelpers)
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(dyngraphDependencies)
 if(DYNGRAPH_SANITIZE)
-  # Any report aborts the program (-fno-sanitize-recover), so a sanitizer finding fails its test.
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
+  # Any report aborts the program (-fno-sanitize-recover), so a sanitizer finding fails its test. The install test
+  # builds its consumers with the same flags (tests/install/extra.cmake).
+  set(DYNGRAPH_SANITIZER_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all)
+  add_compile_options(${DYNGRAPH_SANITIZER_FLAGS} -fno-omit-frame-pointer)
+  add_link_options(${DYNGRAPH_SANITIZER_FLAGS})
 endif()
 
 # --- dyngraph::dyngraph: graph core, autodiff, layers, message passing (header-only deps only)

@@ -80,6 +80,12 @@ class Params:
         return name in self.t
 
 
+def relu(x):
+    """torch.relu; a module function so that tests/progd/twin/check_twin.py can route the gradient of a
+    pre-activation that float32 rounding puts on either side of 0."""
+    return torch.relu(x)
+
+
 def linear(P, x, name):
     y = x @ P[name + ".weight"].t()
     return y + P[name + ".bias"].reshape(-1) if P.has(name + ".bias") else y
@@ -90,7 +96,7 @@ def mlp(P, x, name, depth):
     for i in range(depth):
         x = linear(P, x, f"{name}.layers.{i}")
         if i + 1 < depth:
-            x = torch.relu(x)
+            x = relu(x)
     return x
 
 
@@ -122,7 +128,7 @@ def transformer_encoder_layer(P, x, batch, length, name, heads, key_padding=None
         alpha = torch.softmax(scores, dim=-1)
     attended = (alpha @ v).transpose(1, 2).reshape(batch * length, d)
     x = layer_norm(P, x + linear(P, attended, name + ".self_attn.out_proj"), name + ".norm1")
-    ff = linear(P, torch.relu(linear(P, x, name + ".linear1")), name + ".linear2")
+    ff = linear(P, relu(linear(P, x, name + ".linear1")), name + ".linear2")
     return layer_norm(P, x + ff, name + ".norm2")
 
 
@@ -227,7 +233,7 @@ def hetero_conv(P, g, x, updated, relations, name):
         w = P[f"{name}.message.{rel}.layers.0.weight"]
         b = P[f"{name}.message.{rel}.layers.0.bias"].reshape(-1)
         di, si = x[dt].shape[1], x[st].shape[1]
-        hidden = torch.relu((x[dt] @ w[:, :di].t())[dst] + (x[st] @ w[:, di : di + si].t())[src]
+        hidden = relu((x[dt] @ w[:, :di].t())[dst] + (x[st] @ w[:, di : di + si].t())[src]
                             + geo @ w[:, di + si :].t() + b)
         messages = linear(P, hidden, f"{name}.message.{rel}.layers.1")
         n = x[dt].shape[0]

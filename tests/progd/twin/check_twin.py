@@ -16,10 +16,15 @@ Near-ties of a max aggregation: where the two largest messages of a (destination
 NEAR_TIE times the aggregation's largest message, but are not equal, float32 rounding decides which edge gets the
 gradient, and the two sides may decide differently (ablation 6 on the generated scenes: a gap of 1.5e-8 where
 the exact one, from the twin in float64, is 1.8e-9, a tenth of a float32 step, between two edges of different
-lanes). Either edge is a valid subgradient. If only gradients fail and such near-ties exist between messages that
-differ elsewhere (rows more than DISTINCT apart: swapping near-identical rows changes nothing), the twin's
-backward is repeated with one of them at a time (the MAX_RETRIES smallest gaps) routed to the runner-up edge; the
-case passes if one routing meets every gradient bound, and the routed near-tie is printed.
+lanes). Either edge is a valid subgradient. The same holds at the kink of a ReLU: a pre-activation within NEAR_TIE of
+0, relative to the largest of its call, is a sum of terms far larger than itself, and float32 rounding decides its
+sign (map_frame in the sanitized build, which has no FMA: a decoder message pre-activation of 5.3e-8 among values
+up to 2.0 came out <= 0 in C++, dropping that edge from one channel's bias gradient, 1.6e-2 of its largest entry).
+If only gradients fail and such near-ties exist (for max aggregation, between messages that differ elsewhere: rows
+more than DISTINCT apart; swapping near-identical rows changes nothing), the twin's backward is repeated with one
+of them at a time (the MAX_RETRIES smallest gaps of both kinds) sent the other way: a max's gradient to the
+runner-up edge, a ReLU's through the other side of 0 (values unchanged); the case passes if one such routing meets
+every gradient bound, and the routed near-tie is printed.
 Rounding of the twin's own float32 backward: where outputs and loss agree but gradients still fail, the twin is
 run once more in float64 (the same inputs and weights, upcast) as the judge of exact arithmetic. The case passes
 if every C++ gradient meets the same 1e-3 bound against the float64 gradients: then the float32 twin, not the C++
@@ -68,17 +73,26 @@ def relative_error(ours, twin):
     return diff / scale if scale > 0 else (0.0 if diff == 0 else float("inf"))
 
 
-class MaxRouting:
-    """Wraps the twin's scatter_max: counts its calls, records the consequential near-ties of each (see the module
-    comment) and routes the gradient of the near-ties in `routed` to the runner-up edge (values unchanged)."""
+class Subgradients:
+    """Wraps the twin's scatter_max and relu: counts their calls, records the consequential near-ties of each (see
+    the module comment) and sends the gradient of the near-ties in `routed` the other way (values unchanged)."""
 
     def __init__(self, twin):
-        self.plain, self.routed, self.near_ties, self.calls = twin.scatter_max, set(), [], 0
-        twin.scatter_max = self
+        self.plain_max, self.plain_relu = twin.scatter_max, twin.relu
+        twin.scatter_max, twin.relu = self.scatter_max, self.relu
+        self.reset()
 
-    def __call__(self, messages, dst, n):
-        call, self.calls = self.calls, self.calls + 1
-        out = self.plain(messages, dst, n)
+    def reset(self, routed=()):
+        self.routed, self.near_ties, self.calls = set(routed), [], {"max": 0, "relu": 0}
+
+    def next_call(self, kind):
+        call = self.calls[kind]
+        self.calls[kind] += 1
+        return call
+
+    def scatter_max(self, messages, dst, n):
+        call = self.next_call("max")
+        out = self.plain_max(messages, dst, n)
         if messages.shape[0] == 0:
             return out
         with torch.no_grad():
@@ -96,7 +110,7 @@ class MaxRouting:
             first, second = int(edges[column == top[d, ch]][0]), int(edges[column == runner_up[d, ch]][0])
             rows = messages[[first, second]].detach()
             if float((rows[0] - rows[1]).abs().max()) > DISTINCT * scale:
-                key = (call, d, ch)
+                key = ("max", call, d, ch)
                 self.near_ties.append((float(gap[d, ch]) / scale, key))
                 if key in self.routed:  # the same value, the gradient through the runner-up
                     def moving(e):  # zero in value, the message's gradient path
@@ -105,10 +119,35 @@ class MaxRouting:
                     out = out + torch.zeros_like(out).index_put(entry, (moving(second) - moving(first)).reshape(1))
         return out
 
+    def relu(self, x):
+        call = self.next_call("relu")
+        out = self.plain_relu(x)
+        if x.numel() == 0:
+            return out
+        with torch.no_grad():
+            scale = float(x.abs().max())
+            near = (x != 0) & (x.abs() <= NEAR_TIE * scale)  # an exact 0 has gradient 0 on both sides
+        for index in near.nonzero().tolist():
+            entry = tuple(torch.tensor([i]) for i in index)
+            value = x[entry]
+            key = ("relu", call, tuple(index))
+            self.near_ties.append((float(value.abs()) / scale, key))
+            if key in self.routed:  # the same value, the gradient of the other side of 0
+                side = -1.0 if float(value) > 0 else 1.0
+                out = out + torch.zeros_like(out).index_put(entry, side * (value - value.detach()))
+        return out
+
+
+def describe(gap, key):
+    if key[0] == "max":
+        return (f"C++ routes the near-tie of max aggregation {key[1]} (destination {key[2]}, channel {key[3]}, gap "
+                f"{gap:.2g} of its largest message) to the runner-up")
+    return f"C++ puts ReLU {key[1]}'s input at {key[2]} ({gap:.2g} of its largest) on the other side of 0"
+
 
 def run_twin(twin, routing, params, batch, routed=()):
     """The twin's outputs, loss terms and k* with the parameters' gradients of the total loss."""
-    routing.routed, routing.near_ties, routing.calls = set(routed), [], 0
+    routing.reset(routed)
     for p in params.t.values():
         p.grad = None
     out = twin.forward(params, batch)
@@ -188,17 +227,16 @@ def check_case(twin, routing, reference, work, name, config, source, scenes):
     gradients, worst["grad"], vanishing = gradient_failures(ours, params)
     twin32 = {n: (p.grad if p.grad is not None else torch.zeros_like(p)).double() for n, p in params.t.items()}
     routed_note = ""
-    if gradients and not failures:  # outputs and loss agree: a near-tie routed the other way?
+    if gradients and not failures:  # outputs and loss agree: a near-tie sent the other way?
         for gap, key in near_ties[:MAX_RETRIES]:
             run_twin(twin, routing, params, batch, [key])
             retry, error, _ = gradient_failures(ours, params)
             if not retry:
                 gradients, worst["grad"] = [], error
-                routed_note = (f"; C++ routes the near-tie of max aggregation {key[0]} (destination {key[1]}, "
-                               f"channel {key[2]}, gap {gap:.2g} of its largest message) to the runner-up")
+                routed_note = "; " + describe(gap, key)
                 break
     if gradients and not failures:  # the float32 twin's own rounding? exact arithmetic decides
-        routing.routed, routing.near_ties, routing.calls = set(), [], 0
+        routing.reset()
         exact = twin_gradients_in_float64(twin, files)
         retry, error, _ = gradient_failures(ours, grads=exact)
         _, twin32_error, _ = gradient_failures({"grad." + n: g for n, g in twin32.items()}, grads=exact)
@@ -230,7 +268,7 @@ def main():
     spec.loader.exec_module(twin)
     torch.set_num_threads(1)
     os.makedirs(a.work, exist_ok=True)
-    routing = MaxRouting(twin)
+    routing = Subgradients(twin)
     ok = [check_case(twin, routing, a.reference, a.work, *case) for case in GROUPS[a.group]]
     print(f"{sum(ok)} of {len(ok)} cases agree")
     return 0 if all(ok) else 1
