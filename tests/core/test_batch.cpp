@@ -1,6 +1,7 @@
 #include <doctest/doctest.h>
 
 #include <random>
+#include <ranges>
 
 #include "core_fixtures.hpp"
 
@@ -119,4 +120,19 @@ TEST_CASE("collate works on snapshots of a sequence") {
   const auto batch = collate(seq.view());
   CHECK(batch.num_graphs() == 3);
   CHECK(batch.graph.num_nodes<Lane>() == seq[0].num_nodes<Lane>() + seq[1].num_nodes<Lane>() + seq[2].num_nodes<Lane>());
+}
+
+TEST_CASE("collate works on a range that makes its graphs on the fly") {
+  // A transform view yields each graph by value: the batch must equal the one of the stored graphs (this is the
+  // path where collate first keeps the graphs, since it works on pointers to their stores).
+  std::mt19937 rng(11);
+  std::vector<Graph> graphs;
+  for (int i = 0; i < 4; ++i) graphs.push_back(random_graph(rng, 100 * i));
+  const auto made = graphs | std::views::transform([](const Graph& g) { return g; });
+  const auto from_view = collate(made);
+  const auto from_vector = collate(graphs);
+  REQUIRE(from_view.num_graphs() == 4);
+  check_equal(from_view.graph, from_vector.graph);
+  const auto back = from_view.split();
+  for (std::size_t i = 0; i < graphs.size(); ++i) check_equal(graphs[i], back[i]);
 }

@@ -7,10 +7,15 @@
 #include <array>
 #include <iterator>
 #include <ranges>
+#include <span>
 #include <string>
+#include <string_view>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "dyngraph/core/hetero_graph.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph {
 
@@ -97,6 +102,23 @@ private:
   std::array<std::vector<NodeId>, S::num_node_types> original_ids_;
 };
 
+namespace detail {
+
+/// The union of one node type's stores (one per graph, in order) for collate: sets `offsets` (G + 1 row
+/// offsets) and `original_ids`; `type_name` names the type in errors.
+template <class Scalar>
+NodeStore<Scalar> collate_nodes(std::span<const NodeStore<Scalar>* const> stores, std::string_view type_name,
+                                std::vector<Index>& offsets, std::vector<NodeId>& original_ids);
+
+/// The union of one relation's stores (one per graph, in order) for collate, given the node offsets of its
+/// source and destination types: sets `offsets` (G + 1 edge offsets); `relation_name` names it in errors.
+template <class Scalar>
+RelationStore<Scalar> collate_edges(std::span<const RelationStore<Scalar>* const> stores,
+                                    const std::string& relation_name, std::span<const Index> src_offsets,
+                                    std::span<const Index> dst_offsets, std::vector<Index>& offsets);
+
+}  // namespace detail
+
 /// Collates a range of graphs (HeteroGraph or Snapshot, one schema and scalar) into a Batch. Feature and edge
 /// attribute widths and the attribute names of each node type must agree across graphs (the edge attributes of
 /// a graph without edges of the relation are not compared); throws GraphError naming the graph, node type or
@@ -104,104 +126,124 @@ private:
 template <std::ranges::forward_range Graphs>
 auto collate(const Graphs& graphs) {
   using G = std::ranges::range_value_t<Graphs>;
-  using S = typename G::schema;
-  using Scalar = typename G::scalar;
-  Batch<S, Scalar> batch;
-  const auto num_graphs = static_cast<std::size_t>(std::ranges::distance(graphs));
-
-  S::for_each_node_type([&](auto tag) {
-    using T = typename decltype(tag)::type;
-    constexpr auto ti = S::template node_index<T>();
-    auto& off = batch.node_offsets_[ti];
-    off.assign(1, 0);
-    Index feature_cols = -1;
-    for (const auto& g : graphs) {
-      const auto& st = g.template nodes<T>();
-      if (feature_cols < 0) feature_cols = st.features().cols();
-      if (st.features().cols() != feature_cols)
-        throw GraphError("collate: node type '" + std::string(T::name) + "' has " +
-                         std::to_string(st.features().cols()) + " feature columns in graph " +
-                         std::to_string(off.size() - 1) + " but " + std::to_string(feature_cols) + " in graph 0");
-      off.push_back(off.back() + st.size());
-    }
-    const Index n = off.back();
-    Coordinates coords(n, 2);
-    RowMatrix<Scalar> features(n, std::max<Index>(feature_cols, 0));
-    auto& ids = batch.original_ids_[ti];
-    ids.reserve(static_cast<std::size_t>(n));
-    std::size_t g_index = 0;
-    for (const auto& g : graphs) {
-      const auto& st = g.template nodes<T>();
-      coords.middleRows(off[g_index], st.size()) = st.coordinates();
-      features.middleRows(off[g_index], st.size()) = st.features();
-      ids.insert(ids.end(), st.ids().begin(), st.ids().end());
-      ++g_index;
-    }
-    auto store = NodeStore<Scalar>::with_coordinates(std::move(coords), std::move(features));
-    // Attributes: the first graph's names must be present, with the same widths, in all graphs.
-    if (num_graphs > 0) {
-      const auto& first = std::ranges::begin(graphs)->template nodes<T>();
-      for (const auto& [name, m0] : first.attributes()) {
-        RowMatrix<Scalar> all(n, m0.cols());
-        g_index = 0;
-        for (const auto& g : graphs) {
-          const auto& st = g.template nodes<T>();
-          if (!st.has_attribute(name) || st.attribute(name).cols() != m0.cols())
-            throw GraphError("collate: node type '" + std::string(T::name) + "': attribute '" + name +
-                             "' is missing or has a different width in graph " + std::to_string(g_index));
-          all.middleRows(off[g_index], st.size()) = st.attribute(name);
-          ++g_index;
-        }
-        store.set_attribute(name, std::move(all));
-      }
-      g_index = 0;
-      for (const auto& g : graphs) {
-        if (g.template nodes<T>().attributes().size() != first.attributes().size())
-          throw GraphError("collate: node type '" + std::string(T::name) + "': graph " + std::to_string(g_index) +
-                           " has attributes that graph 0 lacks");
-        ++g_index;
-      }
-    }
-    batch.graph.template set_nodes<T>(std::move(store));
-  });
-
-  S::for_each_relation([&](auto tag) {
-    using R = typename decltype(tag)::type;
-    auto& eoff = batch.edge_offsets_[S::template relation_index<R>()];
-    const auto& soff = batch.node_offsets_[S::template node_index<typename R::Src>()];
-    const auto& doff = batch.node_offsets_[S::template node_index<typename R::Dst>()];
-    eoff.assign(1, 0);
-    Index attr_cols = -1;
-    for (const auto& g : graphs) {
-      const auto& e = g.template edges<R>();
-      if (e.num_edges() > 0) {
-        if (attr_cols < 0) attr_cols = e.edge_attr().cols();
-        if (e.edge_attr().cols() != attr_cols)
-          throw GraphError("collate: relation " + R::name() + " has edge attributes of different widths");
-      }
-      eoff.push_back(eoff.back() + e.num_edges());
-    }
-    // No graph has an edge of R: the union keeps the first graph's attribute width (split() gives it back, and a
-    // layer reading the attributes sees the width it was built for).
-    if (attr_cols < 0 && num_graphs > 0)
-      attr_cols = std::ranges::begin(graphs)->template edges<R>().edge_attr().cols();
-    const Index ne = eoff.back();
-    std::vector<Index> src(static_cast<std::size_t>(ne)), dst(static_cast<std::size_t>(ne));
-    RowMatrix<Scalar> attr(ne, std::max<Index>(attr_cols, 0));
-    std::size_t g_index = 0;
-    for (const auto& g : graphs) {
-      const auto& e = g.template edges<R>();
-      for (Index k = 0; k < e.num_edges(); ++k) {
-        src[static_cast<std::size_t>(eoff[g_index] + k)] = e.src()[static_cast<std::size_t>(k)] + soff[g_index];
-        dst[static_cast<std::size_t>(eoff[g_index] + k)] = e.dst()[static_cast<std::size_t>(k)] + doff[g_index];
-      }
-      if (e.num_edges() > 0) attr.middleRows(eoff[g_index], e.num_edges()) = e.edge_attr();
-      ++g_index;
-    }
-    batch.graph.template set_edges<R>(
-        RelationStore<Scalar>::from_edges(soff.back(), doff.back(), src, dst, std::move(attr)));
-  });
-  return batch;
+  if constexpr (!std::is_lvalue_reference_v<std::ranges::range_reference_t<const Graphs>>) {
+    // The range makes its graphs on the fly: keep them, so that the stores below stay alive.
+    std::vector<G> kept;
+    for (auto&& g : graphs) kept.push_back(std::forward<decltype(g)>(g));
+    return collate(kept);
+  } else {
+    using S = typename G::schema;
+    using Scalar = typename G::scalar;
+    Batch<S, Scalar> batch;
+    // The per-type work is done by the Scalar-only functions above (compiled once with dyngraph::compiled);
+    // what depends on the schema is only which stores they get.
+    S::for_each_node_type([&](auto tag) {
+      using T = typename decltype(tag)::type;
+      constexpr auto ti = S::template node_index<T>();
+      std::vector<const NodeStore<Scalar>*> stores;
+      for (const auto& g : graphs) stores.push_back(&g.template nodes<T>());
+      batch.graph.template set_nodes<T>(
+          detail::collate_nodes<Scalar>(stores, T::name, batch.node_offsets_[ti], batch.original_ids_[ti]));
+    });
+    S::for_each_relation([&](auto tag) {
+      using R = typename decltype(tag)::type;
+      std::vector<const RelationStore<Scalar>*> stores;
+      for (const auto& g : graphs) stores.push_back(&g.template edges<R>());
+      batch.graph.template set_edges<R>(detail::collate_edges<Scalar>(
+          stores, R::name(), batch.node_offsets_[S::template node_index<typename R::Src>()],
+          batch.node_offsets_[S::template node_index<typename R::Dst>()],
+          batch.edge_offsets_[S::template relation_index<R>()]));
+    });
+    return batch;
+  }
 }
+
+template <class Scalar>
+NodeStore<Scalar> detail::collate_nodes(std::span<const NodeStore<Scalar>* const> stores, std::string_view type_name,
+                                        std::vector<Index>& offsets, std::vector<NodeId>& original_ids) {
+  offsets.assign(1, 0);
+  Index feature_cols = -1;
+  for (const NodeStore<Scalar>* st : stores) {
+    if (feature_cols < 0) feature_cols = st->features().cols();
+    if (st->features().cols() != feature_cols)
+      throw GraphError("collate: node type '" + std::string(type_name) + "' has " +
+                       std::to_string(st->features().cols()) + " feature columns in graph " +
+                       std::to_string(offsets.size() - 1) + " but " + std::to_string(feature_cols) + " in graph 0");
+    offsets.push_back(offsets.back() + st->size());
+  }
+  const Index n = offsets.back();
+  Coordinates coords(n, 2);
+  RowMatrix<Scalar> features(n, std::max<Index>(feature_cols, 0));
+  original_ids.reserve(static_cast<std::size_t>(n));
+  for (std::size_t g = 0; g < stores.size(); ++g) {
+    const NodeStore<Scalar>& st = *stores[g];
+    coords.middleRows(offsets[g], st.size()) = st.coordinates();
+    features.middleRows(offsets[g], st.size()) = st.features();
+    original_ids.insert(original_ids.end(), st.ids().begin(), st.ids().end());
+  }
+  auto store = NodeStore<Scalar>::with_coordinates(std::move(coords), std::move(features));
+  // Attributes: the first graph's names must be present, with the same widths, in all graphs.
+  if (!stores.empty()) {
+    const NodeStore<Scalar>& first = *stores.front();
+    for (const auto& [name, m0] : first.attributes()) {
+      RowMatrix<Scalar> all(n, m0.cols());
+      for (std::size_t g = 0; g < stores.size(); ++g) {
+        const NodeStore<Scalar>& st = *stores[g];
+        if (!st.has_attribute(name) || st.attribute(name).cols() != m0.cols())
+          throw GraphError("collate: node type '" + std::string(type_name) + "': attribute '" + name +
+                           "' is missing or has a different width in graph " + std::to_string(g));
+        all.middleRows(offsets[g], st.size()) = st.attribute(name);
+      }
+      store.set_attribute(name, std::move(all));
+    }
+    for (std::size_t g = 0; g < stores.size(); ++g)
+      if (stores[g]->attributes().size() != first.attributes().size())
+        throw GraphError("collate: node type '" + std::string(type_name) + "': graph " + std::to_string(g) +
+                         " has attributes that graph 0 lacks");
+  }
+  return store;
+}
+
+template <class Scalar>
+RelationStore<Scalar> detail::collate_edges(std::span<const RelationStore<Scalar>* const> stores,
+                                            const std::string& relation_name, std::span<const Index> src_offsets,
+                                            std::span<const Index> dst_offsets, std::vector<Index>& offsets) {
+  offsets.assign(1, 0);
+  Index attr_cols = -1;
+  for (const RelationStore<Scalar>* e : stores) {
+    if (e->num_edges() > 0) {
+      if (attr_cols < 0) attr_cols = e->edge_attr().cols();
+      if (e->edge_attr().cols() != attr_cols)
+        throw GraphError("collate: relation " + relation_name + " has edge attributes of different widths");
+    }
+    offsets.push_back(offsets.back() + e->num_edges());
+  }
+  // No graph has an edge of the relation: the union keeps the first graph's attribute width (split() gives it
+  // back, and a layer reading the attributes sees the width it was built for).
+  if (attr_cols < 0 && !stores.empty()) attr_cols = stores.front()->edge_attr().cols();
+  const Index ne = offsets.back();
+  std::vector<Index> src(static_cast<std::size_t>(ne)), dst(static_cast<std::size_t>(ne));
+  RowMatrix<Scalar> attr(ne, std::max<Index>(attr_cols, 0));
+  for (std::size_t g = 0; g < stores.size(); ++g) {
+    const RelationStore<Scalar>& e = *stores[g];
+    for (Index k = 0; k < e.num_edges(); ++k) {
+      src[static_cast<std::size_t>(offsets[g] + k)] = e.src()[static_cast<std::size_t>(k)] + src_offsets[g];
+      dst[static_cast<std::size_t>(offsets[g] + k)] = e.dst()[static_cast<std::size_t>(k)] + dst_offsets[g];
+    }
+    if (e.num_edges() > 0) attr.middleRows(offsets[g], e.num_edges()) = e.edge_attr();
+  }
+  return RelationStore<Scalar>::from_edges(src_offsets.back(), dst_offsets.back(), src, dst, std::move(attr));
+}
+
+// The float and double instantiations of this header's Scalar-only functions: extern with DYNGRAPH_COMPILED,
+// defined once in the dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_CORE_BATCH(PREFIX, Scalar)                                                        \
+  PREFIX template NodeStore<Scalar> detail::collate_nodes<Scalar>(std::span<const NodeStore<Scalar>* const>,     \
+                                                                  std::string_view, std::vector<Index>&,         \
+                                                                  std::vector<NodeId>&);                         \
+  PREFIX template RelationStore<Scalar> detail::collate_edges<Scalar>(                                           \
+      std::span<const RelationStore<Scalar>* const>, const std::string&, std::span<const Index>,                 \
+      std::span<const Index>, std::vector<Index>&);
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_CORE_BATCH)
 
 }  // namespace dyngraph

@@ -16,11 +16,15 @@
 #include <utility>
 #include <vector>
 
-#include <pugixml.hpp>
-
 #include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 #include "dyngraph/util/xml.hpp"
+
+// Only the bodies of parse_osm and its helpers use pugixml: with dyngraph::compiled, a file that reads maps
+// parses the declarations alone (see compiled_functions.hpp).
+#if DYNGRAPH_FUNCTION_BODIES
+#include <pugixml.hpp>
+#endif
 
 namespace dyngraph::forecast::interaction {
 
@@ -118,6 +122,7 @@ private:
   std::vector<std::size_t> newlines_;
 };
 
+#if DYNGRAPH_FUNCTION_BODIES
 template <class T>
 T parse_osm_number(const pugi::xml_node& el, const char* attr, const std::string& file, std::uint64_t line,
                    const std::string& element) {
@@ -148,7 +153,7 @@ inline OsmTags parse_osm_tags(const pugi::xml_node& el, const std::string& file,
   }
   return tags;
 }
-
+#endif
 
 inline void append_osm_tags(std::string& out, const OsmTags& tags) {
   for (const auto& [k, v] : tags) {
