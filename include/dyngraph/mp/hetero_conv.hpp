@@ -43,6 +43,7 @@
 #include "dyngraph/mp/node_features.hpp"
 #include "dyngraph/nn/linear.hpp"
 #include "dyngraph/nn/mlp.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::mp {
 
@@ -70,6 +71,58 @@ struct HeteroConvOptions {
   RelativeFrame relative_frame = RelativeFrame::map;  ///< frame of the message geometry (dx, dy)
   double position_scale = 1.0;                        ///< metres per unit of the geometry columns (> 0)
 };
+
+namespace detail {
+
+/// The modules of one relation of a HeteroConv (see the file comment).
+template <class Scalar>
+struct HeteroConvRelation {
+  std::optional<nn::Linear<Scalar>> message_first;   // Mlp: the first layer; SourceLinear: the message
+  std::optional<nn::Linear<Scalar>> message_second;  // Mlp only
+  std::optional<nn::Linear<Scalar>> attention;
+  std::optional<nn::MLP<Scalar>> update;
+};
+
+/// The 2-layer MLP (f_r, g_T) of a HeteroConv with options `o`: in -> o.hidden -> out.
+inline nn::MLPOptions hetero_conv_mlp_options(const HeteroConvOptions& o, Index in, Index out) {
+  nn::MLPOptions m;
+  m.in = in;
+  m.hidden = o.hidden;
+  m.out = out;
+  m.depth = 2;
+  return m;
+}
+
+// The schema-independent parts of HeteroConv, one relation at a time: Scalar templates, so that
+// dyngraph::compiled compiles them once for every schema (HeteroConv itself is a template on the user's schema).
+
+/// Registers the parameters of `relation` (R::name()) of the layer `prefix` with options `o` (message dim and
+/// hidden already resolved); `dst_type` names its destination type, `dst_updated` says whether that type is
+/// updated, in_dst/in_src are the input features of its destination and source types. Throws dyngraph::Error
+/// for a relation into a type that is not updated and for edge attributes on a SourceLinear relation.
+template <class Scalar>
+HeteroConvRelation<Scalar> make_hetero_conv_relation(ad::ParameterStore<Scalar>& store, const std::string& prefix,
+                                                     const std::string& relation, const RelationOptions& ro,
+                                                     const HeteroConvOptions& o, const std::string& dst_type,
+                                                     bool dst_updated, Index in_dst, Index in_src, nn::Rng& rng);
+
+/// The width of a relation's edge attributes must be what its message reads: checked whenever the store has
+/// edges or columns, so that a store built with a distance column fails the same way with or without edges.
+/// Throws dyngraph::Error naming the layer `prefix` and the relation.
+template <class Scalar>
+void check_hetero_conv_edge_attributes(const RelationStore<Scalar>& edges, const RelationOptions& ro,
+                                       const std::string& prefix, const std::string& relation);
+
+/// The term of one relation with at least one edge for its destination type: mask_r * f_r(AGG_r of m_r(e)),
+/// num_dst x out_dim. x_src, x_dst: features of the source and destination types; geometry: the relation's
+/// edge_geometry for an Mlp message (E x 3), unused (may be empty) for SourceLinear.
+template <class Scalar>
+ad::Var<Scalar> hetero_conv_relation_term(ad::Tape<Scalar>& tape, const RelationStore<Scalar>& edges,
+                                          const RelationOptions& ro, const HeteroConvRelation<Scalar>& m,
+                                          ad::Var<Scalar> x_src, ad::Var<Scalar> x_dst,
+                                          const RowMatrix<Scalar>& geometry);
+
+}  // namespace detail
 
 template <class Schema, class Scalar = float>
 class HeteroConv : public nn::Module<Scalar> {
@@ -101,38 +154,15 @@ public:
     self_.resize(Schema::num_node_types);
     for (std::size_t t = 0; t < Schema::num_node_types; ++t)
       if (o_.updated_types[t])
-        self_[t].emplace(store, this->child_name("self." + meta.node_types[t]), mlp_options(o_.in_dims[t], o_.out_dim),
-                         rng);
+        self_[t].emplace(store, this->child_name("self." + meta.node_types[t]),
+                         detail::hetero_conv_mlp_options(o_, o_.in_dims[t], o_.out_dim), rng);
     std::size_t r = 0;
     Schema::for_each_relation([&](auto tag) {
       using R = typename decltype(tag)::type;
-      const RelationOptions& ro = o_.relations[r];
-      const std::string name = parameter_safe_name(R::name());
       const std::size_t di = Schema::template node_index<typename R::Dst>();
-      if (!o_.updated_types[di])
-        throw Error("HeteroConv '" + this->prefix() + "': relation " + R::name() + " goes into node type " +
-                    meta.node_types[di] + ", which updated_types excludes");
-      if (ro.message == MessageKind::SourceLinear && ro.edge_attr_dim != 0)
-        throw Error("HeteroConv '" + this->prefix() + "': relation " + R::name() +
-                    " has SourceLinear messages, which take no edge attributes (edge_attr_dim = " +
-                    std::to_string(ro.edge_attr_dim) + ")");
-      const Index in_src = o_.in_dims[Schema::template node_index<typename R::Src>()];
-      const Index in_dst = o_.in_dims[di];
-      // The Mlp message is nn::MLP's layers under nn::MLP's names, built here layer by layer so that forward can
-      // split the first weight by columns.
-      const std::string message = this->child_name("message." + name);
-      RelationModules m;
-      if (ro.message == MessageKind::Mlp) {
-        m.message_first.emplace(store, ad::join_name(message, "layers.0"), in_dst + in_src + 3 + ro.edge_attr_dim,
-                                o_.hidden, rng);
-        m.message_second.emplace(store, ad::join_name(message, "layers.1"), o_.hidden, o_.message_dim, rng);
-      } else {
-        m.message_first.emplace(store, message, in_src, o_.message_dim, rng);
-      }
-      if (ro.aggregation == Aggregation::Softmax)
-        m.attention.emplace(store, this->child_name("attention." + name), o_.message_dim, 1, rng, false);
-      m.update.emplace(store, this->child_name("update." + name), mlp_options(o_.message_dim, o_.out_dim), rng);
-      rel_.push_back(std::move(m));
+      rel_.push_back(detail::make_hetero_conv_relation<Scalar>(
+          store, this->prefix(), R::name(), o_.relations[r], o_, meta.node_types[di], o_.updated_types[di],
+          o_.in_dims[di], o_.in_dims[Schema::template node_index<typename R::Src>()], rng));
       ++r;
     });
   }
@@ -155,16 +185,17 @@ public:
     std::size_t r = 0;
     Schema::for_each_relation([&](auto tag) {
       using R = typename decltype(tag)::type;
+      constexpr std::size_t si = Schema::template node_index<typename R::Src>();
       constexpr std::size_t di = Schema::template node_index<typename R::Dst>();
       const RelationStore<Scalar>& edges = g.template edges<R>();
       const std::size_t ri = r++;
-      check_edge_attributes<R>(edges, o_.relations[ri]);
+      const RelationOptions& ro = o_.relations[ri];
+      detail::check_hetero_conv_edge_attributes(edges, ro, this->prefix(), R::name());
       if (edges.num_edges() == 0) return;  // every destination is isolated: the term is exactly 0
-      const ad::Var<Scalar> agg = aggregate<R>(tape, g, ri, x);
-      ad::Var<Scalar> h = rel_[ri].update->forward(tape, agg);
-      const RowMatrix<Scalar> mask = has_in_edges(edges);
-      if (mask.minCoeff() < Scalar(1)) h = ad::mul(h, tape.constant(mask));
-      terms[di].push_back(h);
+      const RowMatrix<Scalar> geometry = ro.message == MessageKind::Mlp
+                                             ? edge_geometry<R>(g, o_.relative_frame, o_.position_scale)
+                                             : RowMatrix<Scalar>();
+      terms[di].push_back(detail::hetero_conv_relation_term(tape, edges, ro, rel_[ri], x.at(si), x.at(di), geometry));
     });
     for (std::size_t t = 0; t < Schema::num_node_types; ++t) {
       if (terms[t].empty()) {
@@ -179,69 +210,80 @@ public:
   const HeteroConvOptions& options() const noexcept { return o_; }
 
 private:
-  struct RelationModules {
-    std::optional<nn::Linear<Scalar>> message_first;   // Mlp: the first layer; SourceLinear: the message
-    std::optional<nn::Linear<Scalar>> message_second;  // Mlp only
-    std::optional<nn::Linear<Scalar>> attention;
-    std::optional<nn::MLP<Scalar>> update;
-  };
+  HeteroConvOptions o_;
+  std::vector<std::optional<nn::MLP<Scalar>>> self_;  // per node type; empty for types not updated
+  std::vector<detail::HeteroConvRelation<Scalar>> rel_;  // per relation, schema order
+};
 
-  nn::MLPOptions mlp_options(Index in, Index out) const {
-    nn::MLPOptions m;
-    m.in = in;
-    m.hidden = o_.hidden;
-    m.out = out;
-    m.depth = 2;
-    return m;
+template <class Scalar>
+detail::HeteroConvRelation<Scalar> detail::make_hetero_conv_relation(
+    ad::ParameterStore<Scalar>& store, const std::string& prefix, const std::string& relation,
+    const RelationOptions& ro, const HeteroConvOptions& o, const std::string& dst_type, bool dst_updated,
+    Index in_dst, Index in_src, nn::Rng& rng) {
+  if (!dst_updated)
+    throw Error("HeteroConv '" + prefix + "': relation " + relation + " goes into node type " + dst_type +
+                ", which updated_types excludes");
+  if (ro.message == MessageKind::SourceLinear && ro.edge_attr_dim != 0)
+    throw Error("HeteroConv '" + prefix + "': relation " + relation +
+                " has SourceLinear messages, which take no edge attributes (edge_attr_dim = " +
+                std::to_string(ro.edge_attr_dim) + ")");
+  const std::string name = parameter_safe_name(relation);
+  // The Mlp message is nn::MLP's layers under nn::MLP's names, built here layer by layer so that the forward pass
+  // can split the first weight by columns.
+  const std::string message = ad::join_name(prefix, "message." + name);
+  HeteroConvRelation<Scalar> m;
+  if (ro.message == MessageKind::Mlp) {
+    m.message_first.emplace(store, ad::join_name(message, "layers.0"), in_dst + in_src + 3 + ro.edge_attr_dim,
+                            o.hidden, rng);
+    m.message_second.emplace(store, ad::join_name(message, "layers.1"), o.hidden, o.message_dim, rng);
+  } else {
+    m.message_first.emplace(store, message, in_src, o.message_dim, rng);
   }
+  if (ro.aggregation == Aggregation::Softmax)
+    m.attention.emplace(store, ad::join_name(prefix, "attention." + name), o.message_dim, 1, rng, false);
+  m.update.emplace(store, ad::join_name(prefix, "update." + name), hetero_conv_mlp_options(o, o.message_dim, o.out_dim),
+                   rng);
+  return m;
+}
 
-  // The width of R's edge attributes must be what its message reads: checked whenever the store has edges or
-  // columns, so that a store built with a distance column fails the same way with or without edges.
-  template <class R>
-  void check_edge_attributes(const RelationStore<Scalar>& edges, const RelationOptions& ro) const {
-    const Index found = edges.edge_attr().cols();
-    if ((edges.num_edges() == 0 && found == 0) || found == ro.edge_attr_dim) return;
-    throw Error("HeteroConv '" + this->prefix() + "': relation " + R::name() + " has " + std::to_string(found) +
-                " edge attribute columns, expected " + std::to_string(ro.edge_attr_dim) +
-                " (RelationOptions::edge_attr_dim); build it with to_relation_store(list, DistanceAttribute::none) "
-                "if the columns are not message inputs");
-  }
+template <class Scalar>
+void detail::check_hetero_conv_edge_attributes(const RelationStore<Scalar>& edges, const RelationOptions& ro,
+                                               const std::string& prefix, const std::string& relation) {
+  const Index found = edges.edge_attr().cols();
+  if ((edges.num_edges() == 0 && found == 0) || found == ro.edge_attr_dim) return;
+  throw Error("HeteroConv '" + prefix + "': relation " + relation + " has " + std::to_string(found) +
+              " edge attribute columns, expected " + std::to_string(ro.edge_attr_dim) +
+              " (RelationOptions::edge_attr_dim); build it with to_relation_store(list, DistanceAttribute::none) "
+              "if the columns are not message inputs");
+}
 
-  // m_r(e) for every edge of R with an Mlp message (see the file comment): E x message_dim.
-  template <class R>
-  ad::Var<Scalar> mlp_messages(ad::Tape<Scalar>& tape, const HeteroGraph<Schema, Scalar>& g, std::size_t ri,
-                               const Features& x) const {
-    constexpr std::size_t si = Schema::template node_index<typename R::Src>();
-    constexpr std::size_t di = Schema::template node_index<typename R::Dst>();
-    const RelationStore<Scalar>& edges = g.template edges<R>();
-    const nn::Linear<Scalar>& first = *rel_[ri].message_first;
-    const Index in_dst = o_.in_dims[di], in_src = o_.in_dims[si], edge_cols = 3 + o_.relations[ri].edge_attr_dim;
-    RowMatrix<Scalar> edge_inputs(edges.num_edges(), edge_cols);  // [geometry, edge attributes]
-    edge_inputs.leftCols(3) = edge_geometry<R>(g, o_.relative_frame, o_.position_scale);
-    edge_inputs.rightCols(edge_cols - 3) = edges.edge_attr();
-    const ad::Var<Scalar> w = tape.param(first.weight());
-    const ad::Var<Scalar> receiver = ad::linear(x.at(di), ad::slice_cols(w, 0, in_dst));    // N_dst x hidden
-    const ad::Var<Scalar> sender = ad::linear(x.at(si), ad::slice_cols(w, in_dst, in_src));  // N_src x hidden
-    const ad::Var<Scalar> per_edge = ad::linear(tape.constant(std::move(edge_inputs)),
-                                                ad::slice_cols(w, in_dst + in_src, edge_cols), tape.param(*first.bias()));
-    const ad::Var<Scalar> hidden = ad::relu_gather_add_rows(receiver, edges.dst(), sender, edges.src(), per_edge);
-    return rel_[ri].message_second->forward(tape, hidden);
-  }
-
-  // AGG_r of relation R (index ri): num_dst x message_dim.
-  template <class R>
-  ad::Var<Scalar> aggregate(ad::Tape<Scalar>& tape, const HeteroGraph<Schema, Scalar>& g, std::size_t ri,
-                            const Features& x) const {
-    constexpr std::size_t si = Schema::template node_index<typename R::Src>();
-    const RelationStore<Scalar>& edges = g.template edges<R>();
-    const RelationOptions& ro = o_.relations[ri];
-    const RelationModules& m = rel_[ri];
-    const Index nd = edges.num_dst();
+template <class Scalar>
+ad::Var<Scalar> detail::hetero_conv_relation_term(ad::Tape<Scalar>& tape, const RelationStore<Scalar>& edges,
+                                                  const RelationOptions& ro, const HeteroConvRelation<Scalar>& m,
+                                                  ad::Var<Scalar> x_src, ad::Var<Scalar> x_dst,
+                                                  const RowMatrix<Scalar>& geometry) {
+  const Index nd = edges.num_dst();
+  // AGG_r: num_dst x message_dim.
+  const ad::Var<Scalar> agg = [&] {
     if (ro.message == MessageKind::SourceLinear && ro.aggregation != Aggregation::Softmax)
-      return aggregate_neighbors(m.message_first->forward(tape, x.at(si)), edges, ro.aggregation);
-    const ad::Var<Scalar> msg = ro.message == MessageKind::SourceLinear
-                                    ? ad::gather_rows(m.message_first->forward(tape, x.at(si)), edges.src())
-                                    : mlp_messages<R>(tape, g, ri, x);
+      return aggregate_neighbors(m.message_first->forward(tape, x_src), edges, ro.aggregation);
+    ad::Var<Scalar> msg;  // m_r(e): E x message_dim
+    if (ro.message == MessageKind::SourceLinear) {
+      msg = ad::gather_rows(m.message_first->forward(tape, x_src), edges.src());
+    } else {
+      const nn::Linear<Scalar>& first = *m.message_first;
+      const Index in_dst = x_dst.cols(), in_src = x_src.cols(), edge_cols = 3 + ro.edge_attr_dim;
+      RowMatrix<Scalar> edge_inputs(edges.num_edges(), edge_cols);  // [geometry, edge attributes]
+      edge_inputs.leftCols(3) = geometry;
+      edge_inputs.rightCols(edge_cols - 3) = edges.edge_attr();
+      const ad::Var<Scalar> w = tape.param(first.weight());
+      const ad::Var<Scalar> receiver = ad::linear(x_dst, ad::slice_cols(w, 0, in_dst));       // N_dst x hidden
+      const ad::Var<Scalar> sender = ad::linear(x_src, ad::slice_cols(w, in_dst, in_src));    // N_src x hidden
+      const ad::Var<Scalar> per_edge = ad::linear(tape.constant(std::move(edge_inputs)),
+                                                  ad::slice_cols(w, in_dst + in_src, edge_cols), tape.param(*first.bias()));
+      const ad::Var<Scalar> hidden = ad::relu_gather_add_rows(receiver, edges.dst(), sender, edges.src(), per_edge);
+      msg = m.message_second->forward(tape, hidden);
+    }
     switch (ro.aggregation) {
       case Aggregation::Sum:
         return ad::scatter_add_rows(msg, edges.dst(), nd);
@@ -254,11 +296,24 @@ private:
     }
     const ad::Var<Scalar> alpha = ad::segment_softmax(m.attention->forward(tape, msg), edges.dst(), nd);
     return ad::scatter_add_rows(ad::mul(msg, alpha), edges.dst(), nd);
-  }
+  }();
+  ad::Var<Scalar> h = m.update->forward(tape, agg);
+  const RowMatrix<Scalar> mask = has_in_edges(edges);
+  if (mask.minCoeff() < Scalar(1)) h = ad::mul(h, tape.constant(mask));
+  return h;
+}
 
-  HeteroConvOptions o_;
-  std::vector<std::optional<nn::MLP<Scalar>>> self_;  // per node type; empty for types not updated
-  std::vector<RelationModules> rel_;
-};
+// The float and double instantiations of the schema-independent parts: extern with DYNGRAPH_COMPILED, defined
+// once in the dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_MP_HETERO_CONV(PREFIX, Scalar)                                                      \
+  PREFIX template detail::HeteroConvRelation<Scalar> detail::make_hetero_conv_relation<Scalar>(                    \
+      ad::ParameterStore<Scalar>&, const std::string&, const std::string&, const RelationOptions&,                 \
+      const HeteroConvOptions&, const std::string&, bool, Index, Index, nn::Rng&);                                                           \
+  PREFIX template void detail::check_hetero_conv_edge_attributes<Scalar>(                                          \
+      const RelationStore<Scalar>&, const RelationOptions&, const std::string&, const std::string&);               \
+  PREFIX template ad::Var<Scalar> detail::hetero_conv_relation_term<Scalar>(                                       \
+      ad::Tape<Scalar>&, const RelationStore<Scalar>&, const RelationOptions&,                                     \
+      const detail::HeteroConvRelation<Scalar>&, ad::Var<Scalar>, ad::Var<Scalar>, const RowMatrix<Scalar>&);
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_MP_HETERO_CONV)
 
 }  // namespace dyngraph::mp

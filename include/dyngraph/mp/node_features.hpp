@@ -102,6 +102,25 @@ RowMatrix<Scalar> relative_positions(const RelationStore<Scalar>& edges, const C
   return out;
 }
 
+/// The `heading` attribute of a destination store, checked for RelativeFrame::receiver: throws dyngraph::Error,
+/// starting with `where`, if it is missing, not N x 2 or a row is not of unit length (within 1e-3).
+template <class Scalar>
+const RowMatrix<Scalar>& receiver_heading(const NodeStore<Scalar>& dst, const std::string& where) {
+  if (!dst.has_attribute(heading_attribute))
+    throw Error(where + "has no attribute '" + std::string(heading_attribute) + "' (N x 2: cos, sin)");
+  const RowMatrix<Scalar>& heading = dst.attribute(heading_attribute);
+  if (heading.cols() != 2 || heading.rows() != dst.size())
+    throw Error(where + "has attribute '" + std::string(heading_attribute) + "' of " + std::to_string(heading.rows()) +
+                " x " + std::to_string(heading.cols()) + ", expected " + std::to_string(dst.size()) + " x 2 (cos, sin)");
+  for (Index i = 0; i < heading.rows(); ++i) {
+    const double length = std::hypot(static_cast<double>(heading(i, 0)), static_cast<double>(heading(i, 1)));
+    if (!(std::abs(length - 1.0) <= 1e-3))
+      throw Error(where + "has attribute '" + std::string(heading_attribute) + "' row " + std::to_string(i) +
+                  " of length " + std::to_string(length) + ", expected a unit vector (cos, sin)");
+  }
+  return heading;
+}
+
 /// The edge geometry of relation R of g as the layers use it: relative_positions of R in `frame`, divided by
 /// `position_scale`. For RelativeFrame::receiver it reads the `heading` attribute of R's destination store;
 /// throws dyngraph::Error naming the node type and the attribute if it is missing, not N x 2 or not of unit
@@ -109,24 +128,11 @@ RowMatrix<Scalar> relative_positions(const RelationStore<Scalar>& edges, const C
 template <class R, class Schema, class Scalar>
 RowMatrix<Scalar> edge_geometry(const HeteroGraph<Schema, Scalar>& g, RelativeFrame frame, double position_scale) {
   const NodeStore<Scalar>& dst = g.template nodes<typename R::Dst>();
-  const RowMatrix<Scalar>* heading = nullptr;
-  if (frame == RelativeFrame::receiver) {
-    const std::string where = "edge geometry of " + R::name() + " in the receiver frame: node type " +
-                              std::string(R::Dst::name) + " ";
-    if (!dst.has_attribute(heading_attribute))
-      throw Error(where + "has no attribute '" + std::string(heading_attribute) + "' (N x 2: cos, sin)");
-    heading = &dst.attribute(heading_attribute);
-    if (heading->cols() != 2 || heading->rows() != dst.size())
-      throw Error(where + "has attribute '" + std::string(heading_attribute) + "' of " +
-                  std::to_string(heading->rows()) + " x " + std::to_string(heading->cols()) + ", expected " +
-                  std::to_string(dst.size()) + " x 2 (cos, sin)");
-    for (Index i = 0; i < heading->rows(); ++i) {
-      const double length = std::hypot(static_cast<double>((*heading)(i, 0)), static_cast<double>((*heading)(i, 1)));
-      if (!(std::abs(length - 1.0) <= 1e-3))
-        throw Error(where + "has attribute '" + std::string(heading_attribute) + "' row " + std::to_string(i) +
-                    " of length " + std::to_string(length) + ", expected a unit vector (cos, sin)");
-    }
-  }
+  const RowMatrix<Scalar>* heading =
+      frame == RelativeFrame::receiver
+          ? &receiver_heading(dst, "edge geometry of " + R::name() + " in the receiver frame: node type " +
+                                       std::string(R::Dst::name) + " ")
+          : nullptr;
   return relative_positions(g.template edges<R>(), g.template nodes<typename R::Src>().coordinates(),
                             dst.coordinates(), heading, position_scale);
 }
@@ -169,7 +175,8 @@ inline std::string parameter_safe_name(std::string name) {
 // dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
 #define DYNGRAPH_INSTANTIATIONS_MP_NODE_FEATURES(PREFIX, Scalar) \
   PREFIX template RowMatrix<Scalar> relative_positions<Scalar>(const RelationStore<Scalar>&, const Coordinates&, const Coordinates&, const RowMatrix<Scalar>*, double); \
-  PREFIX template RowMatrix<Scalar> has_in_edges<Scalar>(const RelationStore<Scalar>&);
+  PREFIX template RowMatrix<Scalar> has_in_edges<Scalar>(const RelationStore<Scalar>&); \
+  PREFIX template const RowMatrix<Scalar>& receiver_heading<Scalar>(const NodeStore<Scalar>&, const std::string&);
 DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_MP_NODE_FEATURES)
 
 }  // namespace dyngraph::mp
