@@ -1,8 +1,13 @@
-// dyngraph::compiled: the non-template functions of dyngraph/forecast/ (readers, writers, lane graph, metrics,
-// plots, the synthetic data set), compiled once (see dyngraph/util/compiled_functions.hpp). This is the only
-// source that defines DYNGRAPH_COMPILED_FUNCTION_BODIES, so each body is compiled in exactly one object; it
-// includes every header that declares DYNGRAPH_DECL functions (tests/compiled checks the list).
+// dyngraph::compiled: the long non-template functions of dyngraph/forecast/ (readers, writers, lane graph,
+// metrics, plots, the synthetic data set) and of dyngraph/edges/ (the grid, radius and candidate builders),
+// compiled once (see dyngraph/util/compiled_functions.hpp). This is the only source that defines
+// DYNGRAPH_COMPILED_FUNCTION_BODIES, so each body is compiled in exactly one object; it includes every header
+// that declares DYNGRAPH_DECL functions (tests/compiled checks the list).
 #define DYNGRAPH_COMPILED_FUNCTION_BODIES
+#include "dyngraph/edges/candidate_radius.hpp"
+#include "dyngraph/edges/edge_list.hpp"
+#include "dyngraph/edges/radius_grid.hpp"
+#include "dyngraph/edges/uniform_grid.hpp"
 #include "dyngraph/forecast/av2/scenario_directory.hpp"
 #include "dyngraph/forecast/av2/scenario_parquet.hpp"
 #include "dyngraph/forecast/av2/static_map.hpp"

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 #include "dyngraph/util/types.hpp"
 
 namespace dyngraph {
@@ -29,22 +30,7 @@ public:
 
   /// `ids`: N unique ids; `coords`: N x 2 metres, finite; `features`: N x F (a 0 x 0 matrix means F = 0).
   /// Throws GraphError on a size mismatch, a duplicate id or a non-finite coordinate.
-  NodeStore(std::vector<NodeId> ids, Coordinates coords, RowMatrix<Scalar> features = {})
-      : ids_(std::move(ids)), coords_(std::move(coords)), features_(std::move(features)) {
-    const Index n = size();
-    if (coords_.rows() != n)
-      throw GraphError("NodeStore: " + std::to_string(coords_.rows()) + " coordinate rows for " + std::to_string(n) +
-                       " ids");
-    if (features_.size() == 0) features_.resize(n, features_.cols());
-    if (features_.rows() != n)
-      throw GraphError("NodeStore: " + std::to_string(features_.rows()) + " feature rows for " + std::to_string(n) +
-                       " ids");
-    for (Index i = 0; i < n; ++i)
-      if (!std::isfinite(coords_(i, 0)) || !std::isfinite(coords_(i, 1)))
-        throw GraphError("NodeStore: coordinates of node id " + std::to_string(ids_[static_cast<std::size_t>(i)]) +
-                         " (row " + std::to_string(i) + ") are not finite");
-    rebuild_index();
-  }
+  NodeStore(std::vector<NodeId> ids, Coordinates coords, RowMatrix<Scalar> features = {});
 
   /// N nodes with ids 0..N-1 and the given coordinates (lane nodes, particles: anything without external ids).
   static NodeStore with_coordinates(Coordinates coords, RowMatrix<Scalar> features = {}) {
@@ -94,19 +80,7 @@ public:
 
   /// Checks that coordinates, features and attributes still have one row per id (they are mutable).
   /// `type_name` is used in the message.
-  void validate(std::string_view type_name) const {
-    const auto where = "node type '" + std::string(type_name) + "': ";
-    if (coords_.rows() != size())
-      throw GraphError(where + std::to_string(coords_.rows()) + " coordinate rows for " + std::to_string(size()) +
-                       " nodes");
-    if (features_.rows() != size())
-      throw GraphError(where + std::to_string(features_.rows()) + " feature rows for " + std::to_string(size()) +
-                       " nodes");
-    for (const auto& [name, m] : attributes_)
-      if (m.rows() != size())
-        throw GraphError(where + "attribute '" + name + "' has " + std::to_string(m.rows()) + " rows for " +
-                         std::to_string(size()) + " nodes");
-  }
+  void validate(std::string_view type_name) const;
 
 private:
   template <class M>
@@ -115,13 +89,7 @@ private:
       throw GraphError("NodeStore: " + what + " has " + std::to_string(m.rows()) + " rows, expected " +
                        std::to_string(size()));
   }
-  void rebuild_index() {
-    index_.clear();
-    index_.reserve(ids_.size());
-    for (std::size_t i = 0; i < ids_.size(); ++i)
-      if (!index_.emplace(ids_[i], static_cast<Index>(i)).second)
-        throw GraphError("NodeStore: duplicate node id " + std::to_string(ids_[i]));
-  }
+  void rebuild_index();
 
   std::vector<NodeId> ids_;
   std::unordered_map<NodeId, Index> index_;
@@ -129,5 +97,55 @@ private:
   RowMatrix<Scalar> features_;
   std::map<std::string, RowMatrix<Scalar>, std::less<>> attributes_;
 };
+
+// Bodies of the longer members, after the class (see relation_store.hpp for why).
+
+template <class Scalar>
+NodeStore<Scalar>::NodeStore(std::vector<NodeId> ids, Coordinates coords, RowMatrix<Scalar> features)
+    : ids_(std::move(ids)), coords_(std::move(coords)), features_(std::move(features)) {
+  const Index n = size();
+  if (coords_.rows() != n)
+    throw GraphError("NodeStore: " + std::to_string(coords_.rows()) + " coordinate rows for " + std::to_string(n) +
+                     " ids");
+  if (features_.size() == 0) features_.resize(n, features_.cols());
+  if (features_.rows() != n)
+    throw GraphError("NodeStore: " + std::to_string(features_.rows()) + " feature rows for " + std::to_string(n) +
+                     " ids");
+  for (Index i = 0; i < n; ++i)
+    if (!std::isfinite(coords_(i, 0)) || !std::isfinite(coords_(i, 1)))
+      throw GraphError("NodeStore: coordinates of node id " + std::to_string(ids_[static_cast<std::size_t>(i)]) +
+                       " (row " + std::to_string(i) + ") are not finite");
+  rebuild_index();
+}
+
+template <class Scalar>
+void NodeStore<Scalar>::validate(std::string_view type_name) const {
+  const auto where = "node type '" + std::string(type_name) + "': ";
+  if (coords_.rows() != size())
+    throw GraphError(where + std::to_string(coords_.rows()) + " coordinate rows for " + std::to_string(size()) +
+                     " nodes");
+  if (features_.rows() != size())
+    throw GraphError(where + std::to_string(features_.rows()) + " feature rows for " + std::to_string(size()) +
+                     " nodes");
+  for (const auto& [name, m] : attributes_)
+    if (m.rows() != size())
+      throw GraphError(where + "attribute '" + name + "' has " + std::to_string(m.rows()) + " rows for " +
+                       std::to_string(size()) + " nodes");
+}
+
+template <class Scalar>
+void NodeStore<Scalar>::rebuild_index() {
+  index_.clear();
+  index_.reserve(ids_.size());
+  for (std::size_t i = 0; i < ids_.size(); ++i)
+    if (!index_.emplace(ids_[i], static_cast<Index>(i)).second)
+      throw GraphError("NodeStore: duplicate node id " + std::to_string(ids_[i]));
+}
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_CORE_NODE_STORE(PREFIX, Scalar) \
+  PREFIX template class NodeStore<Scalar>;
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_CORE_NODE_STORE)
 
 }  // namespace dyngraph

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
 #include "dyngraph/util/types.hpp"
 
 namespace dyngraph {
@@ -38,75 +39,12 @@ public:
   /// means A = 0); its rows are reordered with the edges. Throws GraphError naming the first offending edge if an
   /// index is out of range or the lengths differ.
   static RelationStore from_edges(Index num_src, Index num_dst, std::span<const Index> src,
-                                  std::span<const Index> dst, RowMatrix<Scalar> edge_attr = {}) {
-    if (num_src < 0 || num_dst < 0) throw GraphError("RelationStore: negative node count");
-    if (src.size() != dst.size())
-      throw GraphError("RelationStore: " + std::to_string(src.size()) + " source indices but " +
-                       std::to_string(dst.size()) + " destination indices");
-    const Index e_count = static_cast<Index>(src.size());
-    if (edge_attr.size() == 0) edge_attr.resize(e_count, edge_attr.cols());
-    if (edge_attr.rows() != e_count)
-      throw GraphError("RelationStore: " + std::to_string(edge_attr.rows()) + " edge attribute rows for " +
-                       std::to_string(e_count) + " edges");
-    for (Index e = 0; e < e_count; ++e) {
-      const Index s = src[static_cast<std::size_t>(e)], d = dst[static_cast<std::size_t>(e)];
-      if (s < 0 || s >= num_src || d < 0 || d >= num_dst)
-        throw GraphError("RelationStore: edge " + std::to_string(e) + " (" + std::to_string(s) + " -> " +
-                         std::to_string(d) + ") is out of range for " + std::to_string(num_src) + " sources and " +
-                         std::to_string(num_dst) + " destinations");
-    }
-    RelationStore r;
-    r.num_src_ = num_src;
-    r.num_dst_ = num_dst;
-    // Counting sort by destination (stable), then sort each destination's segment by source (stable).
-    r.offsets_.assign(static_cast<std::size_t>(num_dst) + 1, 0);
-    for (Index d : dst) ++r.offsets_[static_cast<std::size_t>(d) + 1];
-    std::partial_sum(r.offsets_.begin(), r.offsets_.end(), r.offsets_.begin());
-    std::vector<Index> cursor(r.offsets_.begin(), r.offsets_.end() - 1);
-    r.edge_ids_.resize(static_cast<std::size_t>(e_count));
-    for (Index e = 0; e < e_count; ++e)
-      r.edge_ids_[static_cast<std::size_t>(cursor[static_cast<std::size_t>(dst[static_cast<std::size_t>(e)])]++)] = e;
-    for (Index d = 0; d < num_dst; ++d) {
-      auto first = r.edge_ids_.begin() + r.offsets_[static_cast<std::size_t>(d)];
-      auto last = r.edge_ids_.begin() + r.offsets_[static_cast<std::size_t>(d) + 1];
-      std::stable_sort(first, last, [&](Index a, Index b) {
-        return src[static_cast<std::size_t>(a)] < src[static_cast<std::size_t>(b)];
-      });
-    }
-    r.src_.resize(static_cast<std::size_t>(e_count));
-    r.edge_attr_.resize(e_count, edge_attr.cols());
-    for (Index k = 0; k < e_count; ++k) {
-      const Index e = r.edge_ids_[static_cast<std::size_t>(k)];
-      r.src_[static_cast<std::size_t>(k)] = src[static_cast<std::size_t>(e)];
-      r.edge_attr_.row(k) = edge_attr.row(e);
-    }
-    r.fill_dst_from_offsets();
-    return r;
-  }
+                                  std::span<const Index> dst, RowMatrix<Scalar> edge_attr = {});
 
   /// Adopts CSC arrays as they are (no sorting, no checks): call validate() before use. `edge_ids` empty means
   /// 0..E-1. For readers of stored graphs and for tests of validate().
   static RelationStore from_csc(Index num_src, Index num_dst, std::vector<Index> offsets, std::vector<Index> src,
-                                std::vector<Index> edge_ids = {}, RowMatrix<Scalar> edge_attr = {}) {
-    RelationStore r;
-    r.num_src_ = num_src;
-    r.num_dst_ = num_dst;
-    r.offsets_ = std::move(offsets);
-    r.src_ = std::move(src);
-    r.edge_ids_ = std::move(edge_ids);
-    if (r.edge_ids_.empty()) {
-      r.edge_ids_.resize(r.src_.size());
-      std::iota(r.edge_ids_.begin(), r.edge_ids_.end(), Index{0});
-    }
-    r.edge_attr_ = std::move(edge_attr);
-    if (r.edge_attr_.size() == 0) r.edge_attr_.resize(static_cast<Index>(r.src_.size()), r.edge_attr_.cols());
-    // Derive dst() only from well-formed offsets; validate() reports malformed ones.
-    const bool well_formed = r.offsets_.size() == static_cast<std::size_t>(num_dst) + 1 && r.offsets_.front() == 0 &&
-                             std::is_sorted(r.offsets_.begin(), r.offsets_.end()) &&
-                             r.offsets_.back() == r.num_edges();
-    if (well_formed) r.fill_dst_from_offsets();
-    return r;
-  }
+                                std::vector<Index> edge_ids = {}, RowMatrix<Scalar> edge_attr = {});
 
   Index num_src() const noexcept { return num_src_; }
   Index num_dst() const noexcept { return num_dst_; }
@@ -134,46 +72,11 @@ public:
   }
 
   /// Builds the source-major mirror (O(E + num_src)). Returned by value; cache it if you need it repeatedly.
-  CsrMirror csr() const {
-    CsrMirror m;
-    m.offsets.assign(static_cast<std::size_t>(num_src_) + 1, 0);
-    for (Index s : src_) ++m.offsets[static_cast<std::size_t>(s) + 1];
-    std::partial_sum(m.offsets.begin(), m.offsets.end(), m.offsets.begin());
-    std::vector<Index> cursor(m.offsets.begin(), m.offsets.end() - 1);
-    m.dst.resize(src_.size());
-    m.csc_edge.resize(src_.size());
-    // CSC order is destination-ascending, so each source's out-edges come out sorted by destination.
-    for (std::size_t k = 0; k < src_.size(); ++k) {
-      const auto slot = static_cast<std::size_t>(cursor[static_cast<std::size_t>(src_[k])]++);
-      m.dst[slot] = dst_[k];
-      m.csc_edge[slot] = static_cast<Index>(k);
-    }
-    return m;
-  }
+  CsrMirror csr() const;
 
   /// Checks every structural invariant. Throws GraphError naming `relation_name` and the offending index:
   /// offsets size and monotonicity, source indices in range, array lengths, destination order.
-  void validate(std::string_view relation_name) const {
-    const std::string where = "relation " + std::string(relation_name) + ": ";
-    if (offsets_.size() != static_cast<std::size_t>(num_dst_) + 1)
-      throw GraphError(where + std::to_string(offsets_.size()) + " offsets for " + std::to_string(num_dst_) +
-                       " destinations (expected num_dst + 1)");
-    if (offsets_.front() != 0) throw GraphError(where + "offsets[0] is " + std::to_string(offsets_.front()) + ", expected 0");
-    for (Index d = 0; d < num_dst_; ++d)
-      if (offsets_[static_cast<std::size_t>(d) + 1] < offsets_[static_cast<std::size_t>(d)])
-        throw GraphError(where + "offsets decrease at destination " + std::to_string(d));
-    if (offsets_.back() != num_edges())
-      throw GraphError(where + "offsets end at " + std::to_string(offsets_.back()) + " but there are " +
-                       std::to_string(num_edges()) + " edges");
-    if (dst_.size() != src_.size() || edge_ids_.size() != src_.size() || edge_attr_.rows() != num_edges())
-      throw GraphError(where + "per-edge arrays have different lengths");
-    for (Index e = 0; e < num_edges(); ++e) {
-      const Index s = src_[static_cast<std::size_t>(e)];
-      if (s < 0 || s >= num_src_)
-        throw GraphError(where + "edge " + std::to_string(e) + " has source " + std::to_string(s) +
-                         ", out of range for " + std::to_string(num_src_) + " source nodes (dangling edge)");
-    }
-  }
+  void validate(std::string_view relation_name) const;
 
 private:
   void fill_dst_from_offsets() {
@@ -189,5 +92,128 @@ private:
   std::vector<Index> src_, dst_, edge_ids_;
   RowMatrix<Scalar> edge_attr_;
 };
+
+// Bodies of the longer members, after the class so that the class reads as its contract and so that, with
+// DYNGRAPH_COMPILED, the extern instantiations below are not compiled again in every translation unit (GCC
+// instantiates member functions defined in the class body to inline them even when the class is extern).
+
+template <class Scalar>
+RelationStore<Scalar> RelationStore<Scalar>::from_edges(Index num_src, Index num_dst, std::span<const Index> src,
+                                                        std::span<const Index> dst, RowMatrix<Scalar> edge_attr) {
+  if (num_src < 0 || num_dst < 0) throw GraphError("RelationStore: negative node count");
+  if (src.size() != dst.size())
+    throw GraphError("RelationStore: " + std::to_string(src.size()) + " source indices but " +
+                     std::to_string(dst.size()) + " destination indices");
+  const Index e_count = static_cast<Index>(src.size());
+  if (edge_attr.size() == 0) edge_attr.resize(e_count, edge_attr.cols());
+  if (edge_attr.rows() != e_count)
+    throw GraphError("RelationStore: " + std::to_string(edge_attr.rows()) + " edge attribute rows for " +
+                     std::to_string(e_count) + " edges");
+  for (Index e = 0; e < e_count; ++e) {
+    const Index s = src[static_cast<std::size_t>(e)], d = dst[static_cast<std::size_t>(e)];
+    if (s < 0 || s >= num_src || d < 0 || d >= num_dst)
+      throw GraphError("RelationStore: edge " + std::to_string(e) + " (" + std::to_string(s) + " -> " +
+                       std::to_string(d) + ") is out of range for " + std::to_string(num_src) + " sources and " +
+                       std::to_string(num_dst) + " destinations");
+  }
+  RelationStore r;
+  r.num_src_ = num_src;
+  r.num_dst_ = num_dst;
+  // Counting sort by destination (stable), then sort each destination's segment by source (stable).
+  r.offsets_.assign(static_cast<std::size_t>(num_dst) + 1, 0);
+  for (Index d : dst) ++r.offsets_[static_cast<std::size_t>(d) + 1];
+  std::partial_sum(r.offsets_.begin(), r.offsets_.end(), r.offsets_.begin());
+  std::vector<Index> cursor(r.offsets_.begin(), r.offsets_.end() - 1);
+  r.edge_ids_.resize(static_cast<std::size_t>(e_count));
+  for (Index e = 0; e < e_count; ++e)
+    r.edge_ids_[static_cast<std::size_t>(cursor[static_cast<std::size_t>(dst[static_cast<std::size_t>(e)])]++)] = e;
+  for (Index d = 0; d < num_dst; ++d) {
+    auto first = r.edge_ids_.begin() + r.offsets_[static_cast<std::size_t>(d)];
+    auto last = r.edge_ids_.begin() + r.offsets_[static_cast<std::size_t>(d) + 1];
+    std::stable_sort(first, last, [&](Index a, Index b) {
+      return src[static_cast<std::size_t>(a)] < src[static_cast<std::size_t>(b)];
+    });
+  }
+  r.src_.resize(static_cast<std::size_t>(e_count));
+  r.edge_attr_.resize(e_count, edge_attr.cols());
+  for (Index k = 0; k < e_count; ++k) {
+    const Index e = r.edge_ids_[static_cast<std::size_t>(k)];
+    r.src_[static_cast<std::size_t>(k)] = src[static_cast<std::size_t>(e)];
+    r.edge_attr_.row(k) = edge_attr.row(e);
+  }
+  r.fill_dst_from_offsets();
+  return r;
+}
+
+template <class Scalar>
+RelationStore<Scalar> RelationStore<Scalar>::from_csc(Index num_src, Index num_dst, std::vector<Index> offsets,
+                                                      std::vector<Index> src, std::vector<Index> edge_ids,
+                                                      RowMatrix<Scalar> edge_attr) {
+  RelationStore r;
+  r.num_src_ = num_src;
+  r.num_dst_ = num_dst;
+  r.offsets_ = std::move(offsets);
+  r.src_ = std::move(src);
+  r.edge_ids_ = std::move(edge_ids);
+  if (r.edge_ids_.empty()) {
+    r.edge_ids_.resize(r.src_.size());
+    std::iota(r.edge_ids_.begin(), r.edge_ids_.end(), Index{0});
+  }
+  r.edge_attr_ = std::move(edge_attr);
+  if (r.edge_attr_.size() == 0) r.edge_attr_.resize(static_cast<Index>(r.src_.size()), r.edge_attr_.cols());
+  // Derive dst() only from well-formed offsets; validate() reports malformed ones.
+  const bool well_formed = r.offsets_.size() == static_cast<std::size_t>(num_dst) + 1 && r.offsets_.front() == 0 &&
+                           std::is_sorted(r.offsets_.begin(), r.offsets_.end()) &&
+                           r.offsets_.back() == r.num_edges();
+  if (well_formed) r.fill_dst_from_offsets();
+  return r;
+}
+
+template <class Scalar>
+CsrMirror RelationStore<Scalar>::csr() const {
+  CsrMirror m;
+  m.offsets.assign(static_cast<std::size_t>(num_src_) + 1, 0);
+  for (Index s : src_) ++m.offsets[static_cast<std::size_t>(s) + 1];
+  std::partial_sum(m.offsets.begin(), m.offsets.end(), m.offsets.begin());
+  std::vector<Index> cursor(m.offsets.begin(), m.offsets.end() - 1);
+  m.dst.resize(src_.size());
+  m.csc_edge.resize(src_.size());
+  // CSC order is destination-ascending, so each source's out-edges come out sorted by destination.
+  for (std::size_t k = 0; k < src_.size(); ++k) {
+    const auto slot = static_cast<std::size_t>(cursor[static_cast<std::size_t>(src_[k])]++);
+    m.dst[slot] = dst_[k];
+    m.csc_edge[slot] = static_cast<Index>(k);
+  }
+  return m;
+}
+
+template <class Scalar>
+void RelationStore<Scalar>::validate(std::string_view relation_name) const {
+  const std::string where = "relation " + std::string(relation_name) + ": ";
+  if (offsets_.size() != static_cast<std::size_t>(num_dst_) + 1)
+    throw GraphError(where + std::to_string(offsets_.size()) + " offsets for " + std::to_string(num_dst_) +
+                     " destinations (expected num_dst + 1)");
+  if (offsets_.front() != 0) throw GraphError(where + "offsets[0] is " + std::to_string(offsets_.front()) + ", expected 0");
+  for (Index d = 0; d < num_dst_; ++d)
+    if (offsets_[static_cast<std::size_t>(d) + 1] < offsets_[static_cast<std::size_t>(d)])
+      throw GraphError(where + "offsets decrease at destination " + std::to_string(d));
+  if (offsets_.back() != num_edges())
+    throw GraphError(where + "offsets end at " + std::to_string(offsets_.back()) + " but there are " +
+                     std::to_string(num_edges()) + " edges");
+  if (dst_.size() != src_.size() || edge_ids_.size() != src_.size() || edge_attr_.rows() != num_edges())
+    throw GraphError(where + "per-edge arrays have different lengths");
+  for (Index e = 0; e < num_edges(); ++e) {
+    const Index s = src_[static_cast<std::size_t>(e)];
+    if (s < 0 || s >= num_src_)
+      throw GraphError(where + "edge " + std::to_string(e) + " has source " + std::to_string(s) +
+                       ", out of range for " + std::to_string(num_src_) + " source nodes (dangling edge)");
+  }
+}
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_CORE_RELATION_STORE(PREFIX, Scalar) \
+  PREFIX template class RelationStore<Scalar>;
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_CORE_RELATION_STORE)
 
 }  // namespace dyngraph

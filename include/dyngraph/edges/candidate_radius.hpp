@@ -13,6 +13,7 @@
 #include "dyngraph/edges/detail/checks.hpp"
 #include "dyngraph/edges/edge_list.hpp"
 #include "dyngraph/edges/radius_options.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 
 namespace dyngraph {
 
@@ -22,9 +23,11 @@ namespace dyngraph {
 /// appear once per list. Returns a new list sorted by (dst, src). Throws InputError on malformed lists
 /// (naming the offending entry), a non-finite coordinate of a destination or of a candidate source (source rows
 /// no list references are never read), a bad radius or cap. O(Nd + candidates). Pure; safe to call concurrently.
-inline EdgeList candidate_radius_edges(const Coordinates& src_coords, const Coordinates& dst_coords,
+DYNGRAPH_DECL EdgeList candidate_radius_edges(const Coordinates& src_coords, const Coordinates& dst_coords,
                                        std::span<const Index> candidate_offsets,
-                                       std::span<const Index> candidate_indices, const RadiusOptions& options) {
+                                       std::span<const Index> candidate_indices, const RadiusOptions& options)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   constexpr std::string_view builder = "candidate_radius_edges";
   detail::check_length(builder, "radius", options.radius);
   detail::check_max_neighbors(builder, options.max_neighbors);
@@ -67,6 +70,9 @@ inline EdgeList candidate_radius_edges(const Coordinates& src_coords, const Coor
   }
   return out.take();
 }
+#else
+;
+#endif
 
 /// The same with the lists as a CandidateLists (one list per destination row).
 inline EdgeList candidate_radius_edges(const Coordinates& src_coords, const Coordinates& dst_coords,

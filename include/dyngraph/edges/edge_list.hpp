@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "dyngraph/edges/metric.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/types.hpp"
 
 namespace dyngraph {
@@ -55,28 +56,7 @@ public:
   void add(Index src, double distance_m) { pending_.push_back({src, distance_m}); }
 
   /// Appends the pending candidates as in-edges of destination `d` (capped, sorted by source) and clears them.
-  void finish_destination(Index d) {
-    const auto by_src = [](const Candidate& a, const Candidate& b) { return a.src < b.src; };
-    if (max_neighbors_ && static_cast<Index>(pending_.size()) > *max_neighbors_) {
-      const auto closest = [](const Candidate& a, const Candidate& b) {
-        return a.distance < b.distance || (a.distance == b.distance && a.src < b.src);
-      };
-      const auto keep = static_cast<std::ptrdiff_t>(*max_neighbors_);
-      std::nth_element(pending_.begin(), pending_.begin() + keep, pending_.end(), closest);
-      list_.dropped_edges += static_cast<Index>(pending_.size()) - *max_neighbors_;
-      ++list_.capped_destinations;
-      pending_.resize(static_cast<std::size_t>(keep));
-    }
-    if (!std::is_sorted(pending_.begin(), pending_.end(), by_src)) std::sort(pending_.begin(), pending_.end(), by_src);
-    const std::size_t needed = list_.src.size() + pending_.size();
-    if (needed > list_.src.capacity()) reserve_for(needed, d);
-    list_.dst.insert(list_.dst.end(), pending_.size(), d);
-    for (const Candidate& c : pending_) {
-      list_.src.push_back(c.src);
-      list_.distance.push_back(c.distance);
-    }
-    pending_.clear();
-  }
+  void finish_destination(Index d);
 
   /// The finished list. The builder is empty afterwards.
   EdgeList take() { return std::move(list_); }
@@ -101,6 +81,31 @@ private:
   std::vector<Candidate> pending_;
   EdgeList list_;
 };
+
+#if DYNGRAPH_FUNCTION_BODIES
+DYNGRAPH_DECL void EdgeListBuilder::finish_destination(Index d) {
+  const auto by_src = [](const Candidate& a, const Candidate& b) { return a.src < b.src; };
+  if (max_neighbors_ && static_cast<Index>(pending_.size()) > *max_neighbors_) {
+    const auto closest = [](const Candidate& a, const Candidate& b) {
+      return a.distance < b.distance || (a.distance == b.distance && a.src < b.src);
+    };
+    const auto keep = static_cast<std::ptrdiff_t>(*max_neighbors_);
+    std::nth_element(pending_.begin(), pending_.begin() + keep, pending_.end(), closest);
+    list_.dropped_edges += static_cast<Index>(pending_.size()) - *max_neighbors_;
+    ++list_.capped_destinations;
+    pending_.resize(static_cast<std::size_t>(keep));
+  }
+  if (!std::is_sorted(pending_.begin(), pending_.end(), by_src)) std::sort(pending_.begin(), pending_.end(), by_src);
+  const std::size_t needed = list_.src.size() + pending_.size();
+  if (needed > list_.src.capacity()) reserve_for(needed, d);
+  list_.dst.insert(list_.dst.end(), pending_.size(), d);
+  for (const Candidate& c : pending_) {
+    list_.src.push_back(c.src);
+    list_.distance.push_back(c.distance);
+  }
+  pending_.clear();
+}
+#endif
 
 }  // namespace detail
 }  // namespace dyngraph

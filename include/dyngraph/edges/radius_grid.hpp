@@ -11,14 +11,17 @@
 #include "dyngraph/edges/edge_list.hpp"
 #include "dyngraph/edges/radius_options.hpp"
 #include "dyngraph/edges/uniform_grid.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 
 namespace dyngraph {
 
 namespace detail {
 
 // Queries `grid` (built over the sources, any cell size) for every destination. Arguments already checked.
-inline EdgeList radius_grid_query(const UniformGrid& grid, const Coordinates& dst_coords, const RadiusOptions& options,
-                                  bool skip_self) {
+DYNGRAPH_DECL EdgeList radius_grid_query(const UniformGrid& grid, const Coordinates& dst_coords, const RadiusOptions& options,
+                                  bool skip_self)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const double r = options.radius;
   const Metric metric = options.metric;
   const Index nd = dst_coords.rows();
@@ -39,6 +42,9 @@ inline EdgeList radius_grid_query(const UniformGrid& grid, const Coordinates& ds
   }
   return out.take();
 }
+#else
+;
+#endif
 
 inline EdgeList radius_grid_impl(std::string_view builder, const Coordinates& src_coords,
                                  const Coordinates& dst_coords, const RadiusOptions& options, bool skip_self) {

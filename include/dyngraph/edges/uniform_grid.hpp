@@ -23,49 +23,7 @@ public:
   /// grows when needed so the grid has at most 6N + 4 cells (a tiny radius over a large map does not
   /// allocate a huge grid). Inside a cell, points keep increasing row order.
   /// Throws InputError on a non-finite coordinate or a negative / non-finite cell size.
-  UniformGrid(const Coordinates& points, double min_cell_size) {
-    detail::check_length("UniformGrid", "min_cell_size", min_cell_size);
-    detail::check_finite_coordinates("UniformGrid", "points", points);
-    const Index n = points.rows();
-    if (n == 0) return;
-    const double* p = points.data();
-    min_x_ = max_x_ = p[0];
-    min_y_ = max_y_ = p[1];
-    for (Index i = 1; i < n; ++i) {
-      min_x_ = std::min(min_x_, p[2 * i]);
-      max_x_ = std::max(max_x_, p[2 * i]);
-      min_y_ = std::min(min_y_, p[2 * i + 1]);
-      max_y_ = std::max(max_y_, p[2 * i + 1]);
-    }
-    const double w = max_x_ - min_x_;
-    const double h = max_y_ - min_y_;
-    const double max_cells = 2.0 * static_cast<double>(n) + 1.0;
-    cell_ = std::max({min_cell_size, w / max_cells, h / max_cells, std::sqrt(w * h / max_cells)});
-    if (!(cell_ > 0.0) || !std::isfinite(cell_)) cell_ = 1.0;
-    nx_ = cells_along(w);
-    ny_ = cells_along(h);
-    if (!std::isfinite(w) || !std::isfinite(h)) nx_ = ny_ = 1;  // extent overflows a double: one cell
-
-    // Counting sort by cell: cell_start_[c] is the first point of cell c, points of a cell in row order.
-    std::vector<Index> cell_of(static_cast<std::size_t>(n));
-    cell_start_.assign(static_cast<std::size_t>(nx_ * ny_ + 1), 0);
-    for (Index i = 0; i < n; ++i) {
-      const Index c = cell_y(p[2 * i + 1]) * nx_ + cell_x(p[2 * i]);
-      cell_of[static_cast<std::size_t>(i)] = c;
-      ++cell_start_[static_cast<std::size_t>(c + 1)];
-    }
-    for (std::size_t c = 1; c < cell_start_.size(); ++c) cell_start_[c] += cell_start_[c - 1];
-    std::vector<Index> fill(cell_start_.begin(), cell_start_.end() - 1);
-    xs_.resize(static_cast<std::size_t>(n));
-    ys_.resize(static_cast<std::size_t>(n));
-    ids_.resize(static_cast<std::size_t>(n));
-    for (Index i = 0; i < n; ++i) {
-      const auto slot = static_cast<std::size_t>(fill[static_cast<std::size_t>(cell_of[static_cast<std::size_t>(i)])]++);
-      xs_[slot] = p[2 * i];
-      ys_[slot] = p[2 * i + 1];
-      ids_[slot] = i;
-    }
-  }
+  UniformGrid(const Coordinates& points, double min_cell_size);
 
   /// Number of points.
   Index size() const { return static_cast<Index>(ids_.size()); }
@@ -116,5 +74,52 @@ private:
   std::vector<double> xs_, ys_;    // N, cell-major
   std::vector<Index> ids_;         // N, row index of each cell-major slot
 };
+
+// The constructor is the long member: compiled once with dyngraph::compiled (see compiled_functions.hpp).
+#if DYNGRAPH_FUNCTION_BODIES
+DYNGRAPH_DECL UniformGrid::UniformGrid(const Coordinates& points, double min_cell_size) {
+  detail::check_length("UniformGrid", "min_cell_size", min_cell_size);
+  detail::check_finite_coordinates("UniformGrid", "points", points);
+  const Index n = points.rows();
+  if (n == 0) return;
+  const double* p = points.data();
+  min_x_ = max_x_ = p[0];
+  min_y_ = max_y_ = p[1];
+  for (Index i = 1; i < n; ++i) {
+    min_x_ = std::min(min_x_, p[2 * i]);
+    max_x_ = std::max(max_x_, p[2 * i]);
+    min_y_ = std::min(min_y_, p[2 * i + 1]);
+    max_y_ = std::max(max_y_, p[2 * i + 1]);
+  }
+  const double w = max_x_ - min_x_;
+  const double h = max_y_ - min_y_;
+  const double max_cells = 2.0 * static_cast<double>(n) + 1.0;
+  cell_ = std::max({min_cell_size, w / max_cells, h / max_cells, std::sqrt(w * h / max_cells)});
+  if (!(cell_ > 0.0) || !std::isfinite(cell_)) cell_ = 1.0;
+  nx_ = cells_along(w);
+  ny_ = cells_along(h);
+  if (!std::isfinite(w) || !std::isfinite(h)) nx_ = ny_ = 1;  // extent overflows a double: one cell
+
+  // Counting sort by cell: cell_start_[c] is the first point of cell c, points of a cell in row order.
+  std::vector<Index> cell_of(static_cast<std::size_t>(n));
+  cell_start_.assign(static_cast<std::size_t>(nx_ * ny_ + 1), 0);
+  for (Index i = 0; i < n; ++i) {
+    const Index c = cell_y(p[2 * i + 1]) * nx_ + cell_x(p[2 * i]);
+    cell_of[static_cast<std::size_t>(i)] = c;
+    ++cell_start_[static_cast<std::size_t>(c + 1)];
+  }
+  for (std::size_t c = 1; c < cell_start_.size(); ++c) cell_start_[c] += cell_start_[c - 1];
+  std::vector<Index> fill(cell_start_.begin(), cell_start_.end() - 1);
+  xs_.resize(static_cast<std::size_t>(n));
+  ys_.resize(static_cast<std::size_t>(n));
+  ids_.resize(static_cast<std::size_t>(n));
+  for (Index i = 0; i < n; ++i) {
+    const auto slot = static_cast<std::size_t>(fill[static_cast<std::size_t>(cell_of[static_cast<std::size_t>(i)])]++);
+    xs_[slot] = p[2 * i];
+    ys_[slot] = p[2 * i + 1];
+    ids_[slot] = i;
+  }
+}
+#endif
 
 }  // namespace dyngraph

@@ -65,30 +65,10 @@ struct SceneFrame {
     return out;
   }
   /// A copy of the map with every centreline, bound, crosswalk edge and drivable-area polygon transformed.
-  LaneMap map(const LaneMap& m) const {
-    LaneMap out = m;
-    for (Lane& l : out.lanes) {
-      apply(l.centerline);
-      apply(l.left.points);
-      apply(l.right.points);
-    }
-    for (Crosswalk& c : out.crosswalks) {
-      apply(c.edge1);
-      apply(c.edge2);
-    }
-    for (DrivableArea& d : out.drivable_areas) apply(d.boundary);
-    out.reindex();
-    return out;
-  }
+  LaneMap map(const LaneMap& m) const;
   /// A copy of the scenario with every agent state (all steps) and the map (a new shared copy, if any)
   /// transformed.
-  Scenario scenario(const Scenario& sc) const {
-    Scenario out = sc;
-    for (Agent& a : out.agents)
-      for (AgentState& s : a.states) s = state(s);
-    if (sc.map) out.map = std::make_shared<const LaneMap>(map(*sc.map));
-    return out;
-  }
+  Scenario scenario(const Scenario& sc) const;
 
 private:
   static Eigen::Vector2d rotate(const Eigen::Vector2d& v, double angle) {
@@ -96,6 +76,35 @@ private:
     return {c * v.x() - s * v.y(), s * v.x() + c * v.y()};
   }
 };
+
+// The two copies are the long members: compiled once with dyngraph::compiled (see compiled_functions.hpp).
+#if DYNGRAPH_FUNCTION_BODIES
+DYNGRAPH_DECL LaneMap SceneFrame::map(const LaneMap& m) const {
+  LaneMap out = m;
+  for (Lane& l : out.lanes) {
+    apply(l.centerline);
+    apply(l.left.points);
+    apply(l.right.points);
+  }
+  for (Crosswalk& c : out.crosswalks) {
+    apply(c.edge1);
+    apply(c.edge2);
+  }
+  for (DrivableArea& d : out.drivable_areas) apply(d.boundary);
+  out.reindex();
+  return out;
+}
+#endif
+
+#if DYNGRAPH_FUNCTION_BODIES
+DYNGRAPH_DECL Scenario SceneFrame::scenario(const Scenario& sc) const {
+  Scenario out = sc;
+  for (Agent& a : out.agents)
+    for (AgentState& s : a.states) s = state(s);
+  if (sc.map) out.map = std::make_shared<const LaneMap>(map(*sc.map));
+  return out;
+}
+#endif
 
 /// The heading of an agent at a valid step (radians): its yaw where finite (vehicles); otherwise the direction
 /// of its displacement from the previous step if that step is valid and the displacement non-zero; otherwise
