@@ -37,32 +37,41 @@ class FusionGcn : public nn::Module<Scalar> {
 public:
   using Features = dyngraph::mp::NodeFeatures<FusionSchema, Scalar>;
 
-  FusionGcn(ad::ParameterStore<Scalar>& store, std::string prefix, const Config& c, nn::Rng& rng)
-      : nn::Module<Scalar>(store, std::move(prefix)) {
-    for (Index l = 0; l < c.fusion.layers; ++l) {
-      const std::string id = std::to_string(l);
-      layers_.emplace_back(store, this->child_name("layers." + id), hetero_layer_options(c, {c.hidden, c.hidden}), rng);
-      agent_norms_.emplace_back(store, this->child_name("norms." + id + ".agent"), c.hidden);
-      lane_norms_.emplace_back(store, this->child_name("norms." + id + ".lane"), c.hidden);
-    }
-  }
+  FusionGcn(ad::ParameterStore<Scalar>& store, std::string prefix, const Config& c, nn::Rng& rng);
 
   /// agents N x d, lanes L x d on `graph` -> fused features of both types (same shapes).
-  Features forward(ad::Tape<Scalar>& tape, const FusionGraph<Scalar>& graph, Features x) const {
-    for (std::size_t l = 0; l < layers_.size(); ++l) {
-      const Features z = layers_[l].forward(tape, graph, x);
-      x.template get<AgentNode>() =
-          agent_norms_[l].forward(tape, ad::add(x.template get<AgentNode>(), z.template get<AgentNode>()));
-      x.template get<LaneNode>() =
-          lane_norms_[l].forward(tape, ad::add(x.template get<LaneNode>(), z.template get<LaneNode>()));
-    }
-    return x;
-  }
+  Features forward(ad::Tape<Scalar>& tape, const FusionGraph<Scalar>& graph, Features x) const;
 
 private:
   std::vector<dyngraph::mp::HeteroConv<FusionSchema, Scalar>> layers_;
   std::vector<nn::LayerNorm<Scalar>> agent_norms_, lane_norms_;
 };
+
+// The bodies are outside the class, so they are not inline: with dyngraph::progd_compiled (extern
+// instantiation, below) a translation unit that uses the block does not compile them again.
+template <class Scalar>
+FusionGcn<Scalar>::FusionGcn(ad::ParameterStore<Scalar>& store, std::string prefix, const Config& c, nn::Rng& rng)
+    : nn::Module<Scalar>(store, std::move(prefix)) {
+  for (Index l = 0; l < c.fusion.layers; ++l) {
+    const std::string id = std::to_string(l);
+    layers_.emplace_back(store, this->child_name("layers." + id), hetero_layer_options(c, {c.hidden, c.hidden}), rng);
+    agent_norms_.emplace_back(store, this->child_name("norms." + id + ".agent"), c.hidden);
+    lane_norms_.emplace_back(store, this->child_name("norms." + id + ".lane"), c.hidden);
+  }
+}
+
+template <class Scalar>
+typename FusionGcn<Scalar>::Features FusionGcn<Scalar>::forward(ad::Tape<Scalar>& tape,
+                                                                const FusionGraph<Scalar>& graph, Features x) const {
+  for (std::size_t l = 0; l < layers_.size(); ++l) {
+    const Features z = layers_[l].forward(tape, graph, x);
+    x.template get<AgentNode>() =
+        agent_norms_[l].forward(tape, ad::add(x.template get<AgentNode>(), z.template get<AgentNode>()));
+    x.template get<LaneNode>() =
+        lane_norms_[l].forward(tape, ad::add(x.template get<LaneNode>(), z.template get<LaneNode>()));
+  }
+  return x;
+}
 
 // The float instantiations of this header: extern with PROGD_COMPILED, defined once in the
 // dyngraph::progd_compiled library (see progd/explicit_instantiation.hpp).

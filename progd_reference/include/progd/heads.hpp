@@ -51,15 +51,21 @@ public:
         mlp_(store, this->child_name("mlp"), head_options(hidden, hidden, 2, 2), rng) {}
 
   ad::Var<Scalar> forward(ad::Tape<Scalar>& tape, ad::Var<Scalar> tokens, ad::Var<Scalar> present,
-                          ad::Var<Scalar> reference) const {
-    const ad::Var<Scalar> offsets = ad::reshape(mlp_.forward(tape, tokens), tokens.rows() / steps_, 2 * steps_);
-    return add_origin(tape, present, ad::add(offsets, reference));
-  }
+                          ad::Var<Scalar> reference) const;
 
 private:
   Index steps_;
   nn::MLP<Scalar> mlp_;
 };
+
+// The bodies are outside the class, so they are not inline: with dyngraph::progd_compiled (extern
+// instantiation, below) a translation unit that uses the block does not compile them again.
+template <class Scalar>
+ad::Var<Scalar> MarginalHead<Scalar>::forward(ad::Tape<Scalar>& tape, ad::Var<Scalar> tokens, ad::Var<Scalar> present,
+                                              ad::Var<Scalar> reference) const {
+  const ad::Var<Scalar> offsets = ad::reshape(mlp_.forward(tape, tokens), tokens.rows() / steps_, 2 * steps_);
+  return add_origin(tape, present, ad::add(offsets, reference));
+}
 
 /// Mode head: refined features R x d, block of each row (R entries in [0, B K), b-major) -> B x K logits.
 template <class Scalar = float>
@@ -70,16 +76,22 @@ public:
         mlp_(store, this->child_name("mlp"), head_options(hidden, hidden, 1, 2), rng) {}
 
   ad::Var<Scalar> forward(ad::Tape<Scalar>& tape, ad::Var<Scalar> refined, std::span<const Index> block_of_row,
-                          Index num_scenarios) const {
-    const ad::Var<Scalar> pooled =
-        dyngraph::mp::pool_rows(refined, block_of_row, num_scenarios * modes_, dyngraph::mp::Pool::Max);
-    return ad::reshape(mlp_.forward(tape, pooled), num_scenarios, modes_);
-  }
+                          Index num_scenarios) const;
 
 private:
   Index modes_;
   nn::MLP<Scalar> mlp_;
 };
+
+// The bodies are outside the class, so they are not inline: with dyngraph::progd_compiled (extern
+// instantiation, below) a translation unit that uses the block does not compile them again.
+template <class Scalar>
+ad::Var<Scalar> ModeHead<Scalar>::forward(ad::Tape<Scalar>& tape, ad::Var<Scalar> refined,
+                                          std::span<const Index> block_of_row, Index num_scenarios) const {
+  const ad::Var<Scalar> pooled =
+      dyngraph::mp::pool_rows(refined, block_of_row, num_scenarios * modes_, dyngraph::mp::Pool::Max);
+  return ad::reshape(mlp_.forward(tape, pooled), num_scenarios, modes_);
+}
 
 // The float instantiations of this header: extern with PROGD_COMPILED, defined once in the
 // dyngraph::progd_compiled library (see progd/explicit_instantiation.hpp).

@@ -85,118 +85,12 @@ class ProgressiveDecoder : public nn::Module<Scalar> {
 public:
   using Features = dyngraph::mp::NodeFeatures<DecoderSchema, Scalar>;
 
-  ProgressiveDecoder(ad::ParameterStore<Scalar>& store, std::string prefix, const Config& c, nn::Rng& rng)
-      : nn::Module<Scalar>(store, std::move(prefix)),
-        c_(c),
-        mode_embeddings_(&this->add_parameter("mode_embeddings", nn::normal_init<Scalar>(c.modes, c.hidden, 1.0, rng))),
-        temporal_(store, this->child_name("temporal"), c, rng),
-        marginal_head_(store, this->child_name("marginal_head"), c.hidden, c.future_steps, rng),
-        mode_head_(store, this->child_name("mode_head"), c.hidden, c.modes, rng) {
-    const Index d = c.hidden, tau = c.steps_per_snapshot;
-    const bool graphs = c.decoder.graphs != DecoderGraphs::none;
-    auto layer_options = [&] {
-      auto o = hetero_layer_options(c, {d, d});
-      o.updated_types = {true, false};  // lanes only send: no lane transform in the decoder
-      return o;
-    };
-    for (Index p = 0; p < c.num_snapshots(); ++p) {
-      const std::string s = "snapshots." + std::to_string(p) + ".";
-      SnapshotModules m{nn::Linear<Scalar>(store, this->child_name(s + "enter"), tau * d, d, rng), {}, {}, {}, {}, {}};
-      if (c.decoder.multiscale) {
-        m.coarse_layer.emplace(store, this->child_name(s + "coarse_layer"), layer_options(), rng);
-        m.coarse_head.emplace(store, this->child_name(s + "coarse_head"), head_options(d, d, 4, 2), rng);
-        m.update.emplace(store, this->child_name(s + "update"), head_options(4, d, d, 2), rng);
-      }
-      if (graphs) m.refine_layer.emplace(store, this->child_name(s + "refine_layer"), layer_options(), rng);
-      m.joint_head.emplace(store, this->child_name(s + "joint_head"), head_options(d, d, 2 * tau, 3), rng);
-      snapshots_.push_back(std::move(m));
-    }
-  }
+  ProgressiveDecoder(ad::ParameterStore<Scalar>& store, std::string prefix, const Config& c, nn::Rng& rng);
 
   /// Decodes the targets of `b`: h (n x d, the fused features of the targets) and the lane embeddings
   /// (L x d). `record`: keep every G_p and G'_p in the outputs.
   DecoderOutputs<Scalar> forward(ad::Tape<Scalar>& tape, const SceneBatch<Scalar>& b, ad::Var<Scalar> h,
-                                 ad::Var<Scalar> lanes, bool record) const {
-    const dyngraph::ModeReplication& rep = b.replication;
-    const std::vector<Index> source = rep.source_rows(), modes = rep.mode_of_rows();
-    const ad::Var<Scalar> h_k = ad::gather_add_rows(h, source, tape.param(*mode_embeddings_), modes);  // h_i + m_k
-    const ad::Var<Scalar> tokens = temporal_.forward(tape, h_k);
-    const Index R = rep.num_rows(), tau = c_.steps_per_snapshot, d = c_.hidden;
-    Coordinates start(R, 2);
-    RowMatrix<Scalar> headings(R, 2);
-    for (Index r = 0; r < R; ++r) {
-      start.row(r) = b.target_positions.row(source[static_cast<std::size_t>(r)]);
-      headings.row(r) = b.target_headings.row(source[static_cast<std::size_t>(r)]);
-    }
-    DecoderOutputs<Scalar> out;
-    const ad::Var<Scalar> present = tape.constant(start.template cast<Scalar>());
-    const std::vector<Index> future = step_range(1, c_.future_steps);
-    const RowMatrix<Scalar> velocity_motion =
-        c_.decoder.constant_velocity_offsets ? constant_velocity_displacements(b, c_.dt)
-                                             : RowMatrix<Scalar>::Zero(b.num_targets(), 2 * c_.future_steps);
-    // What the heads' outputs are offsets from, as tape constants: the motion over `steps` since step `from`.
-    const auto reference = [&](ad::Tape<Scalar>& t, Index from, const std::vector<Index>& steps) {
-      return t.constant(displacement_since(velocity_motion, source, from, steps));
-    };
-    out.marginal = marginal_head_.forward(tape, tokens, present, reference(tape, 0, future));
-    const ad::Var<Scalar> wide_tokens = ad::reshape(tokens, R, c_.future_steps * d);
-
-    // The loop. `origin` is c_i,p-1 as a tape variable (the positions are a differentiable chain).
-    ad::Var<Scalar> origin = present;
-    std::vector<ad::Var<Scalar>> joint, coarse;
-    const bool graphs = c_.decoder.graphs != DecoderGraphs::none;
-    dyngraph::mp::ProgressiveStages<DecoderSchema, AgentNode, Scalar> stages;
-    DecoderConfig edges = c_.decoder;
-    if (!graphs) edges.agent_agent = edges.lane_agent = false;  // heads on the tokens: no edges to build
-    stages.construct = [&](Index, const Coordinates& agents) { return decoder_snapshot(b, edges, agents, headings); };
-    if (c_.decoder.graphs == DecoderGraphs::static_first) stages.graphs = dyngraph::mp::ProgressiveGraphs::static_first;
-    stages.enter = [&](ad::Tape<Scalar>& t, Index p, const Features& previous) {
-      Features x = previous;
-      const ad::Var<Scalar> interval = snapshots_[static_cast<std::size_t>(p)].enter.forward(
-          t, ad::slice_cols(wide_tokens, p * tau * d, tau * d));
-      x.template get<AgentNode>() = ad::add(interval, previous.template get<AgentNode>());
-      return x;
-    };
-    stages.coarse = [&](ad::Tape<Scalar>& t, Index p, const DecoderGraph<Scalar>& g, const Features& x, const Coordinates&) {
-      const SnapshotModules& m = snapshots_[static_cast<std::size_t>(p)];
-      Features z = m.coarse_layer->forward(t, g, x);
-      const Index mid = tau * p + std::max<Index>(tau / 2, 1), last = tau * (p + 1);
-      const ad::Var<Scalar> offsets =
-          ad::add(m.coarse_head->forward(t, z.template get<AgentNode>()), reference(t, tau * p, {mid, last}));
-      const ad::Var<Scalar> points = add_origin(t, origin, offsets);
-      coarse.push_back(points);
-      return dyngraph::mp::StepResult<DecoderSchema, Scalar>{z, offsets, last_point(points)};
-    };
-    stages.between = [&](ad::Tape<Scalar>& t, Index p, const dyngraph::mp::StepResult<DecoderSchema, Scalar>& s) {
-      Features x = s.features;
-      x.template get<AgentNode>() = ad::add(s.features.template get<AgentNode>(),
-                                            snapshots_[static_cast<std::size_t>(p)].update->forward(t, s.output));
-      return x;
-    };
-    stages.refine = [&](ad::Tape<Scalar>& t, Index p, const DecoderGraph<Scalar>& g, const Features& x, const Coordinates&) {
-      const SnapshotModules& m = snapshots_[static_cast<std::size_t>(p)];
-      const Features z = graphs ? m.refine_layer->forward(t, g, x) : x;
-      const ad::Var<Scalar> offsets = ad::add(m.joint_head->forward(t, z.template get<AgentNode>()),
-                                              reference(t, tau * p, step_range(tau * p + 1, tau * (p + 1))));
-      const ad::Var<Scalar> points = add_origin(t, origin, offsets);
-      joint.push_back(points);
-      origin = ad::slice_cols(points, 2 * tau - 2, 2);
-      return dyngraph::mp::StepResult<DecoderSchema, Scalar>{z, points, last_point(points)};
-    };
-    if (!c_.decoder.multiscale) stages.coarse = nullptr;
-
-    Features initial;
-    initial.template get<AgentNode>() = h_k;
-    initial.template get<LaneNode>() = lanes;
-    auto result = dyngraph::mp::run_progressive(tape, stages, c_.num_snapshots(), tau, start, initial,
-                                                record && graphs);
-    out.joint = ad::concat_cols(joint);
-    if (!coarse.empty()) out.coarse = ad::concat_cols(coarse);
-    out.logits = mode_head_.forward(tape, result.refined.back().features.template get<AgentNode>(), rep.block_of_rows(),
-                                    rep.num_scenarios());
-    out.snapshots = std::move(result.snapshots);
-    return out;
-  }
+                                 ad::Var<Scalar> lanes, bool record) const;
 
 private:
   struct SnapshotModules {
@@ -209,16 +103,10 @@ private:
   };
 
   // The 1-based future steps first..last.
-  static std::vector<Index> step_range(Index first, Index last) {
-    std::vector<Index> steps;
-    for (Index t = first; t <= last; ++t) steps.push_back(t);
-    return steps;
-  }
+  static std::vector<Index> step_range(Index first, Index last);
 
   // The last (x, y) of a row of positions, as coordinates for the next graph.
-  static Coordinates last_point(ad::Var<Scalar> points) {
-    return points.value().rightCols(2).template cast<double>();
-  }
+  static Coordinates last_point(ad::Var<Scalar> points);
 
   Config c_;
   ad::Parameter<Scalar>* mode_embeddings_;
@@ -227,6 +115,136 @@ private:
   ModeHead<Scalar> mode_head_;
   std::vector<SnapshotModules> snapshots_;
 };
+
+// The bodies are outside the class, so they are not inline: with dyngraph::progd_compiled (extern
+// instantiation, below) a translation unit that uses the block does not compile them again.
+template <class Scalar>
+ProgressiveDecoder<Scalar>::ProgressiveDecoder(ad::ParameterStore<Scalar>& store, std::string prefix, const Config& c,
+                                               nn::Rng& rng)
+    : nn::Module<Scalar>(store, std::move(prefix)),
+      c_(c),
+      mode_embeddings_(&this->add_parameter("mode_embeddings", nn::normal_init<Scalar>(c.modes, c.hidden, 1.0, rng))),
+      temporal_(store, this->child_name("temporal"), c, rng),
+      marginal_head_(store, this->child_name("marginal_head"), c.hidden, c.future_steps, rng),
+      mode_head_(store, this->child_name("mode_head"), c.hidden, c.modes, rng) {
+  const Index d = c.hidden, tau = c.steps_per_snapshot;
+  const bool graphs = c.decoder.graphs != DecoderGraphs::none;
+  auto layer_options = [&] {
+    auto o = hetero_layer_options(c, {d, d});
+    o.updated_types = {true, false};  // lanes only send: no lane transform in the decoder
+    return o;
+  };
+  for (Index p = 0; p < c.num_snapshots(); ++p) {
+    const std::string s = "snapshots." + std::to_string(p) + ".";
+    SnapshotModules m{nn::Linear<Scalar>(store, this->child_name(s + "enter"), tau * d, d, rng), {}, {}, {}, {}, {}};
+    if (c.decoder.multiscale) {
+      m.coarse_layer.emplace(store, this->child_name(s + "coarse_layer"), layer_options(), rng);
+      m.coarse_head.emplace(store, this->child_name(s + "coarse_head"), head_options(d, d, 4, 2), rng);
+      m.update.emplace(store, this->child_name(s + "update"), head_options(4, d, d, 2), rng);
+    }
+    if (graphs) m.refine_layer.emplace(store, this->child_name(s + "refine_layer"), layer_options(), rng);
+    m.joint_head.emplace(store, this->child_name(s + "joint_head"), head_options(d, d, 2 * tau, 3), rng);
+    snapshots_.push_back(std::move(m));
+  }
+}
+
+template <class Scalar>
+DecoderOutputs<Scalar> ProgressiveDecoder<Scalar>::forward(ad::Tape<Scalar>& tape, const SceneBatch<Scalar>& b,
+                                                           ad::Var<Scalar> h, ad::Var<Scalar> lanes,
+                                                           bool record) const {
+  const dyngraph::ModeReplication& rep = b.replication;
+  const std::vector<Index> source = rep.source_rows(), modes = rep.mode_of_rows();
+  const ad::Var<Scalar> h_k = ad::gather_add_rows(h, source, tape.param(*mode_embeddings_), modes);  // h_i + m_k
+  const ad::Var<Scalar> tokens = temporal_.forward(tape, h_k);
+  const Index R = rep.num_rows(), tau = c_.steps_per_snapshot, d = c_.hidden;
+  Coordinates start(R, 2);
+  RowMatrix<Scalar> headings(R, 2);
+  for (Index r = 0; r < R; ++r) {
+    start.row(r) = b.target_positions.row(source[static_cast<std::size_t>(r)]);
+    headings.row(r) = b.target_headings.row(source[static_cast<std::size_t>(r)]);
+  }
+  DecoderOutputs<Scalar> out;
+  const ad::Var<Scalar> present = tape.constant(start.template cast<Scalar>());
+  const std::vector<Index> future = step_range(1, c_.future_steps);
+  const RowMatrix<Scalar> velocity_motion = c_.decoder.constant_velocity_offsets
+                                                ? constant_velocity_displacements(b, c_.dt)
+                                                : RowMatrix<Scalar>::Zero(b.num_targets(), 2 * c_.future_steps);
+  // What the heads' outputs are offsets from, as tape constants: the motion over `steps` since step `from`.
+  const auto reference = [&](ad::Tape<Scalar>& t, Index from, const std::vector<Index>& steps) {
+    return t.constant(displacement_since(velocity_motion, source, from, steps));
+  };
+  out.marginal = marginal_head_.forward(tape, tokens, present, reference(tape, 0, future));
+  const ad::Var<Scalar> wide_tokens = ad::reshape(tokens, R, c_.future_steps * d);
+
+  // The loop. `origin` is c_i,p-1 as a tape variable (the positions are a differentiable chain).
+  ad::Var<Scalar> origin = present;
+  std::vector<ad::Var<Scalar>> joint, coarse;
+  const bool graphs = c_.decoder.graphs != DecoderGraphs::none;
+  dyngraph::mp::ProgressiveStages<DecoderSchema, AgentNode, Scalar> stages;
+  DecoderConfig edges = c_.decoder;
+  if (!graphs) edges.agent_agent = edges.lane_agent = false;  // heads on the tokens: no edges to build
+  stages.construct = [&](Index, const Coordinates& agents) { return decoder_snapshot(b, edges, agents, headings); };
+  if (c_.decoder.graphs == DecoderGraphs::static_first) stages.graphs = dyngraph::mp::ProgressiveGraphs::static_first;
+  stages.enter = [&](ad::Tape<Scalar>& t, Index p, const Features& previous) {
+    Features x = previous;
+    const ad::Var<Scalar> interval =
+        snapshots_[static_cast<std::size_t>(p)].enter.forward(t, ad::slice_cols(wide_tokens, p * tau * d, tau * d));
+    x.template get<AgentNode>() = ad::add(interval, previous.template get<AgentNode>());
+    return x;
+  };
+  stages.coarse = [&](ad::Tape<Scalar>& t, Index p, const DecoderGraph<Scalar>& g, const Features& x,
+                      const Coordinates&) {
+    const SnapshotModules& m = snapshots_[static_cast<std::size_t>(p)];
+    Features z = m.coarse_layer->forward(t, g, x);
+    const Index mid = tau * p + std::max<Index>(tau / 2, 1), last = tau * (p + 1);
+    const ad::Var<Scalar> offsets =
+        ad::add(m.coarse_head->forward(t, z.template get<AgentNode>()), reference(t, tau * p, {mid, last}));
+    const ad::Var<Scalar> points = add_origin(t, origin, offsets);
+    coarse.push_back(points);
+    return dyngraph::mp::StepResult<DecoderSchema, Scalar>{z, offsets, last_point(points)};
+  };
+  stages.between = [&](ad::Tape<Scalar>& t, Index p, const dyngraph::mp::StepResult<DecoderSchema, Scalar>& s) {
+    Features x = s.features;
+    x.template get<AgentNode>() = ad::add(s.features.template get<AgentNode>(),
+                                          snapshots_[static_cast<std::size_t>(p)].update->forward(t, s.output));
+    return x;
+  };
+  stages.refine = [&](ad::Tape<Scalar>& t, Index p, const DecoderGraph<Scalar>& g, const Features& x,
+                      const Coordinates&) {
+    const SnapshotModules& m = snapshots_[static_cast<std::size_t>(p)];
+    const Features z = graphs ? m.refine_layer->forward(t, g, x) : x;
+    const ad::Var<Scalar> offsets = ad::add(m.joint_head->forward(t, z.template get<AgentNode>()),
+                                            reference(t, tau * p, step_range(tau * p + 1, tau * (p + 1))));
+    const ad::Var<Scalar> points = add_origin(t, origin, offsets);
+    joint.push_back(points);
+    origin = ad::slice_cols(points, 2 * tau - 2, 2);
+    return dyngraph::mp::StepResult<DecoderSchema, Scalar>{z, points, last_point(points)};
+  };
+  if (!c_.decoder.multiscale) stages.coarse = nullptr;
+
+  Features initial;
+  initial.template get<AgentNode>() = h_k;
+  initial.template get<LaneNode>() = lanes;
+  auto result = dyngraph::mp::run_progressive(tape, stages, c_.num_snapshots(), tau, start, initial, record && graphs);
+  out.joint = ad::concat_cols(joint);
+  if (!coarse.empty()) out.coarse = ad::concat_cols(coarse);
+  out.logits = mode_head_.forward(tape, result.refined.back().features.template get<AgentNode>(), rep.block_of_rows(),
+                                  rep.num_scenarios());
+  out.snapshots = std::move(result.snapshots);
+  return out;
+}
+
+template <class Scalar>
+std::vector<Index> ProgressiveDecoder<Scalar>::step_range(Index first, Index last) {
+  std::vector<Index> steps;
+  for (Index t = first; t <= last; ++t) steps.push_back(t);
+  return steps;
+}
+
+template <class Scalar>
+Coordinates ProgressiveDecoder<Scalar>::last_point(ad::Var<Scalar> points) {
+  return points.value().rightCols(2).template cast<double>();
+}
 
 // The float instantiations of this header: extern with PROGD_COMPILED, defined once in the
 // dyngraph::progd_compiled library (see progd/explicit_instantiation.hpp).
