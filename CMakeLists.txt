@@ -87,6 +87,7 @@ if(NOT DYNGRAPH_TOP_LEVEL)
 endif()
 
 include(dyngraphMpi)  # dyngraph::mpi, optional (DYNGRAPH_MPI)
+include(dyngraphUnityBuild)  # DYNGRAPH_UNITY_BUILD, dyngraph_target_sources()
 
 # Warnings for project-owned code (tests, examples, benchmarks, progd); never pushed onto consumers.
 add_library(dyngraph_warnings INTERFACE)

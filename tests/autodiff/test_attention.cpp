@@ -3,24 +3,20 @@
 
 #include <cmath>
 #include <limits>
-#include <random>
 
+#include "autodiff_fixtures.hpp"
 #include "dyngraph/autodiff.hpp"
 
 using namespace dyngraph;
 using namespace dyngraph::ad;
+using namespace autodiff_test;
 
 namespace {
 using M = RowMatrix<double>;
 using Vs = std::vector<Var<double>>;
 
-M rnd(Index r, Index c, unsigned seed) {
-  std::mt19937 g(seed);
-  std::uniform_real_distribution<double> u(-1.5, 1.5);
-  M m(r, c);
-  for (Index k = 0; k < m.size(); ++k) m.data()[k] = u(g);
-  return m;
-}
+// Inputs of the attention tests: values in [-1.5, 1.5).
+M attention_input(Index r, Index c, unsigned seed) { return rnd(r, c, seed, -1.5, 1.5); }
 
 // Reference: per sequence and head, softmax(q k^T / sqrt(dh) masked) v, from separate tape ops.
 Var<double> composed(const Vs& v, Index batch, Index heads, const Mask* kpm, const Mask* am) {
@@ -50,7 +46,7 @@ TEST_CASE("fused attention equals the composed ops, with and without masks") {
   kpm(0, 4) = kpm(0, 3) = kpm(2, 0) = true;
   Mask am = Mask::Zero(L, S);
   am(1, 2) = am(3, 0) = true;
-  const std::vector<M> in = {rnd(B * L, E, 1), rnd(B * S, E, 2), rnd(B * S, E, 3)};
+  const std::vector<M> in = {attention_input(B * L, E, 1), attention_input(B * S, E, 2), attention_input(B * S, E, 3)};
   for (int variant = 0; variant < 3; ++variant) {
     CAPTURE(variant);
     const Mask* k = variant >= 1 ? &kpm : nullptr;
@@ -70,7 +66,7 @@ TEST_CASE("fused attention equals the composed ops, with and without masks") {
 
 TEST_CASE("attention reads packed Q|K|V columns, self-attention through one node") {
   const Index B = 2, L = 3, E = 4, H = 2;
-  const M qkv = rnd(B * L, 3 * E, 7);
+  const M qkv = attention_input(B * L, 3 * E, 7);
   const AttentionLayout packed_layout{.batch = B, .heads = H, .embed_dim = E, .q_col = 0, .k_col = E, .v_col = 2 * E};
   auto f = [&](Tape<double>&, const Vs& x) { return scaled_dot_product_attention(x[0], x[0], x[0], packed_layout); };
   const auto r = check_gradients(f, {qkv});
@@ -87,7 +83,7 @@ TEST_CASE("attention: fully masked query rows give zeros; empty batches and bad 
   const Index B = 1, L = 2, S = 2, E = 2;
   Mask kpm = Mask::Constant(B, S, true);
   Tape<double> t;
-  auto q = t.input(rnd(B * L, E, 1));
+  auto q = t.input(attention_input(B * L, E, 1));
   auto y = scaled_dot_product_attention(q, q, q, {.batch = B, .heads = 1}, {&kpm, nullptr});
   CHECK(y.value() == M::Zero(L, E));
   t.backward(sum(y));
@@ -98,7 +94,7 @@ TEST_CASE("attention: fully masked query rows give zeros; empty batches and bad 
   };
   auto r = check_gradients(f, {M(0, 4), M(0, 4)});
   CHECK_MESSAGE(r.ok, r.report);
-  r = check_gradients(f, {rnd(2, 4, 3), M(0, 4)});  // queries with no keys at all
+  r = check_gradients(f, {attention_input(2, 4, 3), M(0, 4)});  // queries with no keys at all
   CHECK_MESSAGE(r.ok, r.report);
   CHECK_THROWS_AS(scaled_dot_product_attention(q, q, q, {.batch = 1, .heads = 3}), Error);
   CHECK_THROWS_AS(scaled_dot_product_attention(q, q, q, {.batch = 3, .heads = 1}), Error);

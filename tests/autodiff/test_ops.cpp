@@ -2,30 +2,18 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
-#include <random>
 
+#include "autodiff_fixtures.hpp"
 #include "dyngraph/autodiff.hpp"
 
 using namespace dyngraph;
 using namespace dyngraph::ad;
+using namespace autodiff_test;
 
 namespace {
 using M = RowMatrix<double>;
 using Vs = std::vector<Var<double>>;
 
-M rnd(Index r, Index c, unsigned seed, double lo = -2.0, double hi = 2.0) {
-  std::mt19937 g(seed);
-  std::uniform_real_distribution<double> u(lo, hi);
-  M m(r, c);
-  for (Index k = 0; k < m.size(); ++k) m.data()[k] = u(g);
-  return m;
-}
-M mat(Index r, Index c, std::initializer_list<double> v) {
-  M m(r, c);
-  Index k = 0;
-  for (double x : v) m.data()[k++] = x;
-  return m;
-}
 
 template <class F>
 void grad_ok(F f, const std::vector<M>& in, ParameterStore<double>* store = nullptr) {

@@ -1,17 +1,13 @@
 #include <doctest/doctest.h>
 
+#include "autodiff_fixtures.hpp"
 #include "dyngraph/autodiff.hpp"
 
 using namespace dyngraph;
 using namespace dyngraph::ad;
+using namespace autodiff_test;
 
 namespace {
-RowMatrix<double> mat(Index r, Index c, std::initializer_list<double> v) {
-  RowMatrix<double> m(r, c);
-  Index k = 0;
-  for (double x : v) m.data()[k++] = x;
-  return m;
-}
 RowMatrix<double> M3() { return RowMatrix<double>::Identity(3, 3); }
 }  // namespace
 

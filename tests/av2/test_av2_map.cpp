@@ -5,6 +5,7 @@
 
 #include <doctest/doctest.h>
 
+#include "av2_fixture.hpp"
 #include "dyngraph/forecast/av2.hpp"
 #include "dyngraph/util/atomic_file.hpp"
 #include "test_support.hpp"
@@ -15,14 +16,13 @@ using dyngraph::forecast::LaneMark;
 using dyngraph::forecast::LaneType;
 using dyngraph::forecast::MarkColor;
 using Json = nlohmann::json;
+using av2_test::fixture_dir;
+using av2_test::scenario_id;
 
 namespace {
 
-const std::string scenario_id = "0a1e6f0a-1817-4a98-b02e-db8c9327d151";
-
 std::filesystem::path fixture_json() {
-  return dyngraph::testing::data_dir() / "av2/forecasting_scenarios" / scenario_id /
-         ("log_map_archive_" + scenario_id + ".json");
+  return fixture_dir() / ("log_map_archive_" + scenario_id + ".json");
 }
 
 Json points(std::initializer_list<std::pair<double, double>> pts) {

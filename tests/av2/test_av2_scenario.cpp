@@ -7,21 +7,20 @@
 
 #include <doctest/doctest.h>
 
+#include "av2_fixture.hpp"
 #include "dyngraph/forecast/av2.hpp"
 #include "dyngraph/forecast/parquet.hpp"
-#include "test_support.hpp"
 
 namespace av2 = dyngraph::forecast::av2;
 namespace pq = dyngraph::forecast::parquet;
 using dyngraph::forecast::AgentType;
 using dyngraph::forecast::Scenario;
 using dyngraph::forecast::TrackCategory;
+using av2_test::fixture_dir;
+using av2_test::scenario_id;
 
 namespace {
 
-const std::string scenario_id = "0a1e6f0a-1817-4a98-b02e-db8c9327d151";
-
-std::filesystem::path fixture_dir() { return dyngraph::testing::data_dir() / "av2/forecasting_scenarios" / scenario_id; }
 std::filesystem::path fixture_parquet() { return fixture_dir() / ("scenario_" + scenario_id + ".parquet"); }
 
 // Full-precision values of the fixture, decoded by a separate Python decoder (thrift + snappy written

@@ -23,7 +23,7 @@ void touch(const fs::path& p) {
   write_file_atomically(p, "");
 }
 
-std::string error_of(const fs::path& data, DatasetFormat format) {
+std::string load_error(const fs::path& data, DatasetFormat format) {
   try {
     load_scenarios(data, format);
   } catch (const InputError& e) {
@@ -103,7 +103,7 @@ TEST_CASE("a generated synthetic data set loads with one shared map per location
   testing::ScratchDir bare("loader-no-map");
   const fs::path csv = *fs::directory_iterator(dir.path() / "val");
   fs::copy_file(csv, bare.path() / csv.filename());
-  const std::string e = error_of(bare.path(), DatasetFormat::interaction);
+  const std::string e = load_error(bare.path(), DatasetFormat::interaction);
   CHECK(e.find(csv.filename().string()) != std::string::npos);
   CHECK(e.find("maps/SYN_") != std::string::npos);
   CHECK(e.find(fs::absolute(bare.path()).lexically_normal().string()) != std::string::npos);
@@ -124,7 +124,7 @@ TEST_CASE("the real AV2 scenario loads with its log map; a parquet without its d
   CHECK(one[0].map != nullptr);
   testing::ScratchDir bare("loader-av2");
   fs::copy_file(parquet, bare.path() / parquet.filename());
-  const std::string e = error_of(bare.path() / parquet.filename(), DatasetFormat::av2);
+  const std::string e = load_error(bare.path() / parquet.filename(), DatasetFormat::av2);
   CHECK(e.find(parquet.filename().string()) != std::string::npos);
   CHECK(e.find("log_map_archive") != std::string::npos);
 }

@@ -87,7 +87,7 @@ void check_row(const RowMatrix<float>& m, Index r, const std::vector<double>& ex
 
 std::vector<Index> list_of(const CandidateLists& c, Index i) { return {c.list(i).begin(), c.list(i).end()}; }
 
-std::string error_of(const Scenario& sc, const SceneInputOptions& options = {}) {
+std::string scene_inputs_error(const Scenario& sc, const SceneInputOptions& options = {}) {
   LaneGraphCache cache;
   try {
     make_scene_inputs(sc, cache, options);
@@ -207,7 +207,7 @@ TEST_CASE("a shorter observed window and horizon") {
   CHECK(in.future.rows() == 3);
   CHECK(in.future(0, 0) == doctest::Approx(1.0));
   options.observed_steps = 4;
-  CHECK(error_of(sc, options).find("observed_steps") != std::string::npos);
+  CHECK(scene_inputs_error(sc, options).find("observed_steps") != std::string::npos);
 }
 
 TEST_CASE("a scenario without a map gets zero lane nodes and empty candidate lists") {
@@ -235,25 +235,25 @@ TEST_CASE("test data without a future: no ground truth") {
 TEST_CASE("bad scenarios: errors name the scenario, agent, step and field") {
   Scenario sc = small_scenario();
   sc.agents[2].states[2].vx = kNaN;
-  const std::string nan_error = error_of(sc);
+  const std::string nan_error = scene_inputs_error(sc);
   CHECK(nan_error.find("scenario '7'") != std::string::npos);
   CHECK(nan_error.find("agent 'P1' step 2 vx") != std::string::npos);
   sc = small_scenario();
   sc.agents[1].states[3].y = std::numeric_limits<double>::infinity();  // ground truth too
-  CHECK(error_of(sc).find("agent 'car' step 3 y") != std::string::npos);
+  CHECK(scene_inputs_error(sc).find("agent 'car' step 3 y") != std::string::npos);
   sc = small_scenario();
   sc.agents[3].states[0].length = std::numeric_limits<double>::infinity();
-  CHECK(error_of(sc).find("agent 'C' step 0 length") != std::string::npos);
+  CHECK(scene_inputs_error(sc).find("agent 'C' step 0 length") != std::string::npos);
   sc = small_scenario();
   sc.agents[0].roles.to_predict = true;  // "late" has no observed step
-  const std::string target_error = error_of(sc);
+  const std::string target_error = scene_inputs_error(sc);
   CHECK(target_error.find("scenario '7'") != std::string::npos);
   CHECK(target_error.find("agent 'late'") != std::string::npos);
   Scenario empty = small_scenario();
   empty.agents = {empty.agents[0]};
   empty.agents[0].roles.to_predict = false;
-  CHECK(error_of(empty).find("scenario '7'") != std::string::npos);
-  CHECK(error_of(empty).find("no agent has a valid step") != std::string::npos);
+  CHECK(scene_inputs_error(empty).find("scenario '7'") != std::string::npos);
+  CHECK(scene_inputs_error(empty).find("no agent has a valid step") != std::string::npos);
 }
 
 TEST_CASE("to_prediction is the exact inverse of the scene frame") {

@@ -1,5 +1,7 @@
 #pragma once
 // Schemas and small random graphs shared by the message-passing tests.
+#include <doctest/doctest.h>
+
 #include <cmath>
 #include <random>
 #include <vector>
@@ -107,6 +109,13 @@ dyngraph::HeteroGraph<Scene, Scalar> oriented_scene_graph(Index na, Index nl, In
     e.edge_attr() = random_matrix<Scalar>(e.num_edges(), edge_attr_dim, rng);
   });
   return g;
+}
+
+/// The largest absolute difference between two matrices of the same shape (0 for empty ones).
+inline double max_abs_difference(const RowMatrix<double>& a, const RowMatrix<double>& b) {
+  REQUIRE(a.rows() == b.rows());
+  REQUIRE(a.cols() == b.cols());
+  return a.size() == 0 ? 0.0 : (a - b).cwiseAbs().maxCoeff();
 }
 
 }  // namespace mp_test

@@ -13,12 +13,6 @@ using namespace mp_test;
 
 namespace {
 
-double max_abs_difference(const RowMatrix<double>& a, const RowMatrix<double>& b) {
-  REQUIRE(a.rows() == b.rows());
-  REQUIRE(a.cols() == b.cols());
-  return a.size() == 0 ? 0.0 : (a - b).cwiseAbs().maxCoeff();
-}
-
 RowMatrix<double> heading_of(double degrees) {
   const double a = degrees * 3.14159265358979323846 / 180.0;
   return (RowMatrix<double>(1, 2) << std::cos(a), std::sin(a)).finished();

@@ -14,12 +14,6 @@ using mp::Aggregation;
 
 namespace {
 
-double max_abs_difference(const RowMatrix<double>& a, const RowMatrix<double>& b) {
-  REQUIRE(a.rows() == b.rows());
-  REQUIRE(a.cols() == b.cols());
-  return a.size() == 0 ? 0.0 : (a - b).cwiseAbs().maxCoeff();
-}
-
 HeteroGraph<Decoder, double> decoder_graph(std::uint64_t seed) {
   const auto scene = scene_graph<double>(5, 4, 3, 2, 8, seed);
   HeteroGraph<Decoder, double> g;

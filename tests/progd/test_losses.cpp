@@ -257,7 +257,7 @@ progd::LossTerms<Scalar> tape_loss(const ModeReplication& modes, Index tau,
   return progd::progd_loss(modes, tau, v[0], v[1], v[2], v[3], targets, weights);
 }
 
-std::string error_of(auto&& f) {
+std::string loss_error(auto&& f) {
   try {
     f();
   } catch (const dyngraph::Error& e) {
@@ -454,7 +454,7 @@ TEST_CASE("progd_loss: shape mismatches name the argument and the expected shape
   const auto marginal = tape.input(hand_marginal<double>()), logits = tape.input(hand_logits<double>());
   auto loss = [&](ad::Var<double> j, ad::Var<double> c, ad::Var<double> m, ad::Var<double> l, Index tau,
                   const progd::LossTargets<double>& t) {
-    return error_of([&] { (void)progd::progd_loss(modes, tau, j, c, m, l, t, {}); });
+    return loss_error([&] { (void)progd::progd_loss(modes, tau, j, c, m, l, t, {}); });
   };
   const auto short_rows = tape.input(RowMatrix<double>::Zero(5, 8));
   CHECK(loss(short_rows, coarse, marginal, logits, 2, targets) ==

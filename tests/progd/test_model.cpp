@@ -36,7 +36,7 @@ double train_step(const Model<Scalar>& model, ad::ParameterStore<Scalar>& store,
   return static_cast<double>(loss.total.value()(0, 0));
 }
 
-std::string error_of(const std::string& json) {
+std::string config_error(const std::string& json) {
   try {
     config_from_json_text(json);
   } catch (const dyngraph::Error& e) {
@@ -67,13 +67,13 @@ TEST_CASE("config: presets, JSON round trip and errors that name the key") {
   CHECK(back.decoder.agent_radius_m == 30.0);
   CHECK(back.steps_per_snapshot == 5);
 
-  CHECK(error_of(R"({"decoder": {"lane_radius": 3}})").find("decoder.lane_radius") != std::string::npos);
-  CHECK(error_of(R"({"hidden": "64"})").find("'hidden' must be an integer") != std::string::npos);
-  CHECK(error_of(R"({"steps_per_snapshot": 7})").find("steps_per_snapshot") != std::string::npos);
-  CHECK(error_of(R"({"decoder": {"graphs": "sometimes"}})").find("decoder.graphs") != std::string::npos);
-  CHECK(error_of(R"({"hidden": 60, "agent_encoder": {"heads": 8}})").find("agent_encoder.heads") != std::string::npos);
-  CHECK(error_of(R"({"preset": "small",)").find("byte") != std::string::npos);
-  CHECK(error_of(R"({"ablation": 9})").find("ablation") != std::string::npos);
+  CHECK(config_error(R"({"decoder": {"lane_radius": 3}})").find("decoder.lane_radius") != std::string::npos);
+  CHECK(config_error(R"({"hidden": "64"})").find("'hidden' must be an integer") != std::string::npos);
+  CHECK(config_error(R"({"steps_per_snapshot": 7})").find("steps_per_snapshot") != std::string::npos);
+  CHECK(config_error(R"({"decoder": {"graphs": "sometimes"}})").find("decoder.graphs") != std::string::npos);
+  CHECK(config_error(R"({"hidden": 60, "agent_encoder": {"heads": 8}})").find("agent_encoder.heads") != std::string::npos);
+  CHECK(config_error(R"({"preset": "small",)").find("byte") != std::string::npos);
+  CHECK(config_error(R"({"ablation": 9})").find("ablation") != std::string::npos);
 
   const Config a7 = config_from_json_text(R"({"preset": "small", "ablation": 7})");
   CHECK_FALSE(a7.decoder.agent_agent);
