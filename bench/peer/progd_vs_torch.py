@@ -11,8 +11,9 @@ progd bench measures in the same run.
 
 torch runs as a CPU user would run it: Debian's python3-torch on OpenBLAS, with OPENBLAS_CORETYPE and
 OPENBLAS_L2_SIZE removed from its environment, intra-op threads = T, and the better of OMP_WAIT_POLICY
-PASSIVE / ACTIVE at T = 2. C++ at T threads runs T copies of the scene at once (throughput per scenario); torch
-at T threads splits each operation of one scene (latency).
+PASSIVE / ACTIVE at T = 2. Both run ONE scene on T threads (latency): C++ with `progd bench --threads T`
+(intra-op threading of its large operations, dyngraph/parallel/intra_op.hpp), torch with its intra-op threads.
+"% of GEMM" divides the achieved GFLOP/s by T times the single-thread GEMM ceiling.
 
 Usage: progd_vs_torch.py --progd build/progd_reference/progd --out DIR [--rounds 3] [--repeat 10] [--quick]
 """
@@ -63,7 +64,7 @@ def main():
         first, _ = run([a.progd, "bench", *size, "--repeat", "1", "--export-inputs", inputs, "--save-weights", weights])
         jobs = {"train": [False]} if name != PAPER[0] else {"train": [False, True]}
         for train in jobs["train"]:
-            thread_counts = (1, 2) if not train else (1,)
+            thread_counts = (1, 2)
             results = {}
             for _ in range(a.rounds):
                 for t in thread_counts:
@@ -108,7 +109,7 @@ def main():
               f"{r['threads']} | {r['median_ms']:.1f} ({r['spread_ms'][0]:.1f}-{r['spread_ms'][1]:.1f}) | "
               f"{peer['median_ms']:.1f} ({peer['spread_ms'][0]:.1f}-{peer['spread_ms'][1]:.1f}) | "
               f"{peer['median_ms'] / r['median_ms']:.2f} | {r['median_cpu_ms']:.0f} / {peer['median_cpu_ms']:.0f} | "
-              f"{peer['median_cpu_ms'] / r['median_cpu_ms']:.2f} | {rate:.1f} | {100 * rate / r['gemm_gflops']:.0f} | "
+              f"{peer['median_cpu_ms'] / r['median_cpu_ms']:.2f} | {rate:.1f} | {100 * rate / (r['gemm_gflops'] * r['threads']):.0f} | "
               f"{r['peak_rss_mb']:.0f} | {peer['peak_rss_mb']:.0f} |")
     return 0
 

@@ -18,6 +18,7 @@
 #include "cli/model_flops.hpp"
 #include "dyngraph/io/checkpoint.hpp"
 #include "dyngraph/parallel/allocator.hpp"
+#include "dyngraph/parallel/intra_op.hpp"
 #include "dyngraph/util/atomic_file.hpp"
 #include "progd/batch_tensors.hpp"
 
@@ -53,30 +54,36 @@ double gemm_gflops(dyngraph::Index rows, dyngraph::Index d) {
 
 int run(const std::vector<std::string>& argv) {
   progd::cli::Args args("progd bench [--preset PRESET|FILE] [--agents N] [--interesting n] [--lanes L] [--threads T]\n"
-                        "                   [--repeat R] [--train] [--weights FILE] [--json FILE]\n"
+                        "                   [--scenes S] [--repeat R] [--train] [--weights FILE] [--json FILE]\n"
                         "                   [--export-inputs FILE] [--save-weights FILE]",
                         "Times ProgD on a synthetic straight-road scene of N agents (n to predict) and L lane nodes:\n"
-                        "the median, min and max of R passes after one warm-up, per scenario. --threads T runs T\n"
-                        "copies of the scene at once, one per thread (throughput: the time per round divided by T).\n"
-                        "Writes {\"median_ms\", \"min_ms\", \"max_ms\", \"median_cpu_ms\" (process CPU time per\n"
-                        "scenario), \"gflop\", \"gflops\", \"gemm_gflops\", \"threads\"}.");
+                        "the median, min and max of R passes after one warm-up, per scenario. --threads T runs one\n"
+                        "scene on T threads (latency: intra-op threading of its large operations); --scenes S instead\n"
+                        "runs S copies of the scene at once, one thread each (throughput: the time per round divided\n"
+                        "by S). Writes {\"median_ms\", \"min_ms\", \"max_ms\", \"median_cpu_ms\" (process CPU time\n"
+                        "per scenario), \"gflop\", \"gflops\", \"gemm_gflops\", \"threads\", \"scenes\"}.");
   args.option("preset", "a preset (interaction, av2, small) or a JSON config file", "interaction")
       .option("agents", "agents in the scene", "15")
       .option("interesting", "agents to predict", "6")
       .option("lanes", "lane nodes", "400")
+      .integer("scenes", "copies of the scene run at once, one thread each (throughput; needs --threads 1)",
+               {1, 256}, 1)
       .option("repeat", "timed passes", "20")
       .option("weights", "a safetensors checkpoint (default: freshly initialised weights)", "")
       .option("json", "write the figures here", "")
       .option("export-inputs", "also write the scene's model inputs (progd/batch_tensors.hpp)", "")
       .option("save-weights", "also write the weights used as a checkpoint", "")
       .flag("train", "time a training step (forward, loss, backward) instead of inference");
-  progd::cli::declare_threads_option(args, "worker threads, scenes in parallel (0: one per core)", 1);
+  progd::cli::declare_threads_option(args, "threads for one scene (intra-op; 0: one per core)", 1);
   if (!args.parse(argv)) return 0;
   const progd::Config config = progd::cli::config_argument(args.get("preset"));
   const auto threads = static_cast<long long>(progd::cli::thread_count(args));
+  const long long scenes = args.get_int("scenes");
+  if (scenes > 1 && threads > 1) throw progd::cli::UsageError("--scenes S > 1 runs one thread per scene: use --threads 1");
   const long long repeat = args.get_int("repeat");
   if (repeat < 1) throw progd::cli::UsageError("--repeat must be >= 1");
   dyngraph::parallel::keep_freed_memory_in_process();
+  dyngraph::parallel::set_intra_op_threads(static_cast<int>(threads));
   const fc::Scenario scenario =
       progd::cli::bench_scenario(args.get_int("agents"), args.get_int("interesting"), args.get_int("lanes"));
   fc::LaneGraphCache cache;
@@ -111,12 +118,12 @@ int run(const std::vector<std::string>& argv) {
     const auto start = Clock::now();
     const double cpu_start = process_cpu_ms();
     std::vector<std::thread> workers;
-    for (long long t = 1; t < threads; ++t) workers.emplace_back(pass);
+    for (long long s = 1; s < scenes; ++s) workers.emplace_back(pass);
     pass();
     for (auto& w : workers) w.join();
     if (r == 0) continue;  // r = 0 warms up
-    times.push_back(ms_since(start) / static_cast<double>(threads));
-    cpu_times.push_back((process_cpu_ms() - cpu_start) / static_cast<double>(threads));
+    times.push_back(ms_since(start) / static_cast<double>(scenes));
+    cpu_times.push_back((process_cpu_ms() - cpu_start) / static_cast<double>(scenes));
   }
   std::sort(times.begin(), times.end());
   std::sort(cpu_times.begin(), cpu_times.end());
@@ -124,11 +131,11 @@ int run(const std::vector<std::string>& argv) {
   char json[512];
   std::snprintf(json, sizeof json,
                 "{\"median_ms\": %.4f, \"min_ms\": %.4f, \"max_ms\": %.4f, \"median_cpu_ms\": %.4f, \"gflop\": %.5f, "
-                "\"gflops\": %.2f, \"gemm_gflops\": %.2f, \"threads\": %lld, \"train\": %s, \"agents\": %lld, "
+                "\"gflops\": %.2f, \"gemm_gflops\": %.2f, \"threads\": %lld, \"scenes\": %lld, \"train\": %s, \"agents\": %lld, "
                 "\"targets\": %lld, \"lane_nodes\": %lld}",
                 median, times.front(), times.back(), cpu_times[cpu_times.size() / 2], gflop,
-                gflop / (median * 1e-3) * static_cast<double>(threads),
-                gemm_gflops(std::max<dyngraph::Index>(batch.num_lanes(), 64), config.hidden), threads,
+                gflop / (median * 1e-3),
+                gemm_gflops(std::max<dyngraph::Index>(batch.num_lanes(), 64), config.hidden), threads, scenes,
                 train ? "true" : "false", static_cast<long long>(batch.num_agents()),
                 static_cast<long long>(batch.num_targets()), static_cast<long long>(batch.num_lanes()));
   std::cout << json << "\n";

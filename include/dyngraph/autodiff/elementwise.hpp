@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "dyngraph/autodiff/tape.hpp"
+#include "dyngraph/parallel/intra_op.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::ad {
@@ -139,12 +140,14 @@ Var<Scalar> add_n(std::span<const Var<Scalar>> terms) {
   {
     Scalar* y = t.value_mut(out).data();
     const Index n = t.value(out).size();
-    const Scalar* first = t.value(ids[0]).data();
-    for (Index k = 0; k < n; ++k) y[k] = first[k];
-    for (std::size_t i = 1; i < ids.size(); ++i) {
-      const Scalar* x = t.value(ids[i]).data();
-      for (Index k = 0; k < n; ++k) y[k] += x[k];
-    }
+    parallel::parallel_ranges(n, 1024, n >= parallel::min_parallel_elements, [&](Index k0, Index k1) {
+      const Scalar* first = t.value(ids[0]).data();
+      for (Index k = k0; k < k1; ++k) y[k] = first[k];
+      for (std::size_t i = 1; i < ids.size(); ++i) {
+        const Scalar* x = t.value(ids[i]).data();
+        for (Index k = k0; k < k1; ++k) y[k] += x[k];
+      }
+    });
   }
   if (t.requires_grad(out))
     t.set_backward(out, [ids = std::move(ids), out](Tape<Scalar>& tp) {

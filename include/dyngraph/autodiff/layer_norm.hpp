@@ -8,6 +8,7 @@
 #include <string>
 
 #include "dyngraph/autodiff/tape.hpp"
+#include "dyngraph/parallel/intra_op.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::ad {
@@ -38,11 +39,13 @@ Var<Scalar> layer_norm(Var<Scalar> x, Var<Scalar> gamma, Var<Scalar> beta, Scala
     const Scalar* pg = t.value(gamma.id).data();
     const Scalar* pb = t.value(beta.id).data();
     Scalar* py = t.value_mut(out).data();
-    for (Index i = 0; i < rows; ++i) {
-      Scalar mu, rstd;
-      stats(px + i * cols, mu, rstd);
-      for (Index j = 0; j < cols; ++j) py[i * cols + j] = (px[i * cols + j] - mu) * rstd * pg[j] + pb[j];
-    }
+    parallel::parallel_ranges(rows, 1, rows * cols >= parallel::min_parallel_elements, [&](Index i0, Index i1) {
+      for (Index i = i0; i < i1; ++i) {
+        Scalar mu, rstd;
+        stats(px + i * cols, mu, rstd);
+        for (Index j = 0; j < cols; ++j) py[i * cols + j] = (px[i * cols + j] - mu) * rstd * pg[j] + pb[j];
+      }
+    });
   }
   if (t.requires_grad(out))
     t.set_backward(out, [ix = x.id, ig = gamma.id, ib = beta.id, out, rows, cols, stats](Tape<Scalar>& tp) {

@@ -2,11 +2,15 @@
 /// \file
 /// Matrix products: matmul (a b), matmul_nt (a b^T), linear (x W^T + bias, torch.nn.Linear's layout) and
 /// linear_relu (max(linear, 0) as one node).
-/// Forward and backward are whole-matrix GEMMs (`.noalias()`); backward accumulates (+=).
+/// Forward and backward are whole-matrix GEMMs; backward accumulates (+=). Large products are split over the
+/// intra-op threads (dyngraph/parallel/intra_op.hpp) along the rows or columns of their result, with the same
+/// values bit for bit as on one thread.
 
 #include <string>
 
+#include "dyngraph/autodiff/relu_mask.hpp"
 #include "dyngraph/autodiff/tape.hpp"
+#include "dyngraph/parallel/intra_op.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::ad {
@@ -16,6 +20,41 @@ inline void check_inner(const char* op, Index left_cols, Index right_rows, const
   if (left_cols != right_rows)
     throw Error(std::string(op) + ": inner dimensions differ (" + left + " has " + std::to_string(left_cols) +
                 ", " + right + " has " + std::to_string(right_rows) + ")");
+}
+
+// dst += lhs * rhs on the intra-op threads. Each part takes a block of dst's rows (of dst's columns when dst has
+// too few rows to split), runs before(block, first column) on it, adds its product and runs after(block): the
+// split never crosses the inner dimension, so every element is summed as by one whole-matrix GEMM.
+template <class Scalar, class Lhs, class Rhs, class Before, class After>
+void add_product(RowMatrix<Scalar>& dst, const Lhs& lhs, const Rhs& rhs, const Before& before, const After& after) {
+  const Index m = dst.rows(), n = dst.cols();
+  const bool worthwhile = 2.0 * static_cast<double>(m) * static_cast<double>(n) * static_cast<double>(lhs.cols()) >=
+                          parallel::min_parallel_flops;
+  if (m >= 2 * parallel::split_granule || n < 2 * parallel::split_granule) {
+    parallel::parallel_ranges(m, parallel::split_granule, worthwhile, [&](Index r0, Index r1) {
+      auto block = dst.middleRows(r0, r1 - r0);
+      before(block, Index(0));
+      block.noalias() += lhs.middleRows(r0, r1 - r0) * rhs;
+      after(block);
+    });
+  } else {
+    parallel::parallel_ranges(n, parallel::split_granule, worthwhile, [&](Index c0, Index c1) {
+      auto block = dst.middleCols(c0, c1 - c0);
+      before(block, c0);
+      block.noalias() += lhs * rhs.middleCols(c0, c1 - c0);
+      after(block);
+    });
+  }
+}
+
+// dst += lhs * rhs (accumulate) or dst = lhs * rhs (assign; Eigen's own assignment also zero-fills, then adds).
+template <class Scalar, class Lhs, class Rhs>
+void add_product(RowMatrix<Scalar>& dst, const Lhs& lhs, const Rhs& rhs) {
+  add_product(dst, lhs, rhs, [](auto&, Index) {}, [](auto&) {});
+}
+template <class Scalar, class Lhs, class Rhs>
+void assign_product(RowMatrix<Scalar>& dst, const Lhs& lhs, const Rhs& rhs) {
+  add_product(dst, lhs, rhs, [](auto& block, Index) { block.setZero(); }, [](auto&) {});
 }
 
 }  // namespace detail
@@ -28,12 +67,12 @@ Var<Scalar> matmul(Var<Scalar> a, Var<Scalar> b) {
   t.check_var(b, "matmul");
   detail::check_inner("matmul", a.cols(), b.rows(), "a cols", "b rows");
   const Index out = t.push_op(a.rows(), b.cols(), {a.id, b.id});
-  t.value_mut(out).noalias() = t.value(a.id) * t.value(b.id);
+  detail::assign_product(t.value_mut(out), t.value(a.id), t.value(b.id));
   if (t.requires_grad(out)) {
     t.set_backward(out, [ia = a.id, ib = b.id, out](Tape<Scalar>& tp) {
       const auto& g = tp.grad(out);
-      if (tp.requires_grad(ia)) tp.grad_acc(ia).noalias() += g * tp.value(ib).transpose();
-      if (tp.requires_grad(ib)) tp.grad_acc(ib).noalias() += tp.value(ia).transpose() * g;
+      if (tp.requires_grad(ia)) detail::add_product(tp.grad_acc(ia), g, tp.value(ib).transpose());
+      if (tp.requires_grad(ib)) detail::add_product(tp.grad_acc(ib), tp.value(ia).transpose(), g);
     });
   }
   return t.var(out);
@@ -47,12 +86,12 @@ Var<Scalar> matmul_nt(Var<Scalar> a, Var<Scalar> b) {
   t.check_var(b, "matmul_nt");
   detail::check_inner("matmul_nt", a.cols(), b.cols(), "a cols", "b cols");
   const Index out = t.push_op(a.rows(), b.rows(), {a.id, b.id});
-  t.value_mut(out).noalias() = t.value(a.id) * t.value(b.id).transpose();
+  detail::assign_product(t.value_mut(out), t.value(a.id), t.value(b.id).transpose());
   if (t.requires_grad(out)) {
     t.set_backward(out, [ia = a.id, ib = b.id, out](Tape<Scalar>& tp) {
       const auto& g = tp.grad(out);
-      if (tp.requires_grad(ia)) tp.grad_acc(ia).noalias() += g * tp.value(ib);
-      if (tp.requires_grad(ib)) tp.grad_acc(ib).noalias() += g.transpose() * tp.value(ia);
+      if (tp.requires_grad(ia)) detail::add_product(tp.grad_acc(ia), g, tp.value(ib));
+      if (tp.requires_grad(ib)) detail::add_product(tp.grad_acc(ib), g.transpose(), tp.value(ia));
     });
   }
   return t.var(out);
@@ -62,7 +101,8 @@ namespace detail {
 
 // x W^T + bias (then max(., 0) if `relu`) as one node. The output starts as the broadcast bias and the GEMM adds
 // into it, so it is written without a zero-fill and without a separate bias pass; the activation runs on the
-// same rows right after. Backward: the activation's mask comes from the output (y > 0 iff x W^T + b > 0).
+// same rows right after. Backward: the activation's mask comes from the output (y > 0 iff x W^T + b > 0) and is applied to the
+// node's gradient in place (relu_mask.hpp).
 template <class Scalar>
 Var<Scalar> linear_node(Var<Scalar> x, Var<Scalar> weight, Var<Scalar> bias, bool relu, const char* op) {
   Tape<Scalar>& t = *x.tape;
@@ -75,21 +115,19 @@ Var<Scalar> linear_node(Var<Scalar> x, Var<Scalar> weight, Var<Scalar> bias, boo
                 std::to_string(bias.rows()) + "x" + std::to_string(bias.cols()));
   const Index out = t.push_op(x.rows(), weight.rows(), {x.id, weight.id, bias.id});
   {
-    auto& y = t.value_mut(out);
-    y.rowwise() = t.value(bias.id).row(0);
-    y.noalias() += t.value(x.id) * t.value(weight.id).transpose();
-    if (relu) {
-      Scalar* v = y.data();
-      for (Index k = 0; k < y.size(); ++k) v[k] = v[k] > Scalar(0) ? v[k] : Scalar(0);
-    }
+    const auto& b = t.value(bias.id);
+    detail::add_product(
+        t.value_mut(out), t.value(x.id), t.value(weight.id).transpose(),
+        [&b](auto& block, Index c0) { block.rowwise() = b.row(0).segment(c0, block.cols()); },
+        [relu](auto& block) {
+          if (relu) detail::relu_in_place(block);
+        });
   }
   if (t.requires_grad(out)) {
     t.set_backward(out, [ix = x.id, iw = weight.id, ib = bias.id, out, relu](Tape<Scalar>& tp) {
-      RowMatrix<Scalar> masked;
-      if (relu) masked = (tp.value(out).array() > Scalar(0)).select(tp.grad(out), Scalar(0));
-      const RowMatrix<Scalar>& g = relu ? masked : tp.grad(out);
-      if (tp.requires_grad(ix)) tp.grad_acc(ix).noalias() += g * tp.value(iw);
-      if (tp.requires_grad(iw)) tp.grad_acc(iw).noalias() += g.transpose() * tp.value(ix);
+      const RowMatrix<Scalar>& g = relu ? detail::relu_masked_grad(tp, out) : tp.grad(out);
+      if (tp.requires_grad(ix)) detail::add_product(tp.grad_acc(ix), g, tp.value(iw));
+      if (tp.requires_grad(iw)) detail::add_product(tp.grad_acc(iw), g.transpose(), tp.value(ix));
       if (tp.requires_grad(ib)) tp.grad_acc(ib).row(0) += g.colwise().sum();
     });
   }

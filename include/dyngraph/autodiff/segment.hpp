@@ -12,7 +12,9 @@
 #include <string>
 #include <vector>
 
+#include "dyngraph/autodiff/relu_mask.hpp"
 #include "dyngraph/autodiff/tape.hpp"
+#include "dyngraph/parallel/intra_op.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::ad {
@@ -108,25 +110,24 @@ Var<Scalar> gather_add_node(Var<Scalar> a, std::span<const Index> ia, Var<Scalar
     const Scalar* xa = t.value(a.id).data();
     const Scalar* xb = t.value(b.id).data();
     const Scalar* xc = c != nullptr ? t.value(ic).data() : nullptr;
-    Scalar* y = t.value_mut(out).data();
-    for (Index k = 0; k < m; ++k) {
-      const Scalar* ra = xa + ia[static_cast<std::size_t>(k)] * cols;
-      const Scalar* rb = xb + ib[static_cast<std::size_t>(k)] * cols;
-      Scalar* to = y + k * cols;
-      for (Index j = 0; j < cols; ++j) to[j] = ra[j] + rb[j];
-      if (xc != nullptr)
-        for (Index j = 0; j < cols; ++j) to[j] += xc[k * cols + j];
-      if (relu)
-        for (Index j = 0; j < cols; ++j) to[j] = to[j] > Scalar(0) ? to[j] : Scalar(0);
-    }
+    auto& y = t.value_mut(out);
+    parallel::parallel_ranges(m, 1, m * cols >= parallel::min_parallel_elements, [&](Index k0, Index k1) {
+      for (Index k = k0; k < k1; ++k) {
+        const Scalar* ra = xa + ia[static_cast<std::size_t>(k)] * cols;
+        const Scalar* rb = xb + ib[static_cast<std::size_t>(k)] * cols;
+        Scalar* to = y.data() + k * cols;
+        for (Index j = 0; j < cols; ++j) to[j] = ra[j] + rb[j];
+        if (xc != nullptr)
+          for (Index j = 0; j < cols; ++j) to[j] += xc[k * cols + j];
+        if (relu) relu_in_place(y.row(k));
+      }
+    });
   }
   if (t.requires_grad(out))
     t.set_backward(out, [id_a = a.id, id_b = b.id, ic, out, cols, relu,
                          idx_a = std::vector<Index>(ia.begin(), ia.end()),
                          idx_b = std::vector<Index>(ib.begin(), ib.end())](Tape<Scalar>& tp) {
-      RowMatrix<Scalar> masked;
-      if (relu) masked = (tp.value(out).array() > Scalar(0)).select(tp.grad(out), Scalar(0));
-      const RowMatrix<Scalar>& g = relu ? masked : tp.grad(out);
+      const RowMatrix<Scalar>& g = relu ? relu_masked_grad(tp, out) : tp.grad(out);
       if (tp.requires_grad(id_a)) add_scattered_rows(g.data(), std::span<const Index>(idx_a), tp.grad_acc(id_a).data(), cols);
       if (tp.requires_grad(id_b)) add_scattered_rows(g.data(), std::span<const Index>(idx_b), tp.grad_acc(id_b).data(), cols);
       if (ic >= 0 && tp.requires_grad(ic)) tp.grad_acc(ic) += g;

@@ -20,16 +20,22 @@
 /// each process runs one thread per slice as run() would (train::Communicator).
 /// An exception thrown by f on any thread is rethrown by run() after all threads have stopped; gradients are
 /// then left unchanged.
+/// Intra-op threads (intra_op.hpp): with num_threads > 1 every worker, the calling thread included, runs its
+/// operations on one thread (a parallel::SingleThreadedScope), so T workers use T cores whatever
+/// set_intra_op_threads says; with num_threads == 1 the one worker may use the intra-op pool. Either way the
+/// results are the same (intra-op splits do not change them).
 /// Thread safety: one run() at a time per DataParallel object; nothing else may write the store meanwhile.
 
 #include <exception>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "dyngraph/autodiff/parameter.hpp"
 #include "dyngraph/autodiff/tape.hpp"
+#include "dyngraph/parallel/intra_op.hpp"
 #include "dyngraph/util/error.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
 
@@ -73,6 +79,8 @@ public:
     const Index threads = static_cast<Index>(workers_.size());
     const Scalar weight = Scalar(1) / static_cast<Scalar>(batch_size);
     auto work = [&](Index t) {
+      std::optional<SingleThreadedScope> one_thread_per_worker;
+      if (threads > 1) one_thread_per_worker.emplace();
       Worker& w = *workers_[static_cast<std::size_t>(t)];
       w.loss = 0;
       w.error = nullptr;

@@ -1,0 +1,209 @@
+// Intra-op threading (parallel/intra_op.hpp): the partition parallel_ranges hands out, SingleThreadedScope, errors,
+// and that every threaded operation gives bit-identical values and gradients at 1, 2 and 3 threads, at ProgD's
+// shapes and at odd ones; DataParallel's gradients do not depend on the intra-op thread count either.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <atomic>
+#include <mutex>
+#include <random>
+#include <set>
+#include <stdexcept>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include "dyngraph/autodiff.hpp"
+#include "dyngraph/parallel.hpp"
+
+using namespace dyngraph;
+using namespace dyngraph::ad;
+
+namespace {
+
+// Sets the process-wide intra-op thread count for one scope and restores 1 (the default) after it.
+struct IntraOpThreads {
+  explicit IntraOpThreads(int n) { parallel::set_intra_op_threads(n); }
+  IntraOpThreads(const IntraOpThreads&) = delete;
+  IntraOpThreads& operator=(const IntraOpThreads&) = delete;
+  ~IntraOpThreads() { parallel::set_intra_op_threads(1); }
+};
+
+template <class Scalar>
+RowMatrix<Scalar> random_matrix(Index r, Index c, unsigned seed) {
+  std::mt19937 g(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  RowMatrix<Scalar> m(r, c);
+  for (Index k = 0; k < m.size(); ++k) m.data()[k] = static_cast<Scalar>(u(g));
+  return m;
+}
+
+std::vector<Index> random_index(Index n, Index bound, unsigned seed) {
+  std::mt19937 g(seed);
+  std::uniform_int_distribution<Index> u(0, bound - 1);
+  std::vector<Index> v(static_cast<std::size_t>(n));
+  for (Index& i : v) i = u(g);
+  return v;
+}
+
+// Records op(tape, inputs) and backpropagates a fixed random cotangent: returns the output's value followed by
+// the gradient of every input.
+template <class Scalar, class Op>
+std::vector<RowMatrix<Scalar>> values_and_grads(const std::vector<RowMatrix<Scalar>>& inputs, const Op& op) {
+  Tape<Scalar> tape;
+  std::vector<Var<Scalar>> vars;
+  for (const auto& m : inputs) vars.push_back(tape.input(m));
+  const Var<Scalar> y = op(vars);
+  std::vector<RowMatrix<Scalar>> out{y.value()};
+  tape.backward(y, random_matrix<Scalar>(y.rows(), y.cols(), 99));
+  for (const auto& v : vars) out.push_back(v.grad());
+  return out;
+}
+
+// The op's values and gradients at 2 and 3 intra-op threads equal those at 1, bit for bit.
+template <class Scalar, class Op>
+void same_at_every_thread_count(const std::vector<RowMatrix<Scalar>>& inputs, const Op& op) {
+  const auto one = values_and_grads<Scalar>(inputs, op);
+  for (int threads : {2, 3}) {
+    CAPTURE(threads);
+    IntraOpThreads scope(threads);
+    const auto many = values_and_grads<Scalar>(inputs, op);
+    REQUIRE(many.size() == one.size());
+    for (std::size_t i = 0; i < one.size(); ++i) {
+      CAPTURE(i);
+      CHECK(many[i].rows() == one[i].rows());
+      CHECK(many[i].cols() == one[i].cols());
+      CHECK((many[i].array() == one[i].array()).all());
+    }
+  }
+}
+
+template <class Scalar>
+void products_match(Index rows, Index in, Index out) {
+  CAPTURE(rows);
+  CAPTURE(in);
+  CAPTURE(out);
+  const auto x = random_matrix<Scalar>(rows, in, 1), w = random_matrix<Scalar>(out, in, 2),
+             b = random_matrix<Scalar>(1, out, 3), wt = random_matrix<Scalar>(in, out, 4);
+  using Vs = std::vector<Var<Scalar>>;
+  same_at_every_thread_count<Scalar>({x, w, b}, [](const Vs& v) { return linear(v[0], v[1], v[2]); });
+  same_at_every_thread_count<Scalar>({x, w, b}, [](const Vs& v) { return linear_relu(v[0], v[1], v[2]); });
+  same_at_every_thread_count<Scalar>({x, w}, [](const Vs& v) { return matmul_nt(v[0], v[1]); });
+  same_at_every_thread_count<Scalar>({x, wt}, [](const Vs& v) { return matmul(v[0], v[1]); });
+}
+
+}  // namespace
+
+TEST_CASE("parallel_ranges: consecutive ranges at multiples of the granule, one per thread, or one range") {
+  auto ranges_of = [](Index n, Index granule, bool worthwhile) {
+    std::mutex m;
+    std::vector<std::pair<Index, Index>> ranges;
+    std::set<std::thread::id> threads;
+    parallel::parallel_ranges(n, granule, worthwhile, [&](Index b, Index e) {
+      std::lock_guard<std::mutex> lock(m);
+      ranges.emplace_back(b, e);
+      threads.insert(std::this_thread::get_id());
+    });
+    std::sort(ranges.begin(), ranges.end());
+    return std::make_pair(ranges, threads.size());
+  };
+  using R = std::vector<std::pair<Index, Index>>;
+  CHECK(parallel::intra_op_threads() == 1);
+  CHECK(ranges_of(400, 48, true).first == R{{0, 400}});
+  {
+    IntraOpThreads scope(2);
+    CHECK(parallel::intra_op_threads() == 2);
+    // 400 / 2 = 200 rounds to 192 (4 x 48).
+    CHECK(ranges_of(400, 48, true).first == R{{0, 192}, {192, 400}});
+    CHECK(ranges_of(400, 48, false).first == R{{0, 400}});
+    CHECK(ranges_of(95, 48, true).first == R{{0, 95}});  // fewer than two granules: no split
+    CHECK(ranges_of(96, 48, true).first == R{{0, 48}, {48, 96}});
+    CHECK(ranges_of(0, 1, true).first == R{{0, 0}});
+    {
+      parallel::SingleThreadedScope single;
+      const auto [ranges, threads] = ranges_of(400, 48, true);
+      CHECK(ranges == R{{0, 400}});
+      CHECK(threads == 1);
+    }
+  }
+  {
+    IntraOpThreads scope(3);
+    CHECK(ranges_of(1000, 1, true).first == R{{0, 333}, {333, 666}, {666, 1000}});
+    CHECK(ranges_of(100, 48, true).first == R{{0, 48}, {48, 100}});  // at most n / granule parts
+  }
+  CHECK(parallel::intra_op_threads() == 1);
+}
+
+TEST_CASE("parallel_ranges runs the parts on the pool's threads and rethrows a part's exception") {
+  IntraOpThreads scope(2);
+  // Part 0 waits until part 1 has started: it can only finish if the two parts run concurrently.
+  std::atomic<bool> second_started{false};
+  std::set<std::thread::id> threads;
+  std::mutex m;
+  parallel::parallel_ranges(2, 1, true, [&](Index b, Index) {
+    {
+      std::lock_guard<std::mutex> lock(m);
+      threads.insert(std::this_thread::get_id());
+    }
+    if (b == 1) second_started = true;
+    while (!second_started) std::this_thread::yield();
+  });
+  CHECK(threads.size() == 2);
+  CHECK_THROWS_AS(parallel::parallel_ranges(2, 1, true,
+                                            [](Index b, Index) {
+                                              if (b == 1) throw std::runtime_error("part 1");
+                                            }),
+                  std::runtime_error);
+  // The pool still works after an exception.
+  std::atomic<int> parts{0};
+  parallel::parallel_ranges(2, 1, true, [&](Index, Index) { ++parts; });
+  CHECK(parts == 2);
+  CHECK_THROWS_AS(parallel::set_intra_op_threads(0), Error);
+}
+
+TEST_CASE("threaded products equal one thread bit for bit, forward and backward, at ProgD's shapes and odd ones") {
+  // ProgD (interaction preset, paper-sized scene): decoder rows, agent steps, lane nodes, temporal tokens and
+  // edges at d = 256, the temporal lift (36 x 256 -> 7680) and a 512-wide layer; then sizes that are not
+  // multiples of the granule or of any register block.
+  for (auto [rows, in, out] : std::vector<std::tuple<Index, Index, Index>>{
+           {36, 256, 256}, {150, 256, 256}, {400, 256, 256}, {1080, 256, 512}, {1340, 256, 256}, {36, 256, 7680},
+           {97, 300, 131}, {1001, 77, 250}, {3, 500, 2000}, {2000, 1, 7}})
+    products_match<float>(rows, in, out);
+  products_match<double>(401, 130, 257);
+}
+
+TEST_CASE("threaded row loops (gather_add_rows, relu_gather_add_rows, add_n, layer_norm) equal one thread") {
+  const Index nodes = 400, edges = 1340, d = 256;
+  using M = RowMatrix<float>;
+  using Vs = std::vector<Var<float>>;
+  const M a = random_matrix<float>(nodes, d, 5), b = random_matrix<float>(nodes, d, 6),
+          c = random_matrix<float>(edges, d, 7), g = random_matrix<float>(1, d, 8), beta = random_matrix<float>(1, d, 9);
+  const std::vector<Index> ia = random_index(edges, nodes, 10), ib = random_index(edges, nodes, 11);
+  same_at_every_thread_count<float>({a, b}, [&](const Vs& v) { return gather_add_rows(v[0], ia, v[1], ib); });
+  same_at_every_thread_count<float>({a, b, c},
+                                    [&](const Vs& v) { return relu_gather_add_rows(v[0], ia, v[1], ib, v[2]); });
+  same_at_every_thread_count<float>({a, b, a}, [](const Vs& v) { return add_n<float>(v); });
+  same_at_every_thread_count<float>({c, g, beta}, [](const Vs& v) { return layer_norm(v[0], v[1], v[2]); });
+}
+
+TEST_CASE("DataParallel's gradients do not depend on the intra-op thread count") {
+  auto gradients = [](int data_threads) {
+    ParameterStore<float> store;
+    Parameter<float>& w = store.add("w", random_matrix<float>(256, 256, 12));
+    const RowMatrix<float> x = random_matrix<float>(400, 256, 13);
+    parallel::DataParallel<float> dp(data_threads);
+    const double loss = dp.run(store, 4, [&](Tape<float>& tape, Index sample) {
+      const Var<float> h = linear_relu(tape.constant_ref(x), tape.param(w), tape.constant(random_matrix<float>(1, 256, 20 + static_cast<unsigned>(sample))));
+      return sum(mul(h, h));
+    });
+    return std::make_pair(loss, RowMatrix<float>(w.grad));
+  };
+  for (int data_threads : {1, 2}) {
+    CAPTURE(data_threads);
+    const auto one = gradients(data_threads);
+    IntraOpThreads scope(2);
+    const auto two = gradients(data_threads);
+    CHECK(two.first == one.first);
+    CHECK((two.second.array() == one.second.array()).all());
+  }
+}
