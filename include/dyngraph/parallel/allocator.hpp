@@ -9,7 +9,7 @@
 /// faster than 1 with the defaults and 1.9x faster after this call. Threads other than the main one allocate
 /// from their own arenas, whose heaps glibc unmaps whenever they become free whatever the trim threshold, so a
 /// worker thread page-faults its whole working set back in every pass: the call also puts every thread on the
-/// main arena (M_ARENA_MAX = 1). Measured with `progd bench --threads 2` (two scenes at once, paper-sized): 55.6 k
+/// main arena (M_ARENA_MAX = 1). Measured with `progd bench --scenes 2` (two scenes at once, paper-sized; then spelt `--threads 2`): 55.6 k
 /// page faults per round and 4x the CPU time per scene of one thread before, no page faults per round and 1.1x
 /// after (docs/performance.md). It changes process-wide allocator settings, so the library never calls it on its
 /// own: call it once at the start of a training or benchmark program.
