@@ -19,9 +19,9 @@ def scalar_templates(lines):
     """Names of the public classes and functions declared as `template <class Scalar>` (or `= float`)."""
     names, in_detail = set(), 0
     for i, line in enumerate(lines):
-        if re.match(r"^namespace detail \{", line):
+        if re.match(r"^namespace (?:[\w:]+::)?detail \{", line):  # `detail` or `dyngraph::ad::detail`
             in_detail += 1
-        elif re.match(r"^\}\s*// namespace detail", line):
+        elif re.match(r"^\}\s*// namespace (?:[\w:]+::)?detail\b", line):
             in_detail -= 1
         elif re.fullmatch(r"template <class Scalar(?: = float)?>", line) and not in_detail and i + 1 < len(lines):
             following = lines[i + 1]
