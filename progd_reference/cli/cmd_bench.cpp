@@ -2,6 +2,7 @@
 // figures as JSON, so they can be checked from outside (bench/peer/progd_vs_torch.py runs it beside PyTorch).
 #include <Eigen/Core>
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <ctime>
 #include <fstream>
@@ -17,6 +18,8 @@
 #include "cli/models.hpp"
 #include "cli/model_flops.hpp"
 #include "dyngraph/io/checkpoint.hpp"
+#include "dyngraph/optim/adam.hpp"
+#include "dyngraph/optim/clip.hpp"
 #include "dyngraph/parallel/allocator.hpp"
 #include "dyngraph/parallel/intra_op.hpp"
 #include "dyngraph/util/atomic_file.hpp"
@@ -37,6 +40,12 @@ double process_cpu_ms() {
   timespec t{};
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
   return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
+}
+
+// The median of a non-empty sample (the upper one of an even count).
+double median_of(std::vector<double> values) {
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2), values.end());
+  return values[values.size() / 2];
 }
 
 // Single-thread GFLOP/s of a rows x d times d x d product (the machine's ceiling for the model's GEMMs).
@@ -61,7 +70,9 @@ int run(const std::vector<std::string>& argv) {
                         "scene on T threads (latency: intra-op threading of its large operations); --scenes S instead\n"
                         "runs S copies of the scene at once, one thread each (throughput: the time per round divided\n"
                         "by S). Writes {\"median_ms\", \"min_ms\", \"max_ms\", \"median_cpu_ms\" (process CPU time\n"
-                        "per scenario), \"gflop\", \"gflops\", \"gemm_gflops\", \"threads\", \"scenes\"}.");
+                        "per scenario), \"gflop\", \"gflops\", \"gemm_gflops\", \"threads\", \"scenes\", \"phases\"\n"
+                        "(--train: median wall / CPU ms of forward + loss, backward, update), \"edges\" (per relation\n"
+                        "of the lane, polyline and fusion graphs and of the decoder's snapshots, summed)}.");
   args.option("preset", "a preset (interaction, av2, small) or a JSON config file", "interaction")
       .option("agents", "agents in the scene", "15")
       .option("interesting", "agents to predict", "6")
@@ -73,13 +84,15 @@ int run(const std::vector<std::string>& argv) {
       .option("json", "write the figures here", "")
       .option("export-inputs", "also write the scene's model inputs (progd/batch_tensors.hpp)", "")
       .option("save-weights", "also write the weights used as a checkpoint", "")
-      .flag("train", "time a training step (forward, loss, backward) instead of inference");
+      .flag("train", "time a training step (forward, loss, backward, gradient-norm clip, AdamW step) instead of inference");
   progd::cli::declare_threads_option(args, "threads for one scene (intra-op; 0: one per core)", 1);
   if (!args.parse(argv)) return 0;
   const progd::Config config = progd::cli::config_argument(args.get("preset"));
   const auto threads = static_cast<long long>(progd::cli::thread_count(args));
   const long long scenes = args.get_int("scenes");
   if (scenes > 1 && threads > 1) throw progd::cli::UsageError("--scenes S > 1 runs one thread per scene: use --threads 1");
+  if (scenes > 1 && args.flag_set("train"))
+    throw progd::cli::UsageError("--train times the training step of one scene (its optimizer updates the weights): use --scenes 1");
   const long long repeat = args.get_int("repeat");
   if (repeat < 1) throw progd::cli::UsageError("--repeat must be >= 1");
   dyngraph::parallel::keep_freed_memory_in_process();
@@ -99,17 +112,48 @@ int run(const std::vector<std::string>& argv) {
   const bool train = args.flag_set("train");
 
   double flops = 0;
+  std::string edges;
   {
     dyngraph::ad::Tape<float> tape;
     dyngraph::ad::NoGradGuard<float> no_grad(tape);
-    flops = progd::cli::forward_flops(config, batch, model.forward(tape, batch, {.record_snapshots = true}).snapshots);
+    const auto snapshots = model.forward(tape, batch, {.record_snapshots = true}).snapshots;
+    flops = progd::cli::forward_flops(config, batch, snapshots);
+    edges = progd::cli::edge_counts_json(batch, snapshots);
   }
-  auto pass = [&] {
+  // A training step as progd train takes one (train/fit.hpp): gradients zeroed, forward and loss, backward, the
+  // gradient-norm clip and an AdamW step with the config's optimizer settings; the wall and CPU time of its
+  // three phases (forward + loss, backward, zeroing + clip + AdamW) are kept per pass.
+  dyngraph::optim::AdamW<float> optimizer(
+      {.lr = config.optimizer.learning_rate, .weight_decay = config.optimizer.weight_decay});
+  std::array<std::vector<double>, 3> phase_ms, phase_cpu_ms;
+  auto training_step = [&] {
+    std::array<Clock::time_point, 5> wall;  // start, zeroed, loss, backward done, stepped
+    std::array<double, 5> cpu{};
+    const auto mark = [&](std::size_t i) { wall[i] = Clock::now(), cpu[i] = process_cpu_ms(); };
+    const auto wall_ms = [&](std::size_t from, std::size_t to) {
+      return std::chrono::duration<double, std::milli>(wall[to] - wall[from]).count();
+    };
+    mark(0);
+    store.zero_grad();
+    mark(1);
     dyngraph::ad::Tape<float> tape;
-    if (train) {
-      tape.backward(model.loss(batch, model.forward(tape, batch)).total);
-      return;
-    }
+    const dyngraph::ad::Var<float> loss = model.loss(batch, model.forward(tape, batch)).total;
+    mark(2);
+    tape.backward(loss);
+    mark(3);
+    if (config.optimizer.clip_grad_norm > 0) dyngraph::optim::clip_grad_norm(store, config.optimizer.clip_grad_norm);
+    optimizer.step(store);
+    mark(4);
+    phase_ms[0].push_back(wall_ms(1, 2));
+    phase_ms[1].push_back(wall_ms(2, 3));
+    phase_ms[2].push_back(wall_ms(0, 1) + wall_ms(3, 4));
+    phase_cpu_ms[0].push_back(cpu[2] - cpu[1]);
+    phase_cpu_ms[1].push_back(cpu[3] - cpu[2]);
+    phase_cpu_ms[2].push_back(cpu[1] - cpu[0] + cpu[4] - cpu[3]);
+  };
+  auto pass = [&] {
+    if (train) return training_step();
+    dyngraph::ad::Tape<float> tape;
     dyngraph::ad::NoGradGuard<float> no_grad(tape);
     (void)model.forward(tape, batch);
   };
@@ -121,25 +165,39 @@ int run(const std::vector<std::string>& argv) {
     for (long long s = 1; s < scenes; ++s) workers.emplace_back(pass);
     pass();
     for (auto& w : workers) w.join();
-    if (r == 0) continue;  // r = 0 warms up
+    if (r == 0) {  // r = 0 warms up
+      for (auto& p : phase_ms) p.clear();
+      for (auto& p : phase_cpu_ms) p.clear();
+      continue;
+    }
     times.push_back(ms_since(start) / static_cast<double>(scenes));
     cpu_times.push_back((process_cpu_ms() - cpu_start) / static_cast<double>(scenes));
   }
-  std::sort(times.begin(), times.end());
-  std::sort(cpu_times.begin(), cpu_times.end());
-  const double median = times[times.size() / 2], gflop = flops * 1e-9 * (train ? 3.0 : 1.0);
-  char json[512];
-  std::snprintf(json, sizeof json,
+  const double median = median_of(times), gflop = flops * 1e-9 * (train ? 3.0 : 1.0);
+  std::string phases = "null";
+  if (train) {
+    char buffer[256];
+    std::snprintf(buffer, sizeof buffer,
+                  "{\"forward_ms\": %.4f, \"backward_ms\": %.4f, \"update_ms\": %.4f, \"forward_cpu_ms\": %.4f, "
+                  "\"backward_cpu_ms\": %.4f, \"update_cpu_ms\": %.4f}",
+                  median_of(phase_ms[0]), median_of(phase_ms[1]), median_of(phase_ms[2]), median_of(phase_cpu_ms[0]),
+                  median_of(phase_cpu_ms[1]), median_of(phase_cpu_ms[2]));
+    phases = buffer;
+  }
+  char figures[512];
+  std::snprintf(figures, sizeof figures,
                 "{\"median_ms\": %.4f, \"min_ms\": %.4f, \"max_ms\": %.4f, \"median_cpu_ms\": %.4f, \"gflop\": %.5f, "
                 "\"gflops\": %.2f, \"gemm_gflops\": %.2f, \"threads\": %lld, \"scenes\": %lld, \"train\": %s, \"agents\": %lld, "
-                "\"targets\": %lld, \"lane_nodes\": %lld}",
-                median, times.front(), times.back(), cpu_times[cpu_times.size() / 2], gflop,
+                "\"targets\": %lld, \"lane_nodes\": %lld, \"phases\": ",
+                median, *std::min_element(times.begin(), times.end()), *std::max_element(times.begin(), times.end()),
+                median_of(cpu_times), gflop,
                 gflop / (median * 1e-3),
                 gemm_gflops(std::max<dyngraph::Index>(batch.num_lanes(), 64), config.hidden), threads, scenes,
                 train ? "true" : "false", static_cast<long long>(batch.num_agents()),
                 static_cast<long long>(batch.num_targets()), static_cast<long long>(batch.num_lanes()));
-  std::cout << json << "\n";
-  if (!args.get("json").empty()) dyngraph::write_file_atomically(args.get("json"), std::string(json) + "\n");
+  const std::string json = figures + phases + ", \"edges\": " + edges + "}\n";
+  std::cout << json;
+  if (!args.get("json").empty()) dyngraph::write_file_atomically(args.get("json"), json);
   return 0;
 }
 

@@ -3,7 +3,11 @@
 // snapshots it built (progd bench reports GFLOP/s from it). Counts 2 flops per multiply-add of every matrix
 // product (Linear layers, attention scores and weighted sums, per-edge message layers), which is where the
 // model's time goes; elementwise work, LayerNorm and softmax are left out. Messages follow the model's split form
-// (first message layer once per node for the node terms, per edge for the geometry).
+// (first message layer once per node for the node terms, per edge for the geometry). Also the edge counts of
+// those graphs, so that a scaling run can tell the model's growth from the scene's.
+#include <span>
+#include <string>
+
 #include "progd/model.hpp"
 
 namespace progd::cli {
@@ -36,6 +40,19 @@ double total_edges(const dyngraph::HeteroGraph<Schema, Scalar>& g) {
   double e = 0;
   Schema::for_each_relation([&](auto tag) { e += static_cast<double>(g.template edges<typename decltype(tag)::type>().num_edges()); });
   return e;
+}
+
+// {"relation name": edges, ...} of a range of graphs of one schema, each relation's edges summed over them.
+template <class Schema, class Graphs>
+std::string relation_edges_json(const Graphs& graphs) {
+  std::string out = "{";
+  Schema::for_each_relation([&](auto tag) {
+    using R = typename decltype(tag)::type;
+    long long e = 0;
+    for (const auto& g : graphs) e += static_cast<long long>(g.template edges<R>().num_edges());
+    out += (out.size() > 1 ? ", \"" : "\"") + R::name() + "\": " + std::to_string(e);
+  });
+  return out + "}";
 }
 
 }  // namespace detail
@@ -73,6 +90,18 @@ inline double forward_flops(const Config& c, const SceneBatch<float>& b,
          relation_flops(edges(snap.edges<LaneToAgent>()), L, R, d);
   }
   return f + mlp_flops(static_cast<double>(b.num_scenarios() * c.modes), d, d, 1);
+}
+
+/// The edges of the graphs a forward pass of batch `b` runs on, as one JSON object: per relation for the lane
+/// graph, the polyline graph and the fusion graph, and per relation summed over the decoder's `snapshots`.
+inline std::string edge_counts_json(const SceneBatch<float>& b,
+                                    const dyngraph::SnapshotSequence<DecoderSchema, float>& snapshots) {
+  using detail::relation_edges_json;
+  const auto one = [](const auto& g) { return std::span(&g, 1); };
+  return "{\"lane_graph\": " + relation_edges_json<LaneSchema>(one(b.lane_graph)) +
+         ", \"polyline_graph\": " + relation_edges_json<PolylineSchema>(one(b.polyline_graph)) +
+         ", \"fusion_graph\": " + relation_edges_json<FusionSchema>(one(b.fusion_graph)) +
+         ", \"decoder_snapshots\": " + relation_edges_json<DecoderSchema>(snapshots) + "}";
 }
 
 }  // namespace progd::cli
