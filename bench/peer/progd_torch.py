@@ -14,7 +14,8 @@ The decoder builds its snapshots G_p and G'_p itself from the positions it predi
 Usage:
   progd_torch.py forward --inputs BATCH --weights CKPT [--threads T]      prints the outputs' shapes and the loss
   progd_torch.py bench --inputs BATCH --weights CKPT --threads T --repeat N [--train] --json FILE
-    (median_cpu_ms: the process CPU time of a pass, all threads; on a shared machine the steadier figure)
+    (median_cpu_ms: the process CPU time of a pass, all threads; on a shared machine the steadier figure;
+    --train: a training step with the config's gradient-norm clip and AdamW, and the median of its phases)
 """
 import argparse
 import json
@@ -22,9 +23,13 @@ import math
 import struct
 import sys
 import time
+import warnings
 
 import torch
 import torch.nn.functional as F
+
+# torch 1.13 warns on every call that scatter_reduce's API may change; the twin pins its semantics in tests.
+warnings.filterwarnings("ignore", message="scatter_reduce\\(\\) is in beta")
 
 # ----------------------------------------------------------------------------------------------- safetensors
 
@@ -555,8 +560,9 @@ def main(argv):
     ap.add_argument("--weights", required=True)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--repeat", type=int, default=10)
-    ap.add_argument("--train", action="store_true", help="bench: time forward + loss + backward")
-    ap.add_argument("--json", help="bench: write {median_ms, min_ms, max_ms, median_cpu_ms, threads} here")
+    ap.add_argument("--train", action="store_true",
+                    help="bench: time a training step (forward, loss, backward, gradient-norm clip, AdamW step)")
+    ap.add_argument("--json", help="bench: write {median_ms, min_ms, max_ms, median_cpu_ms, threads, phases} here")
     a = ap.parse_args(argv)
     torch.set_num_threads(a.threads)
     batch, P = load(a.inputs, a.weights)
@@ -570,12 +576,30 @@ def main(argv):
                 print("loss", float(loss(batch, out)[0]["total"]))
         return 0
     times, cpu_times = [], []
+    # A training step as the C++ bench takes one: forward and loss, backward, the gradient-norm clip and an AdamW
+    # step with the config's optimizer settings; phases: forward + loss, backward, clip + step (wall and CPU ms).
+    o = batch.c["optimizer"]
+    leaves = list(P.t.values())
+    optimizer = torch.optim.AdamW(leaves, lr=o["learning_rate"], weight_decay=o["weight_decay"])
+    phases = {k: [] for k in ("forward_ms", "backward_ms", "update_ms", "forward_cpu_ms", "backward_cpu_ms",
+                              "update_cpu_ms")}
     for i in range(a.repeat + 1):
         start, cpu_start = time.perf_counter(), time.process_time()
         if a.train:
-            for v in P.t.values():
-                v.grad = None
-            loss(batch, forward(P, batch))[0]["total"].backward()
+            marks = [(start, cpu_start)]
+            optimizer.zero_grad(set_to_none=True)
+            total = loss(batch, forward(P, batch))[0]["total"]
+            marks.append((time.perf_counter(), time.process_time()))
+            total.backward()
+            marks.append((time.perf_counter(), time.process_time()))
+            if o["clip_grad_norm"] > 0:
+                torch.nn.utils.clip_grad_norm_(leaves, o["clip_grad_norm"])
+            optimizer.step()
+            marks.append((time.perf_counter(), time.process_time()))
+            if i > 0:
+                for k, name in enumerate(("forward", "backward", "update")):
+                    phases[name + "_ms"].append((marks[k + 1][0] - marks[k][0]) * 1e3)
+                    phases[name + "_cpu_ms"].append((marks[k + 1][1] - marks[k][1]) * 1e3)
         else:
             with torch.no_grad():
                 forward(P, batch)
@@ -584,7 +608,8 @@ def main(argv):
             cpu_times.append((time.process_time() - cpu_start) * 1e3)
     med, lo, hi = median_spread(times)
     result = {"median_ms": med, "min_ms": lo, "max_ms": hi, "median_cpu_ms": median_spread(cpu_times)[0],
-              "threads": a.threads, "blas": blas_backend()}
+              "threads": a.threads, "blas": blas_backend(),
+              "phases": {k: median_spread(v)[0] for k, v in phases.items()} if a.train else None}
     print(json.dumps(result))
     if a.json:
         with open(a.json, "w") as f:
