@@ -20,3 +20,6 @@ endforeach()
 
 # progd train end to end (kill -9 and --resume).
 dyngraph_progd_cli_test(progd_train_cli ${CMAKE_CURRENT_SOURCE_DIR}/progd/cli/test_train_cli.cpp)
+
+# progd bench: the edge counts and training-step phases it reports.
+dyngraph_progd_cli_test(progd_bench_cli ${CMAKE_CURRENT_SOURCE_DIR}/progd/cli/test_bench_cli.cpp)
