@@ -112,8 +112,8 @@ def load_range(*summaries):
 
 
 def print_step_table(rows, train):
-    print(f"\n{'Training step (forward, loss, backward, gradient-norm clip, AdamW step)' if train else 'Inference'}, one scene on T threads; "
-          "ms per scenario, median over rounds (spread of the rounds' medians)\n")
+    step = "Training step (forward, loss, backward, gradient-norm clip, AdamW step)" if train else "Inference"
+    print(f"\n{step}, one scene on T threads; ms per scenario, median over rounds (spread of the rounds' medians)\n")
     print("| scene | threads | C++ ms | C++ CPU ms | torch ms | torch CPU ms | torch / C++ | CPU torch / C++ | "
           "C++ GFLOP/s | % of GEMM | C++ MB | torch MB | load |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
