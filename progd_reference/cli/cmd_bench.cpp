@@ -22,6 +22,7 @@
 #include "dyngraph/util/atomic_file.hpp"
 #include "progd/batch_tensors.hpp"
 
+namespace progd::cli::cmd_bench {
 namespace {
 
 namespace fc = dyngraph::forecast;
@@ -146,3 +147,4 @@ int run(const std::vector<std::string>& argv) {
 const progd::cli::Registration reg{{"bench", "time ProgD on a synthetic scene of a chosen size (JSON figures)", run}};
 
 }  // namespace
+}  // namespace progd::cli::cmd_bench

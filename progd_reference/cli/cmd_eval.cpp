@@ -18,9 +18,12 @@
 #include "dyngraph/forecast/baselines/predict_all.hpp"
 #include "dyngraph/util/atomic_file.hpp"
 
+namespace progd::cli::cmd_eval {
 namespace {
 
 using namespace dyngraph::forecast;
+// The library's Predictor: in progd::cli, progd::Predictor (progd/predictor.hpp) would hide it.
+using dyngraph::forecast::Predictor;
 
 int run(const std::vector<std::string>& argv) {
   progd::cli::Args args("progd eval --data GT --model RUN_DIR [--json FILE] [--format interaction|av2]\n"
@@ -77,3 +80,4 @@ int run(const std::vector<std::string>& argv) {
 const progd::cli::Registration reg{{"eval", "score a trained run beside the constant-velocity and kinematic baselines", run}};
 
 }  // namespace
+}  // namespace progd::cli::cmd_eval

@@ -11,6 +11,7 @@
 #include "dyngraph/forecast/dataset_loader.hpp"
 #include "progd/batch_tensors.hpp"
 
+namespace progd::cli::cmd_export_inputs {
 namespace {
 
 namespace fc = dyngraph::forecast;
@@ -54,3 +55,4 @@ int run(const std::vector<std::string>& argv) {
 const progd::cli::Registration reg{{"export-inputs", "write the preprocessed model inputs of a batch as safetensors", run}};
 
 }  // namespace
+}  // namespace progd::cli::cmd_export_inputs

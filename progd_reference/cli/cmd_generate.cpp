@@ -10,6 +10,7 @@
 #include "cli/command.hpp"
 #include "dyngraph/forecast/synthetic/dataset.hpp"
 
+namespace progd::cli::cmd_generate {
 namespace {
 
 using namespace dyngraph::forecast::synthetic;
@@ -92,3 +93,4 @@ int run(const std::vector<std::string>& argv) {
 const progd::cli::Registration reg{{"generate", "write the synthetic traffic data set (INTERACTION layout)", run}};
 
 }  // namespace
+}  // namespace progd::cli::cmd_generate

@@ -21,6 +21,7 @@
 #include "dyngraph/util/input_file.hpp"
 #include "dyngraph/util/json_input.hpp"
 
+namespace progd::cli::cmd_inspect {
 namespace {
 
 using namespace dyngraph;
@@ -279,3 +280,4 @@ int run(const std::vector<std::string>& argv) {
 const progd::cli::Registration reg{{"inspect", "summarise a data set directory, map, CSV or AV2 file", run}};
 
 }  // namespace
+}  // namespace progd::cli::cmd_inspect

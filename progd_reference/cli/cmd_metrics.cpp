@@ -11,6 +11,7 @@
 #include "dyngraph/forecast/submission.hpp"
 #include "dyngraph/util/atomic_file.hpp"
 
+namespace progd::cli::cmd_metrics {
 namespace {
 
 using namespace dyngraph::forecast;
@@ -62,3 +63,4 @@ int run(const std::vector<std::string>& argv) {
 const progd::cli::Registration reg{{"metrics", "score predictions with the INTERACTION / AV2 metric suites", run}};
 
 }  // namespace
+}  // namespace progd::cli::cmd_metrics

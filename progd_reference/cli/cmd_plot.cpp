@@ -14,6 +14,7 @@
 #include "dyngraph/forecast/plot.hpp"
 #include "dyngraph/forecast/submission.hpp"
 
+namespace progd::cli::cmd_plot {
 namespace {
 
 using namespace dyngraph::forecast;
@@ -119,3 +120,4 @@ int run(const std::vector<std::string>& argv) {
 const progd::cli::Registration reg{{"plot", "draw a case and its predicted joint modes as SVG", run}};
 
 }  // namespace
+}  // namespace progd::cli::cmd_plot

@@ -12,9 +12,12 @@
 #include "dyngraph/forecast/baselines/predict_all.hpp"
 #include "dyngraph/forecast/submission.hpp"
 
+namespace progd::cli::cmd_predict {
 namespace {
 
 using namespace dyngraph::forecast;
+// The library's Predictor: in progd::cli, progd::Predictor (progd/predictor.hpp) would hide it.
+using dyngraph::forecast::Predictor;
 
 int run(const std::vector<std::string>& argv) {
   progd::cli::Args args("progd predict --model cv|kinematic|progd|RUN_DIR --data GT --out DIR [--format interaction|av2]\n"
@@ -56,3 +59,4 @@ const progd::cli::Registration reg{
     {"predict", "run a predictor (cv, kinematic, progd or a trained run) and write submission files", run}};
 
 }  // namespace
+}  // namespace progd::cli::cmd_predict

@@ -22,6 +22,7 @@
 #include "dyngraph/distributed.hpp"
 #endif
 
+namespace progd::cli::cmd_train {
 namespace {
 
 namespace fs = std::filesystem;
@@ -246,3 +247,4 @@ int train(const progd::cli::Args& args, const std::shared_ptr<dyngraph::train::C
 const progd::cli::Registration reg{{"train", "train ProgD on a data folder (run folder with checkpoints and log)", run}};
 
 }  // namespace
+}  // namespace progd::cli::cmd_train

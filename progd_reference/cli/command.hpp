@@ -1,6 +1,8 @@
 #pragma once
 // Subcommands of the `progd` executable. Each cmd_<name>.cpp defines a run function and registers it with a
-// file-scope `const Registration reg{...}`; main.cpp dispatches on the first argument.
+// `const Registration reg{...}`, both in its own namespace progd::cli::cmd_<name> (and in an anonymous namespace
+// inside it): the files may then be compiled as one translation unit (DYNGRAPH_UNITY_BUILD). main.cpp dispatches
+// on the first argument; the registry is ordered by name, so the order the files register in does not matter.
 #include <functional>
 #include <map>
 #include <string>
