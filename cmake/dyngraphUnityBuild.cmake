@@ -1,9 +1,9 @@
 # Unity builds of the project's multi-file test programs: most of a test object's compile time is parsing the same
 # headers and optimising the same inline code again in every translation unit, so compiling several source files
 # as one translation unit saves most of it (docs/performance.md, "Build cost"). ./dev turns it on for the main and
-# the sanitized build. The installed targets and their consumers, the compiled libraries (each source decides what
-# it instantiates) and the progd command (every cli/cmd_<name>.cpp defines its own file-local `run` and `reg`, see
-# cli/command.hpp) are compiled as before.
+# the sanitized build. The progd command is a unity build too (every cli/cmd_<name>.cpp keeps its names in its own
+# namespace, see cli/command.hpp). The installed targets and their consumers and the compiled libraries (each
+# source decides what it instantiates) are compiled as before.
 #
 # Not CMake's UNITY_BUILD: its generated sources include each file by its absolute path, which ends up in the
 # object's hash and in doctest's file names, so a clone in another folder would get no ccache hit
@@ -19,6 +19,7 @@ set(DYNGRAPH_UNITY_BATCH_SIZE 0 CACHE STRING
 # DYNGRAPH_UNITY_BATCH_SIZE files in the order given, each batch as one source
 # <build folder>/unity/TARGET_<n>.cpp that includes them ("mp/test_parity.cpp"); the file is rewritten only when
 # the batch changes. Files of one batch share a translation unit, so file-local names must differ between them.
+# Each call batches its own files: calling it twice for one target gives at least two translation units.
 function(dyngraph_target_sources target base_dir)
   list(LENGTH ARGN count)
   if(NOT DYNGRAPH_UNITY_BUILD OR count LESS 2)
@@ -31,7 +32,11 @@ function(dyngraph_target_sources target base_dir)
   endif()
   set(content "")
   set(in_batch 0)
-  set(index 0)
+  # Numbered on from the target's earlier calls.
+  get_property(index TARGET ${target} PROPERTY DYNGRAPH_UNITY_SOURCE_COUNT)
+  if(NOT index)
+    set(index 0)
+  endif()
   foreach(source IN LISTS ARGN)
     file(RELATIVE_PATH relative ${base_dir} ${source})
     string(APPEND content "#include \"${relative}\"\n")
@@ -45,7 +50,9 @@ function(dyngraph_target_sources target base_dir)
   endforeach()
   if(in_batch GREATER 0)
     _dyngraph_write_unity_source(${target} ${index} "${content}")
+    math(EXPR index "${index} + 1")
   endif()
+  set_property(TARGET ${target} PROPERTY DYNGRAPH_UNITY_SOURCE_COUNT ${index})
 endfunction()
 
 function(_dyngraph_write_unity_source target index content)
