@@ -19,7 +19,6 @@ set(DYNGRAPH_UNITY_BATCH_SIZE 0 CACHE STRING
 # DYNGRAPH_UNITY_BATCH_SIZE files in the order given, each batch as one source
 # <build folder>/unity/TARGET_<n>.cpp that includes them ("mp/test_parity.cpp"); the file is rewritten only when
 # the batch changes. Files of one batch share a translation unit, so file-local names must differ between them.
-# Each call batches its own files: calling it twice for one target gives at least two translation units.
 function(dyngraph_target_sources target base_dir)
   list(LENGTH ARGN count)
   if(NOT DYNGRAPH_UNITY_BUILD OR count LESS 2)
@@ -32,11 +31,7 @@ function(dyngraph_target_sources target base_dir)
   endif()
   set(content "")
   set(in_batch 0)
-  # Numbered on from the target's earlier calls.
-  get_property(index TARGET ${target} PROPERTY DYNGRAPH_UNITY_SOURCE_COUNT)
-  if(NOT index)
-    set(index 0)
-  endif()
+  set(index 0)
   foreach(source IN LISTS ARGN)
     file(RELATIVE_PATH relative ${base_dir} ${source})
     string(APPEND content "#include \"${relative}\"\n")
@@ -50,9 +45,7 @@ function(dyngraph_target_sources target base_dir)
   endforeach()
   if(in_batch GREATER 0)
     _dyngraph_write_unity_source(${target} ${index} "${content}")
-    math(EXPR index "${index} + 1")
   endif()
-  set_property(TARGET ${target} PROPERTY DYNGRAPH_UNITY_SOURCE_COUNT ${index})
 endfunction()
 
 function(_dyngraph_write_unity_source target index content)
