@@ -7,6 +7,7 @@ import tempfile
 import textwrap
 import unittest
 from pathlib import Path
+from unittest import mock
 
 spec = importlib.util.spec_from_file_location("check_unity_names", Path(__file__).with_name("check_unity_names.py"))
 check = importlib.util.module_from_spec(spec)
@@ -87,10 +88,10 @@ class CommandLine(unittest.TestCase):
             (tests_dir / "module" / "a.cpp").write_text("namespace { int f() { return 0; } }\n")
             (program / "cmd_a.cpp").write_text("namespace { int run() { return 0; } }\n")
             (program / "cmd_b.cpp").write_text("namespace { int run(int) { return 0; } }\n")
-            sys.argv = ["check_unity_names.py", str(tests_dir)]
-            self.assertEqual(check.main(), 0)
-            sys.argv = ["check_unity_names.py", "--program", str(program), str(tests_dir)]
-            self.assertEqual(check.main(), 1)
+            with mock.patch.object(sys, "argv", ["check_unity_names.py", str(tests_dir)]):
+                self.assertEqual(check.main(), 0)
+            with mock.patch.object(sys, "argv", ["check_unity_names.py", "--program", str(program), str(tests_dir)]):
+                self.assertEqual(check.main(), 1)
 
 
 if __name__ == "__main__":
