@@ -1,9 +1,9 @@
 # Unity builds of the project's multi-file test programs: most of a test object's compile time is parsing the same
 # headers and optimising the same inline code again in every translation unit, so compiling several source files
 # as one translation unit saves most of it (docs/performance.md, "Build cost"). ./dev turns it on for the main and
-# the sanitized build. The installed targets and their consumers, the compiled libraries (each source decides what
-# it instantiates) and the progd command (every cli/cmd_<name>.cpp defines its own file-local `run` and `reg`, see
-# cli/command.hpp) are compiled as before.
+# the sanitized build. The progd command is a unity build too (every cli/cmd_<name>.cpp keeps its names in its own
+# namespace, see cli/command.hpp). The installed targets and their consumers and the compiled libraries (each
+# source decides what it instantiates) are compiled as before.
 #
 # Not CMake's UNITY_BUILD: its generated sources include each file by its absolute path, which ends up in the
 # object's hash and in doctest's file names, so a clone in another folder would get no ccache hit

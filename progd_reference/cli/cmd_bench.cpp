@@ -25,6 +25,7 @@
 #include "dyngraph/util/atomic_file.hpp"
 #include "progd/batch_tensors.hpp"
 
+namespace progd::cli::cmd_bench {
 namespace {
 
 namespace fc = dyngraph::forecast;
@@ -204,3 +205,4 @@ int run(const std::vector<std::string>& argv) {
 const progd::cli::Registration reg{{"bench", "time ProgD on a synthetic scene of a chosen size (JSON figures)", run}};
 
 }  // namespace
+}  // namespace progd::cli::cmd_bench
