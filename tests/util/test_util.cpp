@@ -1,7 +1,9 @@
 #include <doctest/doctest.h>
 
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <new>
 #include <sstream>
 #include <string>
@@ -23,6 +25,32 @@ TEST_CASE("InputError names file, line and field") {
   CHECK_FALSE(e.byte_offset().has_value());
   const InputError b("a.parquet", InputError::Location::at_byte(4), "", "wrong magic number");
   CHECK(std::string(b.what()) == "a.parquet@byte 4: wrong magic number");
+}
+
+TEST_CASE("error messages from pieces read as std::to_string and operator+ would write them") {
+  using dyngraph::detail::message;
+  const std::string text = "s";
+  CHECK(message({"a", 3, " ", -7L, " ", 5u, " ", std::size_t{12}, " ", 2.5, " ", 0.1f, " ", text, std::string_view("v")}) ==
+        "a3 -7 5 12 2.500000 0.100000 sv");
+  CHECK(message({std::numeric_limits<std::int64_t>::min(), " ", std::numeric_limits<std::uint64_t>::max()}) ==
+        "-9223372036854775808 18446744073709551615");
+  CHECK(message({-1e-7, " ", 1e20}) == "-0.000000 100000000000000000000.000000");
+  CHECK(message({}).empty());
+  try {
+    dyngraph::detail::throw_message<GraphError>({"relation ", std::string_view("near"), ": "}, {"edge ", 4, " is bad"});
+    FAIL("no exception");
+  } catch (const GraphError& e) {
+    CHECK(std::string(e.what()) == "relation near: edge 4 is bad");
+  }
+  try {
+    dyngraph::detail::throw_input_error("map.osm", InputError::Location::at_line(3), {"way ", 10, " nd"},
+                                        {"references node ", 7, ", which does not exist"});
+    FAIL("no exception");
+  } catch (const InputError& e) {
+    CHECK(std::string(e.what()) == "map.osm:3: way 10 nd: references node 7, which does not exist");
+    CHECK(e.field() == "way 10 nd");
+    CHECK(e.problem() == "references node 7, which does not exist");
+  }
 }
 
 TEST_CASE("write_file_atomically replaces the file and leaves no temporary behind") {

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "dyngraph/core/hetero_graph.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph {
@@ -166,9 +167,9 @@ NodeStore<Scalar> detail::collate_nodes(std::span<const NodeStore<Scalar>* const
   for (const NodeStore<Scalar>* st : stores) {
     if (feature_cols < 0) feature_cols = st->features().cols();
     if (st->features().cols() != feature_cols)
-      throw GraphError("collate: node type '" + std::string(type_name) + "' has " +
-                       std::to_string(st->features().cols()) + " feature columns in graph " +
-                       std::to_string(offsets.size() - 1) + " but " + std::to_string(feature_cols) + " in graph 0");
+      detail::throw_message<GraphError>({"collate: node type '", type_name, "' has ", st->features().cols(),
+                                         " feature columns in graph ", offsets.size() - 1, " but ", feature_cols,
+                                         " in graph 0"});
     offsets.push_back(offsets.back() + st->size());
   }
   const Index n = offsets.back();
@@ -190,16 +191,16 @@ NodeStore<Scalar> detail::collate_nodes(std::span<const NodeStore<Scalar>* const
       for (std::size_t g = 0; g < stores.size(); ++g) {
         const NodeStore<Scalar>& st = *stores[g];
         if (!st.has_attribute(name) || st.attribute(name).cols() != m0.cols())
-          throw GraphError("collate: node type '" + std::string(type_name) + "': attribute '" + name +
-                           "' is missing or has a different width in graph " + std::to_string(g));
+          detail::throw_message<GraphError>({"collate: node type '", type_name, "': attribute '", name,
+                                             "' is missing or has a different width in graph ", g});
         all.middleRows(offsets[g], st.size()) = st.attribute(name);
       }
       store.set_attribute(name, std::move(all));
     }
     for (std::size_t g = 0; g < stores.size(); ++g)
       if (stores[g]->attributes().size() != first.attributes().size())
-        throw GraphError("collate: node type '" + std::string(type_name) + "': graph " + std::to_string(g) +
-                         " has attributes that graph 0 lacks");
+        detail::throw_message<GraphError>(
+            {"collate: node type '", type_name, "': graph ", g, " has attributes that graph 0 lacks"});
   }
   return store;
 }

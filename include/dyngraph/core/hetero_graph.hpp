@@ -11,6 +11,7 @@
 #include "dyngraph/core/node_store.hpp"
 #include "dyngraph/core/relation_store.hpp"
 #include "dyngraph/core/schema.hpp"
+#include "dyngraph/util/error_message.hpp"
 
 namespace dyngraph {
 
@@ -94,10 +95,9 @@ private:
   void check_sizes(const RelationStore<Scalar>& store) const {
     const Index ns = num_nodes<typename R::Src>(), nd = num_nodes<typename R::Dst>();
     if (store.num_src() != ns || store.num_dst() != nd)
-      throw GraphError("relation " + R::name() + ": built for " + std::to_string(store.num_src()) + " sources and " +
-                       std::to_string(store.num_dst()) + " destinations, but the graph has " + std::to_string(ns) +
-                       " '" + std::string(R::Src::name) + "' and " + std::to_string(nd) + " '" +
-                       std::string(R::Dst::name) + "' nodes");
+      detail::throw_message<GraphError>({"relation ", R::name(), ": built for ", store.num_src(), " sources and ",
+                                         store.num_dst(), " destinations, but the graph has ", ns, " '", R::Src::name,
+                                         "' and ", nd, " '", R::Dst::name, "' nodes"});
   }
 
   std::array<NodeStore<Scalar>, S::num_node_types> nodes_{};

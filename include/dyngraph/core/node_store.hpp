@@ -4,6 +4,7 @@
 /// named per-node attributes, all row-aligned (row i of every matrix belongs to ids()[i]).
 
 #include <cmath>
+#include <initializer_list>
 #include <map>
 #include <optional>
 #include <span>
@@ -14,6 +15,7 @@
 #include <vector>
 
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
 #include "dyngraph/util/types.hpp"
 
@@ -72,7 +74,7 @@ public:
   /// The named attribute. Throws GraphError naming the attribute if it is not set.
   const RowMatrix<Scalar>& attribute(std::string_view name) const {
     auto it = attributes_.find(name);
-    if (it == attributes_.end()) throw GraphError("NodeStore: no attribute named '" + std::string(name) + "'");
+    if (it == attributes_.end()) detail::throw_message<GraphError>({"NodeStore: no attribute named '", name, "'"});
     return it->second;
   }
   /// All attributes by name, sorted.
@@ -86,8 +88,7 @@ private:
   template <class M>
   void check_rows(const M& m, const std::string& what) const {
     if (m.rows() != size())
-      throw GraphError("NodeStore: " + what + " has " + std::to_string(m.rows()) + " rows, expected " +
-                       std::to_string(size()));
+      detail::throw_message<GraphError>({"NodeStore: ", what, " has ", m.rows(), " rows, expected ", size()});
   }
   void rebuild_index();
 
@@ -105,32 +106,26 @@ NodeStore<Scalar>::NodeStore(std::vector<NodeId> ids, Coordinates coords, RowMat
     : ids_(std::move(ids)), coords_(std::move(coords)), features_(std::move(features)) {
   const Index n = size();
   if (coords_.rows() != n)
-    throw GraphError("NodeStore: " + std::to_string(coords_.rows()) + " coordinate rows for " + std::to_string(n) +
-                     " ids");
+    detail::throw_message<GraphError>({"NodeStore: ", coords_.rows(), " coordinate rows for ", n, " ids"});
   if (features_.size() == 0) features_.resize(n, features_.cols());
   if (features_.rows() != n)
-    throw GraphError("NodeStore: " + std::to_string(features_.rows()) + " feature rows for " + std::to_string(n) +
-                     " ids");
+    detail::throw_message<GraphError>({"NodeStore: ", features_.rows(), " feature rows for ", n, " ids"});
   for (Index i = 0; i < n; ++i)
     if (!std::isfinite(coords_(i, 0)) || !std::isfinite(coords_(i, 1)))
-      throw GraphError("NodeStore: coordinates of node id " + std::to_string(ids_[static_cast<std::size_t>(i)]) +
-                       " (row " + std::to_string(i) + ") are not finite");
+      detail::throw_message<GraphError>(
+          {"NodeStore: coordinates of node id ", ids_[static_cast<std::size_t>(i)], " (row ", i, ") are not finite"});
   rebuild_index();
 }
 
 template <class Scalar>
 void NodeStore<Scalar>::validate(std::string_view type_name) const {
-  const auto where = "node type '" + std::string(type_name) + "': ";
-  if (coords_.rows() != size())
-    throw GraphError(where + std::to_string(coords_.rows()) + " coordinate rows for " + std::to_string(size()) +
-                     " nodes");
-  if (features_.rows() != size())
-    throw GraphError(where + std::to_string(features_.rows()) + " feature rows for " + std::to_string(size()) +
-                     " nodes");
+  auto fail = [&](std::initializer_list<detail::MessagePiece> what) {
+    detail::throw_message<GraphError>({"node type '", type_name, "': "}, what);
+  };
+  if (coords_.rows() != size()) fail({coords_.rows(), " coordinate rows for ", size(), " nodes"});
+  if (features_.rows() != size()) fail({features_.rows(), " feature rows for ", size(), " nodes"});
   for (const auto& [name, m] : attributes_)
-    if (m.rows() != size())
-      throw GraphError(where + "attribute '" + name + "' has " + std::to_string(m.rows()) + " rows for " +
-                       std::to_string(size()) + " nodes");
+    if (m.rows() != size()) fail({"attribute '", name, "' has ", m.rows(), " rows for ", size(), " nodes"});
 }
 
 template <class Scalar>
@@ -139,7 +134,7 @@ void NodeStore<Scalar>::rebuild_index() {
   index_.reserve(ids_.size());
   for (std::size_t i = 0; i < ids_.size(); ++i)
     if (!index_.emplace(ids_[i], static_cast<Index>(i)).second)
-      throw GraphError("NodeStore: duplicate node id " + std::to_string(ids_[i]));
+      detail::throw_message<GraphError>({"NodeStore: duplicate node id ", ids_[i]});
 }
 
 // The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the

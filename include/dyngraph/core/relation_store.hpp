@@ -4,6 +4,7 @@
 /// attributes, plus a COO view and a source-major (CSR) mirror on demand.
 
 #include <algorithm>
+#include <initializer_list>
 #include <numeric>
 #include <span>
 #include <string>
@@ -12,6 +13,7 @@
 #include <vector>
 
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
 #include "dyngraph/util/types.hpp"
 
@@ -102,19 +104,17 @@ RelationStore<Scalar> RelationStore<Scalar>::from_edges(Index num_src, Index num
                                                         std::span<const Index> dst, RowMatrix<Scalar> edge_attr) {
   if (num_src < 0 || num_dst < 0) throw GraphError("RelationStore: negative node count");
   if (src.size() != dst.size())
-    throw GraphError("RelationStore: " + std::to_string(src.size()) + " source indices but " +
-                     std::to_string(dst.size()) + " destination indices");
+    detail::throw_message<GraphError>(
+        {"RelationStore: ", src.size(), " source indices but ", dst.size(), " destination indices"});
   const Index e_count = static_cast<Index>(src.size());
   if (edge_attr.size() == 0) edge_attr.resize(e_count, edge_attr.cols());
   if (edge_attr.rows() != e_count)
-    throw GraphError("RelationStore: " + std::to_string(edge_attr.rows()) + " edge attribute rows for " +
-                     std::to_string(e_count) + " edges");
+    detail::throw_message<GraphError>({"RelationStore: ", edge_attr.rows(), " edge attribute rows for ", e_count, " edges"});
   for (Index e = 0; e < e_count; ++e) {
     const Index s = src[static_cast<std::size_t>(e)], d = dst[static_cast<std::size_t>(e)];
     if (s < 0 || s >= num_src || d < 0 || d >= num_dst)
-      throw GraphError("RelationStore: edge " + std::to_string(e) + " (" + std::to_string(s) + " -> " +
-                       std::to_string(d) + ") is out of range for " + std::to_string(num_src) + " sources and " +
-                       std::to_string(num_dst) + " destinations");
+      detail::throw_message<GraphError>({"RelationStore: edge ", e, " (", s, " -> ", d, ") is out of range for ", num_src,
+                                         " sources and ", num_dst, " destinations"});
   }
   RelationStore r;
   r.num_src_ = num_src;
@@ -189,24 +189,22 @@ CsrMirror RelationStore<Scalar>::csr() const {
 
 template <class Scalar>
 void RelationStore<Scalar>::validate(std::string_view relation_name) const {
-  const std::string where = "relation " + std::string(relation_name) + ": ";
+  auto fail = [&](std::initializer_list<detail::MessagePiece> what) {
+    detail::throw_message<GraphError>({"relation ", relation_name, ": "}, what);
+  };
   if (offsets_.size() != static_cast<std::size_t>(num_dst_) + 1)
-    throw GraphError(where + std::to_string(offsets_.size()) + " offsets for " + std::to_string(num_dst_) +
-                     " destinations (expected num_dst + 1)");
-  if (offsets_.front() != 0) throw GraphError(where + "offsets[0] is " + std::to_string(offsets_.front()) + ", expected 0");
+    fail({offsets_.size(), " offsets for ", num_dst_, " destinations (expected num_dst + 1)"});
+  if (offsets_.front() != 0) fail({"offsets[0] is ", offsets_.front(), ", expected 0"});
   for (Index d = 0; d < num_dst_; ++d)
     if (offsets_[static_cast<std::size_t>(d) + 1] < offsets_[static_cast<std::size_t>(d)])
-      throw GraphError(where + "offsets decrease at destination " + std::to_string(d));
-  if (offsets_.back() != num_edges())
-    throw GraphError(where + "offsets end at " + std::to_string(offsets_.back()) + " but there are " +
-                     std::to_string(num_edges()) + " edges");
+      fail({"offsets decrease at destination ", d});
+  if (offsets_.back() != num_edges()) fail({"offsets end at ", offsets_.back(), " but there are ", num_edges(), " edges"});
   if (dst_.size() != src_.size() || edge_ids_.size() != src_.size() || edge_attr_.rows() != num_edges())
-    throw GraphError(where + "per-edge arrays have different lengths");
+    fail({"per-edge arrays have different lengths"});
   for (Index e = 0; e < num_edges(); ++e) {
     const Index s = src_[static_cast<std::size_t>(e)];
     if (s < 0 || s >= num_src_)
-      throw GraphError(where + "edge " + std::to_string(e) + " has source " + std::to_string(s) +
-                       ", out of range for " + std::to_string(num_src_) + " source nodes (dangling edge)");
+      fail({"edge ", e, " has source ", s, ", out of range for ", num_src_, " source nodes (dangling edge)"});
   }
 }
 

@@ -7,6 +7,7 @@
 
 #include "dyngraph/core/relation_store.hpp"
 #include "dyngraph/edges/edge_list.hpp"
+#include "dyngraph/util/error_message.hpp"
 
 namespace dyngraph {
 
@@ -28,8 +29,8 @@ RelationStore<Scalar> to_relation_store(const EdgeList& list, DistanceAttribute 
   Index previous = 0;
   for (const Index d : list.dst) {
     if (d < previous || d >= list.num_dst)
-      throw GraphError("to_relation_store: destination " + std::to_string(d) + " is out of range for " +
-                       std::to_string(list.num_dst) + " nodes or out of (dst, src) order");
+      detail::throw_message<GraphError>({"to_relation_store: destination ", d, " is out of range for ", list.num_dst,
+                                         " nodes or out of (dst, src) order"});
     ++offsets[static_cast<std::size_t>(d) + 1];
     previous = d;
   }

@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <deque>
 #include <filesystem>
+#include <initializer_list>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -24,6 +25,7 @@
 #include "dyngraph/forecast/state_limits.hpp"
 #include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/input_file.hpp"
 
 namespace dyngraph::forecast {
@@ -85,7 +87,7 @@ public:
         pos_ = text_.size();
         return false;
       }
-      throw error_here("empty line, expected " + std::to_string(std::max<std::size_t>(num_columns_, 1)) + " fields");
+      throw_here({"empty line, expected ", std::max<std::size_t>(num_columns_, 1), " fields"});
     }
     for (;;) {
       std::string_view field;
@@ -96,7 +98,7 @@ public:
         while (pos_ < text_.size()) {
           const char c = text_[pos_];
           if (c == ',' || c == '\n' || c == '\r') break;
-          if (c == '"') throw error_here("field " + std::to_string(fields_.size() + 1) + ": quote inside an unquoted field");
+          if (c == '"') throw_here({"field ", fields_.size() + 1, ": quote inside an unquoted field"});
           ++pos_;
         }
         field = text_.substr(start, pos_ - start);
@@ -117,8 +119,7 @@ public:
       break;
     }
     if (num_columns_ > 0 && fields_.size() != num_columns_)
-      throw error_here("expected " + std::to_string(num_columns_) + " fields as in the header, found " +
-                       std::to_string(fields_.size()));
+      throw_here({"expected ", num_columns_, " fields as in the header, found ", fields_.size()});
     return true;
   }
 
@@ -132,10 +133,19 @@ public:
   InputError error(std::size_t column, std::string problem) const {
     return InputError(file_, InputError::Location::at_line(record_line_), header_names_[column], std::move(problem));
   }
+  /// Throws error(column, problem) with the problem given as pieces (see dyngraph/util/error_message.hpp), so
+  /// that a check only stores them and the message is built out of the parsing code.
+  [[noreturn, gnu::cold, gnu::noinline]] void throw_error(std::size_t column,
+                                                          std::initializer_list<dyngraph::detail::MessagePiece> problem) const {
+    throw error(column, dyngraph::detail::message(problem));
+  }
 
 private:
   InputError error_here(std::string problem) const {
     return InputError(file_, InputError::Location::at_line(record_line_), "record", std::move(problem));
+  }
+  [[noreturn, gnu::cold, gnu::noinline]] void throw_here(std::initializer_list<dyngraph::detail::MessagePiece> problem) const {
+    throw error_here(dyngraph::detail::message(problem));
   }
 
   std::string_view quoted_field() {
@@ -144,7 +154,7 @@ private:
     bool escaped = false;
     for (;;) {
       if (pos_ >= text_.size())
-        throw error_here("field " + std::to_string(fields_.size() + 1) + ": unterminated quoted field");
+        throw_here({"field ", fields_.size() + 1, ": unterminated quoted field"});
       const char c = text_[pos_];
       if (c == '"') {
         if (pos_ + 1 < text_.size() && text_[pos_ + 1] == '"') {
@@ -160,7 +170,7 @@ private:
     std::string_view raw = text_.substr(start, pos_ - start);
     ++pos_;  // closing quote
     if (pos_ < text_.size() && text_[pos_] != ',' && text_[pos_] != '\n' && text_[pos_] != '\r')
-      throw error_here("field " + std::to_string(fields_.size() + 1) + ": text after a closing quote");
+      throw_here({"field ", fields_.size() + 1, ": text after a closing quote"});
     if (!escaped) return raw;
     std::string& unescaped = scratch_.emplace_back();
     unescaped.reserve(raw.size());
@@ -193,8 +203,8 @@ DYNGRAPH_DECL double parse_csv_double(const CsvReader& r, std::size_t column)
   double v = 0;
   const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
   if (ec != std::errc() || end != s.data() + s.size())
-    throw r.error(column, "'" + std::string(s) + "' is not a number");
-  if (!std::isfinite(v)) throw r.error(column, "'" + std::string(s) + "' is not finite, expected a finite number");
+    r.throw_error(column, {"'", s, "' is not a number"});
+  if (!std::isfinite(v)) r.throw_error(column, {"'", s, "' is not finite, expected a finite number"});
   return v;
 }
 #else
@@ -219,13 +229,13 @@ DYNGRAPH_DECL std::int64_t parse_csv_int(const CsvReader& r, std::size_t column)
   if (const auto dot = s.find('.'); dot != std::string_view::npos) {
     const std::string_view frac = s.substr(dot + 1);
     if (frac.empty() || frac.find_first_not_of('0') != std::string_view::npos)
-      throw r.error(column, "'" + std::string(s) + "' is not an integer");
+      r.throw_error(column, {"'", s, "' is not an integer"});
     s = s.substr(0, dot);
   }
   std::int64_t v = 0;
   const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
   if (ec != std::errc() || end != s.data() + s.size() || s.empty())
-    throw r.error(column, "'" + std::string(r.field(column)) + "' is not an integer");
+    r.throw_error(column, {"'", r.field(column), "' is not an integer"});
   return v;
 }
 #else

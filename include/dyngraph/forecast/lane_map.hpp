@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/types.hpp"
 
 namespace dyngraph::forecast {
@@ -102,7 +103,7 @@ public:
     index_.reserve(lanes.size());
     for (std::size_t i = 0; i < lanes.size(); ++i)
       if (!index_.emplace(lanes[i].id, static_cast<Index>(i)).second)
-        throw GraphError("lane map '" + name + "': duplicate lane id " + std::to_string(lanes[i].id));
+        dyngraph::detail::throw_message<GraphError>({"lane map '", name, "': duplicate lane id ", lanes[i].id});
   }
 
   /// Reindexes, then checks that every topology reference names an existing lane and every centreline has at
@@ -111,8 +112,8 @@ public:
     reindex();
     auto check_ref = [&](const Lane& lane, std::int64_t ref, std::string_view what) {
       if (!index_.count(ref))
-        throw GraphError("lane map '" + name + "': lane " + std::to_string(lane.id) + " has " + std::string(what) +
-                         " " + std::to_string(ref) + ", which is not a lane of the map");
+        dyngraph::detail::throw_message<GraphError>(
+            {"lane map '", name, "': lane ", lane.id, " has ", what, " ", ref, ", which is not a lane of the map"});
     };
     for (const Lane& lane : lanes) {
       for (auto p : lane.predecessors) check_ref(lane, p, "predecessor");
@@ -120,10 +121,10 @@ public:
       if (lane.left_neighbor) check_ref(lane, *lane.left_neighbor, "left neighbour");
       if (lane.right_neighbor) check_ref(lane, *lane.right_neighbor, "right neighbour");
       if (lane.centerline.rows() < 2)
-        throw GraphError("lane map '" + name + "': lane " + std::to_string(lane.id) + " has a centreline with " +
-                         std::to_string(lane.centerline.rows()) + " point(s), expected at least 2");
+        dyngraph::detail::throw_message<GraphError>({"lane map '", name, "': lane ", lane.id, " has a centreline with ",
+                                           lane.centerline.rows(), " point(s), expected at least 2"});
       if (!lane.centerline.allFinite())
-        throw GraphError("lane map '" + name + "': lane " + std::to_string(lane.id) + " has a non-finite centreline point");
+        dyngraph::detail::throw_message<GraphError>({"lane map '", name, "': lane ", lane.id, " has a non-finite centreline point"});
     }
   }
 

@@ -13,12 +13,14 @@
 #include <Eigen/Core>
 
 #include <cmath>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
 #include "dyngraph/forecast/scenario.hpp"
 #include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/types.hpp"
 
 namespace dyngraph::forecast {
@@ -74,37 +76,35 @@ struct Prediction {
 
 #if DYNGRAPH_FUNCTION_BODIES
 DYNGRAPH_DECL void Prediction::validate(const Scenario* scenario) const {
-  auto fail = [&](const std::string& what) { throw Error("prediction for scenario '" + scenario_id + "': " + what); };
-  if (num_modes <= 0) fail("needs at least one mode, has " + std::to_string(num_modes));
-  if (num_steps <= 0) fail("needs at least one future step, has " + std::to_string(num_steps));
+  auto fail = [&](std::initializer_list<dyngraph::detail::MessagePiece> what) {
+    dyngraph::detail::throw_message<Error>({"prediction for scenario '", scenario_id, "': "}, what);
+  };
+  if (num_modes <= 0) fail({"needs at least one mode, has ", num_modes});
+  if (num_steps <= 0) fail({"needs at least one future step, has ", num_steps});
   const Index rows = num_modes * num_agents() * num_steps;
-  if (positions.rows() != rows)
-    fail("positions has " + std::to_string(positions.rows()) + " rows, expected K*N*T = " + std::to_string(rows));
-  if (has_yaw() && yaw.size() != rows)
-    fail("yaw has " + std::to_string(yaw.size()) + " values, expected K*N*T = " + std::to_string(rows));
-  if (!positions.allFinite()) fail("positions are not all finite");
-  if (has_yaw() && !yaw.allFinite()) fail("yaw values are not all finite");
+  if (positions.rows() != rows) fail({"positions has ", positions.rows(), " rows, expected K*N*T = ", rows});
+  if (has_yaw() && yaw.size() != rows) fail({"yaw has ", yaw.size(), " values, expected K*N*T = ", rows});
+  if (!positions.allFinite()) fail({"positions are not all finite"});
+  if (has_yaw() && !yaw.allFinite()) fail({"yaw values are not all finite"});
   if (probabilities.size() != num_modes)
-    fail("has " + std::to_string(probabilities.size()) + " mode probabilities, expected " + std::to_string(num_modes));
+    fail({"has ", probabilities.size(), " mode probabilities, expected ", num_modes});
   double sum = 0;
   for (Index k = 0; k < num_modes; ++k) {
     if (!(probabilities[k] >= 0.0) || !std::isfinite(probabilities[k]))
-      fail("mode " + std::to_string(k) + " has probability " + std::to_string(probabilities[k]) + ", expected >= 0");
+      fail({"mode ", k, " has probability ", probabilities[k], ", expected >= 0"});
     sum += probabilities[k];
   }
-  if (std::abs(sum - 1.0) > 1e-6) fail("mode probabilities sum to " + std::to_string(sum) + ", expected 1");
+  if (std::abs(sum - 1.0) > 1e-6) fail({"mode probabilities sum to ", sum, ", expected 1"});
   for (std::size_t i = 0; i < agents.size(); ++i)
     for (std::size_t j = i + 1; j < agents.size(); ++j)
-      if (agents[i] == agents[j]) fail("agent index " + std::to_string(agents[i]) + " appears twice");
+      if (agents[i] == agents[j]) fail({"agent index ", agents[i], " appears twice"});
   if (scenario) {
-    if (scenario->id != scenario_id) fail("is matched with scenario '" + scenario->id + "'");
+    if (scenario->id != scenario_id) fail({"is matched with scenario '", scenario->id, "'"});
     if (num_steps != scenario->split.future_steps)
-      fail("has " + std::to_string(num_steps) + " steps, the scenario has " +
-           std::to_string(scenario->split.future_steps) + " future steps");
+      fail({"has ", num_steps, " steps, the scenario has ", scenario->split.future_steps, " future steps"});
     for (Index a : agents)
       if (a < 0 || a >= scenario->num_agents())
-        fail("agent index " + std::to_string(a) + " is outside the scenario's " +
-             std::to_string(scenario->num_agents()) + " agents");
+        fail({"agent index ", a, " is outside the scenario's ", scenario->num_agents(), " agents"});
   }
 }
 #endif

@@ -25,6 +25,7 @@
 #include "dyngraph/autodiff/tape.hpp"
 #include "dyngraph/core/relation_store.hpp"
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::mp {
@@ -56,8 +57,8 @@ ad::Var<Scalar> aggregate_neighbors(ad::Var<Scalar> y, const RelationStore<Scala
   t.check_var(y, "aggregate_neighbors");
   if (op == Aggregation::Softmax) throw Error("aggregate_neighbors: softmax aggregation needs per-edge scores");
   if (y.rows() != edges.num_src())
-    throw Error("aggregate_neighbors: y has " + std::to_string(y.rows()) + " rows, the relation has " +
-                std::to_string(edges.num_src()) + " source nodes");
+    dyngraph::detail::throw_message<Error>({"aggregate_neighbors: y has ", y.rows(), " rows, the relation has ", edges.num_src(),
+                                  " source nodes"});
   struct Csc {
     std::vector<Index> offsets, src;
   };

@@ -5,18 +5,29 @@
 /// "radius_edges: dst_coords row 3: x is nan; expected finite coordinates in metres".
 
 #include <cmath>
+#include <initializer_list>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <utility>
 
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/types.hpp"
 
 namespace dyngraph::detail {
 
-[[noreturn]] inline void argument_error(std::string_view builder, std::string field, std::string problem) {
+[[noreturn, gnu::cold, gnu::noinline]] inline void argument_error(std::string_view builder, std::string field,
+                                                                  std::string problem) {
   throw InputError(std::string(builder), InputError::Location::none(), std::move(field), std::move(problem));
+}
+
+/// The same, with the field and the problem given as pieces (see error_message.hpp): the check that fails only
+/// stores them, the message is built here.
+[[noreturn, gnu::cold, gnu::noinline]] inline void argument_error(std::string_view builder,
+                                                                  std::initializer_list<MessagePiece> field,
+                                                                  std::initializer_list<MessagePiece> problem) {
+  throw InputError(std::string(builder), InputError::Location::none(), message(field), message(problem));
 }
 
 /// Throws unless every coordinate of `coords` (rows numbered from `first_row` in messages) is finite.
@@ -28,26 +39,26 @@ void check_finite_coordinates(std::string_view builder, std::string_view field, 
     for (int c = 0; c < 2; ++c) {
       const double v = coords(i, c);
       if (!std::isfinite(v)) {
-        argument_error(builder, std::string(field) + " row " + std::to_string(first_row + i),
-                       std::string(c == 0 ? "x" : "y") + " is " + std::to_string(v) +
-                           "; expected finite coordinates in metres");
+        argument_error(builder, {field, " row ", first_row + i},
+                       {c == 0 ? "x" : "y", " is ", v, "; expected finite coordinates in metres"});
       }
     }
   }
 }
 
-/// Throws unless `value` is a finite, non-negative number of metres.
+/// Throws unless `value` is a finite, non-negative number of metres. `field` names it (pieces joined).
+inline void check_length(std::string_view builder, std::initializer_list<MessagePiece> field, double value) {
+  if (!std::isfinite(value) || value < 0.0)
+    argument_error(builder, field, {"is ", value, "; expected a finite length >= 0 in metres"});
+}
 inline void check_length(std::string_view builder, std::string_view field, double value) {
-  if (!std::isfinite(value) || value < 0.0) {
-    argument_error(builder, std::string(field),
-                   "is " + std::to_string(value) + "; expected a finite length >= 0 in metres");
-  }
+  check_length(builder, {field}, value);
 }
 
 /// Throws if a neighbour cap is negative.
 inline void check_max_neighbors(std::string_view builder, std::optional<Index> max_neighbors) {
   if (max_neighbors && *max_neighbors < 0) {
-    argument_error(builder, "max_neighbors", "is " + std::to_string(*max_neighbors) + "; expected >= 0 or none");
+    argument_error(builder, {"max_neighbors"}, {"is ", *max_neighbors, "; expected >= 0 or none"});
   }
 }
 

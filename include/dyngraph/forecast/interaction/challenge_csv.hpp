@@ -26,6 +26,7 @@
 #include "dyngraph/forecast/scenario.hpp"
 #include "dyngraph/util/atomic_file.hpp"
 #include "dyngraph/util/compiled_functions.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/input_file.hpp"
 
 namespace dyngraph::forecast::interaction {
@@ -99,7 +100,7 @@ DYNGRAPH_DECL ChallengeCsv parse_challenge_csv(std::string_view text, const std:
   std::vector<CaseState> states;
   auto flag = [&](std::size_t col) {
     const std::int64_t v = parse_csv_int(r, col);
-    if (v != 0 && v != 1) throw r.error(col, "'" + std::string(r.field(col)) + "', expected 0 or 1");
+    if (v != 0 && v != 1) r.throw_error(col, {"'", r.field(col), "', expected 0 or 1"});
     return v == 1;
   };
 
@@ -108,8 +109,8 @@ DYNGRAPH_DECL ChallengeCsv parse_challenge_csv(std::string_view text, const std:
     if (case_id.empty()) throw r.error(case_col, "empty, expected a case id");
     const TrackRow row = parse_track_row(r, cols);
     if (row.frame_id < 1 || row.frame_id > max_frame)
-      throw r.error(cols.frame_id, "frame " + std::to_string(row.frame_id) + " outside 1.." +
-                                   std::to_string(max_frame) + (out.kind == ChallengeKind::Test ? " (test file)" : ""));
+      r.throw_error(cols.frame_id, {"frame ", row.frame_id, " outside 1..", max_frame,
+                                    out.kind == ChallengeKind::Test ? " (test file)" : ""});
     // Rows come grouped by case and track in practice: reuse the previous row's case and agent when they match,
     // so the hash lookups (and their string keys) are paid once per track, not once per row.
     if (current_case == kNone || out.cases[current_case].id != case_id) {
@@ -132,9 +133,8 @@ DYNGRAPH_DECL ChallengeCsv parse_challenge_csv(std::string_view text, const std:
     CaseState& cs = states[current_case];
     const std::int64_t expected_ms = cs.base_ms + kFrameMilliseconds * (row.frame_id - 1);
     if (row.timestamp_ms != expected_ms)
-      throw r.error(cols.timestamp_ms, "expected " + std::to_string(expected_ms) + " for frame " +
-                                       std::to_string(row.frame_id) + " of case " + sc.id + " (10 Hz), found " +
-                                       std::to_string(row.timestamp_ms));
+      r.throw_error(cols.timestamp_ms, {"expected ", expected_ms, " for frame ", row.frame_id, " of case ", sc.id,
+                                        " (10 Hz), found ", row.timestamp_ms});
     if (current_agent == kNone || sc.agents[current_agent].id != row.track_id ||
         sc.agents[current_agent].type != row.type) {
       auto [ait, new_agent] = cs.agents.try_emplace({row.type, std::string(row.track_id)}, sc.agents.size());
@@ -148,19 +148,18 @@ DYNGRAPH_DECL ChallengeCsv parse_challenge_csv(std::string_view text, const std:
           a.roles.is_ego = flag(*ego_col);
           a.roles.to_predict = flag(*predict_col);
           if (a.roles.is_ego) ++cs.egos;
-          if (cs.egos > 1) throw r.error(*ego_col, "case " + sc.id + " has a second interesting agent");
+          if (cs.egos > 1) r.throw_error(*ego_col, {"case ", sc.id, " has a second interesting agent"});
         }
       }
       current_agent = ait->second;
     }
     Agent& a = sc.agents[current_agent];
     if (ego_col && (flag(*ego_col) != a.roles.is_ego || flag(*predict_col) != a.roles.to_predict))
-      throw r.error(flag(*ego_col) != a.roles.is_ego ? *ego_col : *predict_col,
-                    "changes within track '" + a.id + "' of case " + sc.id);
+      r.throw_error(flag(*ego_col) != a.roles.is_ego ? *ego_col : *predict_col,
+                    {"changes within track '", a.id, "' of case ", sc.id});
     const auto step = static_cast<std::size_t>(row.frame_id - 1);
     if (a.valid[step])
-      throw r.error(cols.frame_id, "duplicate (case_id, track_id, frame_id) = (" + sc.id + ", " + a.id + ", " +
-                                   std::to_string(row.frame_id) + ")");
+      r.throw_error(cols.frame_id, {"duplicate (case_id, track_id, frame_id) = (", sc.id, ", ", a.id, ", ", row.frame_id, ")"});
     a.valid[step] = 1;
     a.states[step] = row.state;
   }

@@ -35,6 +35,7 @@
 #include "dyngraph/forecast/lane_map.hpp"
 #include "dyngraph/util/atomic_file.hpp"
 #include "dyngraph/util/compiled_functions.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/input_file.hpp"
 
 namespace dyngraph::forecast::interaction {
@@ -103,7 +104,7 @@ DYNGRAPH_DECL LaneMap lane_map_from_osm(const OsmDocument& doc, const geo::Local
     try {
       xy.emplace(n.id, projector.to_local({n.lat, n.lon}));
     } catch (const Error& e) {
-      throw InputError(doc.file, InputError::Location::at_line(n.line), "node " + std::to_string(n.id), e.what());
+      dyngraph::detail::throw_input_error(doc.file, InputError::Location::at_line(n.line), {"node ", n.id}, {e.what()});
     }
   }
   LaneMap map;
@@ -116,23 +117,25 @@ DYNGRAPH_DECL LaneMap lane_map_from_osm(const OsmDocument& doc, const geo::Local
   for (const OsmRelation& rel : doc.relations) {
     const std::string* type = find_tag(rel.tags, "type");
     if (!type || *type != "lanelet") continue;
-    const std::string what = "relation " + std::to_string(rel.id);
+    const auto at_relation = InputError::Location::at_line(rel.line);
     auto bound = [&](const char* role) -> const OsmWay& {
       const OsmWay* found = nullptr;
       for (const OsmMember& m : rel.members) {
         if (m.role != role) continue;
-        if (m.type != "way" || found)
-          throw InputError(doc.file, InputError::Location::at_line(rel.line), what + " " + role,
-                           m.type != "way" ? "the " + std::string(role) + " member must be a way, found a " + m.type
-                                           : "a lanelet needs exactly one " + std::string(role) + " bound, found several");
+        if (m.type != "way")
+          dyngraph::detail::throw_input_error(doc.file, at_relation, {"relation ", rel.id, " ", role},
+                                            {"the ", role, " member must be a way, found a ", m.type});
+        if (found)
+          dyngraph::detail::throw_input_error(doc.file, at_relation, {"relation ", rel.id, " ", role},
+                                            {"a lanelet needs exactly one ", role, " bound, found several"});
         found = doc.way(m.ref);
       }
       if (!found)
-        throw InputError(doc.file, InputError::Location::at_line(rel.line), what + " " + role,
-                         "a lanelet needs a " + std::string(role) + " bound (member type=\"way\" role=\"" + role + "\")");
+        dyngraph::detail::throw_input_error(doc.file, at_relation, {"relation ", rel.id, " ", role},
+                                          {"a lanelet needs a ", role, " bound (member type=\"way\" role=\"", role, "\")"});
       if (found->node_refs.size() < 2)
-        throw InputError(doc.file, InputError::Location::at_line(rel.line), what + " " + role,
-                         "bound way " + std::to_string(found->id) + " has fewer than 2 nodes");
+        dyngraph::detail::throw_input_error(doc.file, at_relation, {"relation ", rel.id, " ", role},
+                                          {"bound way ", found->id, " has fewer than 2 nodes"});
       return *found;
     };
     const OsmWay& lw = bound("left");
@@ -154,8 +157,8 @@ DYNGRAPH_DECL LaneMap lane_map_from_osm(const OsmDocument& doc, const geo::Local
     lane.type = lane_type;
     for (auto [b, out] : {std::pair{&left, &lane.left}, std::pair{&right, &lane.right}}) {
       if (remove_zero_length_chords(b->points).rows() < 2)
-        throw InputError(doc.file, InputError::Location::at_line(rel.line), what + (b == &left ? " left" : " right"),
-                         "bound way " + std::to_string(b->way->id) + " has fewer than 2 distinct points");
+        dyngraph::detail::throw_input_error(doc.file, at_relation, {"relation ", rel.id, b == &left ? " left" : " right"},
+                                          {"bound way ", b->way->id, " has fewer than 2 distinct points"});
       out->points = b->points;
       out->mark = lane_mark_from_tags(b->way->tags);
       out->color = mark_color_from_tags(b->way->tags);
@@ -164,7 +167,7 @@ DYNGRAPH_DECL LaneMap lane_map_from_osm(const OsmDocument& doc, const geo::Local
     try {
       lane.centerline = midpoint_centerline(left.points, right.points, 10);
     } catch (const Error& e) {
-      throw InputError(doc.file, InputError::Location::at_line(rel.line), what, e.what());
+      dyngraph::detail::throw_input_error(doc.file, at_relation, {"relation ", rel.id}, {e.what()});
     }
     map.lanes.push_back(std::move(lane));
     built.push_back({std::move(left), std::move(right), rel.line});
@@ -179,10 +182,10 @@ DYNGRAPH_DECL LaneMap lane_map_from_osm(const OsmDocument& doc, const geo::Local
     // Each lanelet ending at these nodes links to every lanelet starting here: bounding the group bounds the
     // links by kMaxLaneletsSharingStart x lanelets (20,000 lanelets on one node pair would make 4e8).
     if (starting_here.size() > kMaxLaneletsSharingStart)
-      throw InputError(doc.file, InputError::Location::at_line(built[i].line), "relation " + std::to_string(map.lanes[i].id),
-                       "more than " + std::to_string(kMaxLaneletsSharingStart) + " lanelets start at nodes " +
-                           std::to_string(built[i].left.front_node) + " and " + std::to_string(built[i].right.front_node) +
-                           " (kMaxLaneletsSharingStart; a road splits into a few lanes, not hundreds)");
+      dyngraph::detail::throw_input_error(doc.file, InputError::Location::at_line(built[i].line), {"relation ", map.lanes[i].id},
+                                        {"more than ", kMaxLaneletsSharingStart, " lanelets start at nodes ",
+                                         built[i].left.front_node, " and ", built[i].right.front_node,
+                                         " (kMaxLaneletsSharingStart; a road splits into a few lanes, not hundreds)"});
     by_right_way[{built[i].right.way->id, built[i].right.reversed}].push_back(i);
   }
   for (std::size_t i = 0; i < built.size(); ++i) {

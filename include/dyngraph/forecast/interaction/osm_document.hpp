@@ -18,6 +18,7 @@
 
 #include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/xml.hpp"
 
 // Only the bodies of parse_osm and its helpers use pugixml: with dyngraph::compiled, a file that reads maps
@@ -92,8 +93,8 @@ private:
     idx.reserve(items.size());
     for (std::size_t i = 0; i < items.size(); ++i)
       if (!idx.emplace(items[i].id, i).second)
-        throw InputError(file, InputError::Location::at_line(items[i].line),
-                         std::string(what) + " " + std::to_string(items[i].id), "duplicate " + std::string(what) + " id");
+        dyngraph::detail::throw_input_error(file, InputError::Location::at_line(items[i].line), {what, " ", items[i].id},
+                                            {"duplicate ", what, " id"});
   }
   template <class T>
   static const T* lookup(const std::vector<T>& items, const std::unordered_map<std::int64_t, std::size_t>& idx,
@@ -127,17 +128,16 @@ template <class T>
 T parse_osm_number(const pugi::xml_node& el, const char* attr, const std::string& file, std::uint64_t line,
                    const std::string& element) {
   const pugi::xml_attribute a = el.attribute(attr);
-  if (!a) throw InputError(file, InputError::Location::at_line(line), element + " " + attr, "missing attribute");
+  if (!a) dyngraph::detail::throw_input_error(file, InputError::Location::at_line(line), {element, " ", attr}, {"missing attribute"});
   const std::string_view s = a.value();
   T v{};
   const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
   if (s.empty() || ec != std::errc() || end != s.data() + s.size())
-    throw InputError(file, InputError::Location::at_line(line), element + " " + attr,
-                     "'" + std::string(s) + "' is not a valid number");
+    dyngraph::detail::throw_input_error(file, InputError::Location::at_line(line), {element, " ", attr},
+                                        {"'", s, "' is not a valid number"});
   if constexpr (std::is_floating_point_v<T>)
     if (!std::isfinite(v))
-      throw InputError(file, InputError::Location::at_line(line), element + " " + attr,
-                       "'" + std::string(s) + "' is not finite");
+      dyngraph::detail::throw_input_error(file, InputError::Location::at_line(line), {element, " ", attr}, {"'", s, "' is not finite"});
   return v;
 }
 
@@ -147,8 +147,8 @@ inline OsmTags parse_osm_tags(const pugi::xml_node& el, const std::string& file,
   for (pugi::xml_node t : el.children("tag")) {
     const pugi::xml_attribute k = t.attribute("k"), v = t.attribute("v");
     if (!k || !v)
-      throw InputError(file, InputError::Location::at_line(lines.line_of(t.offset_debug())), element + " tag",
-                       "a tag needs attributes k and v");
+      dyngraph::detail::throw_input_error(file, InputError::Location::at_line(lines.line_of(t.offset_debug())), {element, " tag"},
+                                        {"a tag needs attributes k and v"});
     tags.emplace_back(k.value(), v.value());
   }
   return tags;
@@ -194,9 +194,9 @@ DYNGRAPH_DECL OsmDocument parse_osm(std::string_view xml, std::string file)
       n.lat = detail::parse_osm_number<double>(el, "lat", doc.file, line, what);
       n.lon = detail::parse_osm_number<double>(el, "lon", doc.file, line, what);
       if (std::abs(n.lat) > 90.0)
-        throw InputError(doc.file, InputError::Location::at_line(line), what + " lat", "outside [-90, 90] degrees");
+        dyngraph::detail::throw_input_error(doc.file, InputError::Location::at_line(line), {what, " lat"}, {"outside [-90, 90] degrees"});
       if (std::abs(n.lon) > 180.0)
-        throw InputError(doc.file, InputError::Location::at_line(line), what + " lon", "outside [-180, 180] degrees");
+        dyngraph::detail::throw_input_error(doc.file, InputError::Location::at_line(line), {what, " lon"}, {"outside [-180, 180] degrees"});
       n.tags = detail::parse_osm_tags(el, doc.file, lines, what);
     } else if (name == "way") {
       OsmWay& w = doc.ways.emplace_back();
@@ -217,8 +217,8 @@ DYNGRAPH_DECL OsmDocument parse_osm(std::string_view xml, std::string file)
         mem.role = m.attribute("role").value();
         mem.ref = detail::parse_osm_number<std::int64_t>(m, "ref", doc.file, line_of(m), what + " member");
         if (mem.type != "node" && mem.type != "way" && mem.type != "relation")
-          throw InputError(doc.file, InputError::Location::at_line(line_of(m)), what + " member",
-                           "type '" + mem.type + "', expected node, way or relation");
+          dyngraph::detail::throw_input_error(doc.file, InputError::Location::at_line(line_of(m)), {what, " member"},
+                                            {"type '", mem.type, "', expected node, way or relation"});
       }
       r.tags = detail::parse_osm_tags(el, doc.file, lines, what);
     }
@@ -227,18 +227,16 @@ DYNGRAPH_DECL OsmDocument parse_osm(std::string_view xml, std::string file)
   for (const OsmWay& w : doc.ways)
     for (std::int64_t ref : w.node_refs)
       if (!doc.node(ref))
-        throw InputError(doc.file, InputError::Location::at_line(w.line), "way " + std::to_string(w.id) + " nd",
-                         "references node " + std::to_string(ref) + ", which does not exist");
+        dyngraph::detail::throw_input_error(doc.file, InputError::Location::at_line(w.line), {"way ", w.id, " nd"},
+                                          {"references node ", ref, ", which does not exist"});
   for (const OsmRelation& r : doc.relations)
     for (const OsmMember& m : r.members) {
       const bool found = m.type == "node" ? doc.node(m.ref) != nullptr
                          : m.type == "way" ? doc.way(m.ref) != nullptr
                                            : doc.relation(m.ref) != nullptr;
       if (!found)
-        throw InputError(doc.file, InputError::Location::at_line(r.line),
-                         "relation " + std::to_string(r.id) + " member",
-                         "references " + m.type + " " + std::to_string(m.ref) + " (role '" + m.role +
-                             "'), which does not exist");
+        dyngraph::detail::throw_input_error(doc.file, InputError::Location::at_line(r.line), {"relation ", r.id, " member"},
+                                          {"references ", m.type, " ", m.ref, " (role '", m.role, "'), which does not exist"});
     }
   return doc;
 }

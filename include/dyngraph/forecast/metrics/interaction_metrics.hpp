@@ -26,6 +26,7 @@
 #include "dyngraph/forecast/scenario.hpp"
 #include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/error_message.hpp"
 
 namespace dyngraph::forecast {
 
@@ -142,13 +143,12 @@ DYNGRAPH_DECL InteractionCaseMetrics evaluate_interaction_case(const Scenario& g
     const Agent& agent = gt.agents[static_cast<std::size_t>(agents[static_cast<std::size_t>(n)])];
     slots[static_cast<std::size_t>(n)] = pred.slot_of(agents[static_cast<std::size_t>(n)]);
     if (slots[static_cast<std::size_t>(n)] < 0)
-      throw Error("case '" + gt.id + "': the prediction has no trajectory for agent '" + agent.id + "'");
+      dyngraph::detail::throw_message<Error>({"case '", gt.id, "': the prediction has no trajectory for agent '", agent.id, "'"});
     if (variant == InteractionVariant::Official)
       for (Index t = 0; t < T; ++t)
         if (!agent.is_valid(first + t))
-          throw Error("case '" + gt.id + "': target agent '" + agent.id + "' has no ground truth at step " +
-                      std::to_string(first + t) + "; the official metrics need all " + std::to_string(T) +
-                      " future steps");
+          dyngraph::detail::throw_message<Error>({"case '", gt.id, "': target agent '", agent.id, "' has no ground truth at step ",
+                                       first + t, "; the official metrics need all ", T, " future steps"});
   }
 
   m.mode_ade.assign(static_cast<std::size_t>(K), 0.0);
