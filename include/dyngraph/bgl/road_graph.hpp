@@ -53,17 +53,17 @@ public:
     constexpr std::string_view who = "RoadGraph";
     const Index n = num_segments();
     for (Index s = 0; s < n; ++s)
-      dyngraph::detail::check_length(who, {"lengths[", s, "]"}, lengths_[static_cast<std::size_t>(s)]);
+      dyngraph::detail::check_length(who, "lengths", s, lengths_[static_cast<std::size_t>(s)]);
     for (auto& t : links_) t.offsets.assign(static_cast<std::size_t>(n) + 1, 0);
     for (std::size_t k = 0; k < edges.size(); ++k) {
       const LaneEdge& e = edges[k];
       const auto type = static_cast<std::size_t>(e.link);
       if (type >= num_lane_links)
-        dyngraph::detail::argument_error(who, {"edges[", k, "].link"}, {"is not a LaneLink value"});
+        dyngraph::detail::throw_argument_error(who, {"edges[", k, "].link"}, {"is not a LaneLink value"});
       for (const Index v : {e.from, e.to}) {
         if (v < 0 || v >= n)
-          dyngraph::detail::argument_error(who, {"edges[", k, "]"},
-                                           {"joins segment ", v, "; expected a segment in [0, ", n, ")"});
+          dyngraph::detail::throw_argument_error(who, {"edges[", k, "]"},
+                                                 {"joins segment ", v, "; expected a segment in [0, ", n, ")"});
       }
       ++links_[type].offsets[static_cast<std::size_t>(e.from) + 1];
     }
@@ -86,8 +86,10 @@ public:
         std::sort(first, last);
         const auto repeat = std::adjacent_find(first, last);
         if (repeat != last)
-          dyngraph::detail::argument_error(who, {"edges"}, {"link ", link_name(static_cast<LaneLink>(type)), " ", s, " -> ",
-                                                           *repeat, " is listed twice; expected each (from, to, link) once"});
+          dyngraph::detail::throw_argument_error(
+              who, {"edges"},
+              {"link ", link_name(static_cast<LaneLink>(type)), " ", s, " -> ", *repeat,
+               " is listed twice; expected each (from, to, link) once"});
       }
     }
   }
@@ -196,8 +198,8 @@ inline void check_reach_arguments(std::string_view who, const RoadGraph& g, std:
   if (options.lane_change_cost) dyngraph::detail::check_length(who, "lane_change_cost", *options.lane_change_cost);
   for (std::size_t k = 0; k < starts.size(); ++k) {
     if (starts[k] < 0 || starts[k] >= g.num_segments())
-      dyngraph::detail::argument_error(who, {"starts[", k, "]"},
-                                       {"is ", starts[k], "; expected a segment in [0, ", g.num_segments(), ")"});
+      dyngraph::detail::throw_argument_error(who, {"starts[", k, "]"},
+                                             {"is ", starts[k], "; expected a segment in [0, ", g.num_segments(), ")"});
   }
 }
 
@@ -227,12 +229,12 @@ inline CandidateLists reachable_lists(const RoadGraph& g, const CandidateLists& 
   constexpr std::string_view who = "reachable_lists";
   const Index lists = starts.num_lists();
   if (static_cast<Index>(budgets.size()) != lists)
-    dyngraph::detail::argument_error(who, {"budgets"},
-                                     {"has ", budgets.size(), " entries; expected ", lists, " (one per start list)"});
+    dyngraph::detail::throw_argument_error(who, {"budgets"},
+                                           {"has ", budgets.size(), " entries; expected ", lists, " (one per start list)"});
   if (!starts.offsets.empty())
     dyngraph::detail::check_candidate_lists(who, starts.offsets, starts.indices, lists, g.num_segments());
   for (Index i = 0; i < lists; ++i)
-    dyngraph::detail::check_length(who, {"budgets[", i, "]"}, budgets[static_cast<std::size_t>(i)]);
+    dyngraph::detail::check_length(who, "budgets", i, budgets[static_cast<std::size_t>(i)]);
   detail::check_reach_arguments(who, g, {}, options);
   CandidateLists out;
   out.offsets.reserve(static_cast<std::size_t>(lists) + 1);

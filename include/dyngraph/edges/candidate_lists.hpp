@@ -37,8 +37,8 @@ inline CandidateLists select_lists(const CandidateLists& lists, std::span<const 
   out.offsets.push_back(0);
   for (std::size_t r = 0; r < rows.size(); ++r) {
     if (rows[r] < 0 || rows[r] >= lists.num_lists())
-      detail::argument_error("select_lists", {"rows[", r, "]"},
-                             {"is ", rows[r], "; expected a list index in [0, ", lists.num_lists(), ")"});
+      detail::throw_argument_error("select_lists", {"rows[", r, "]"},
+                                   {"is ", rows[r], "; expected a list index in [0, ", lists.num_lists(), ")"});
     const auto list = lists.list(rows[r]);
     out.indices.insert(out.indices.end(), list.begin(), list.end());
     out.offsets.push_back(static_cast<Index>(out.indices.size()));
@@ -50,7 +50,7 @@ inline CandidateLists select_lists(const CandidateLists& lists, std::span<const 
 /// c * num_lists() + i equal to list i. Entries are not shifted (the copies share one source set, e.g. K modes
 /// over one lane graph). Throws InputError if times < 0.
 inline CandidateLists tile_lists(const CandidateLists& lists, Index times) {
-  if (times < 0) detail::argument_error("tile_lists", {"times"}, {"is ", times, "; expected >= 0"});
+  if (times < 0) detail::throw_argument_error("tile_lists", {"times"}, {"is ", times, "; expected >= 0"});
   CandidateLists out;
   out.offsets.push_back(0);
   const Index n = lists.num_lists();
@@ -68,8 +68,8 @@ inline CandidateLists tile_lists(const CandidateLists& lists, Index times) {
 /// differ in length.
 inline CandidateLists concat_lists(std::span<const CandidateLists> parts, std::span<const Index> index_shift) {
   if (parts.size() != index_shift.size())
-    detail::argument_error("concat_lists", {"index_shift"},
-                           {"has ", index_shift.size(), " entries; expected one per part (", parts.size(), ")"});
+    detail::throw_argument_error("concat_lists", {"index_shift"},
+                                 {"has ", index_shift.size(), " entries; expected one per part (", parts.size(), ")"});
   CandidateLists out;
   out.offsets.push_back(0);
   for (std::size_t p = 0; p < parts.size(); ++p) {
@@ -87,28 +87,28 @@ namespace detail {
 inline void check_candidate_offsets(std::string_view builder, std::span<const Index> offsets, Index num_lists,
                                     std::size_t num_indices) {
   if (static_cast<Index>(offsets.size()) != num_lists + 1) {
-    argument_error(builder, {"candidate_offsets"},
-                   {"has ", offsets.size(), " entries; expected ", num_lists + 1, " (one per destination, plus one)"});
+    throw_argument_error(builder, {"candidate_offsets"},
+                         {"has ", offsets.size(), " entries; expected ", num_lists + 1, " (one per destination, plus one)"});
   }
-  if (offsets[0] != 0) argument_error(builder, {"candidate_offsets[0]"}, {"is ", offsets[0], "; expected 0"});
+  if (offsets[0] != 0) throw_argument_error(builder, {"candidate_offsets[0]"}, {"is ", offsets[0], "; expected 0"});
   for (Index i = 0; i < num_lists; ++i) {
     if (offsets[static_cast<std::size_t>(i) + 1] < offsets[static_cast<std::size_t>(i)]) {
-      argument_error(builder, {"candidate_offsets[", i + 1, "]"},
-                     {"is ", offsets[static_cast<std::size_t>(i) + 1],
-                      ", smaller than the previous offset; expected non-decreasing offsets"});
+      throw_argument_error(builder, {"candidate_offsets[", i + 1, "]"},
+                           {"is ", offsets[static_cast<std::size_t>(i) + 1],
+                            ", smaller than the previous offset; expected non-decreasing offsets"});
     }
   }
   if (offsets.back() != static_cast<Index>(num_indices)) {
-    argument_error(builder, {"candidate_offsets[", num_lists, "]"},
-                   {"is ", offsets.back(), "; expected the number of candidate indices, ", num_indices});
+    throw_argument_error(builder, {"candidate_offsets[", num_lists, "]"},
+                         {"is ", offsets.back(), "; expected the number of candidate indices, ", num_indices});
   }
 }
 
 /// The error for entry k of `indices` (in list `list`) lying outside [0, num_items).
 [[noreturn]] inline void candidate_index_error(std::string_view builder, Index k, Index value, Index list,
                                                Index num_items) {
-  argument_error(builder, {"candidate_indices[", k, "]"},
-                 {"is ", value, " (list ", list, "); expected a source index in [0, ", num_items, ")"});
+  throw_argument_error(builder, {"candidate_indices[", k, "]"},
+                       {"is ", value, " (list ", list, "); expected a source index in [0, ", num_items, ")"});
 }
 
 /// Throws unless the in-range entries [first, last) of list `list` are unique. `last_seen` (num_items entries,
@@ -118,8 +118,8 @@ inline void check_unique_in_list(std::string_view builder, std::span<const Index
   for (Index k = first; k < last; ++k) {
     const Index s = indices[static_cast<std::size_t>(k)];
     if (last_seen[static_cast<std::size_t>(s)] == list) {
-      argument_error(builder, {"candidate_indices[", k, "]"},
-                     {"repeats source ", s, " in list ", list, "; expected each candidate at most once per list"});
+      throw_argument_error(builder, {"candidate_indices[", k, "]"},
+                           {"repeats source ", s, " in list ", list, "; expected each candidate at most once per list"});
     }
     last_seen[static_cast<std::size_t>(s)] = list;
   }

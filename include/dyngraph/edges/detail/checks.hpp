@@ -22,11 +22,12 @@ namespace dyngraph::detail {
   throw InputError(std::string(builder), InputError::Location::none(), std::move(field), std::move(problem));
 }
 
-/// The same, with the field and the problem given as pieces (see error_message.hpp): the check that fails only
-/// stores them, the message is built here.
-[[noreturn, gnu::cold, gnu::noinline]] inline void argument_error(std::string_view builder,
-                                                                  std::initializer_list<MessagePiece> field,
-                                                                  std::initializer_list<MessagePiece> problem) {
+/// argument_error with the field and the problem given as pieces (see error_message.hpp): the check that fails
+/// only stores them, the message is built here. (Another name, not an overload: whether a braced list such as
+/// {field} picks std::string or std::initializer_list differs between compilers.)
+[[noreturn, gnu::cold, gnu::noinline]] inline void throw_argument_error(std::string_view builder,
+                                                                        std::initializer_list<MessagePiece> field,
+                                                                        std::initializer_list<MessagePiece> problem) {
   throw InputError(std::string(builder), InputError::Location::none(), message(field), message(problem));
 }
 
@@ -39,26 +40,28 @@ void check_finite_coordinates(std::string_view builder, std::string_view field, 
     for (int c = 0; c < 2; ++c) {
       const double v = coords(i, c);
       if (!std::isfinite(v)) {
-        argument_error(builder, {field, " row ", first_row + i},
-                       {c == 0 ? "x" : "y", " is ", v, "; expected finite coordinates in metres"});
+        throw_argument_error(builder, {field, " row ", first_row + i},
+                             {c == 0 ? "x" : "y", " is ", v, "; expected finite coordinates in metres"});
       }
     }
   }
 }
 
-/// Throws unless `value` is a finite, non-negative number of metres. `field` names it (pieces joined).
-inline void check_length(std::string_view builder, std::initializer_list<MessagePiece> field, double value) {
-  if (!std::isfinite(value) || value < 0.0)
-    argument_error(builder, field, {"is ", value, "; expected a finite length >= 0 in metres"});
-}
+/// Throws unless `value` is a finite, non-negative number of metres; `field` names it.
 inline void check_length(std::string_view builder, std::string_view field, double value) {
-  check_length(builder, {field}, value);
+  if (!std::isfinite(value) || value < 0.0)
+    throw_argument_error(builder, {field}, {"is ", value, "; expected a finite length >= 0 in metres"});
+}
+/// The same for entry `index` of the array `field` (named "field[index]").
+inline void check_length(std::string_view builder, std::string_view field, Index index, double value) {
+  if (!std::isfinite(value) || value < 0.0)
+    throw_argument_error(builder, {field, "[", index, "]"}, {"is ", value, "; expected a finite length >= 0 in metres"});
 }
 
 /// Throws if a neighbour cap is negative.
 inline void check_max_neighbors(std::string_view builder, std::optional<Index> max_neighbors) {
   if (max_neighbors && *max_neighbors < 0) {
-    argument_error(builder, {"max_neighbors"}, {"is ", *max_neighbors, "; expected >= 0 or none"});
+    throw_argument_error(builder, {"max_neighbors"}, {"is ", *max_neighbors, "; expected >= 0 or none"});
   }
 }
 
