@@ -1,6 +1,7 @@
 #pragma once
 /// \file
-/// Umbrella header of the util module: errors and their messages, atomic file output, reading input files and JSON, aliases, angles, XML escaping.
+/// Umbrella header of the util module: errors and their messages, atomic file output, reading input files and JSON,
+/// aliases, angles, XML escaping.
 #include "dyngraph/util/angle.hpp"
 #include "dyngraph/util/atomic_file.hpp"
 #include "dyngraph/util/error.hpp"

@@ -86,10 +86,9 @@ public:
         std::sort(first, last);
         const auto repeat = std::adjacent_find(first, last);
         if (repeat != last)
-          dyngraph::detail::throw_argument_error(
-              who, {"edges"},
-              {"link ", link_name(static_cast<LaneLink>(type)), " ", s, " -> ", *repeat,
-               " is listed twice; expected each (from, to, link) once"});
+          dyngraph::detail::throw_argument_error(who, {"edges"},
+                                                 {"link ", link_name(static_cast<LaneLink>(type)), " ", s, " -> ",
+                                                  *repeat, " is listed twice; expected each (from, to, link) once"});
       }
     }
   }
@@ -229,8 +228,8 @@ inline CandidateLists reachable_lists(const RoadGraph& g, const CandidateLists& 
   constexpr std::string_view who = "reachable_lists";
   const Index lists = starts.num_lists();
   if (static_cast<Index>(budgets.size()) != lists)
-    dyngraph::detail::throw_argument_error(who, {"budgets"},
-                                           {"has ", budgets.size(), " entries; expected ", lists, " (one per start list)"});
+    dyngraph::detail::throw_argument_error(
+        who, {"budgets"}, {"has ", budgets.size(), " entries; expected ", lists, " (one per start list)"});
   if (!starts.offsets.empty())
     dyngraph::detail::check_candidate_lists(who, starts.offsets, starts.indices, lists, g.num_segments());
   for (Index i = 0; i < lists; ++i)

@@ -109,12 +109,13 @@ RelationStore<Scalar> RelationStore<Scalar>::from_edges(Index num_src, Index num
   const Index e_count = static_cast<Index>(src.size());
   if (edge_attr.size() == 0) edge_attr.resize(e_count, edge_attr.cols());
   if (edge_attr.rows() != e_count)
-    detail::throw_message<GraphError>({"RelationStore: ", edge_attr.rows(), " edge attribute rows for ", e_count, " edges"});
+    detail::throw_message<GraphError>(
+        {"RelationStore: ", edge_attr.rows(), " edge attribute rows for ", e_count, " edges"});
   for (Index e = 0; e < e_count; ++e) {
     const Index s = src[static_cast<std::size_t>(e)], d = dst[static_cast<std::size_t>(e)];
     if (s < 0 || s >= num_src || d < 0 || d >= num_dst)
-      detail::throw_message<GraphError>({"RelationStore: edge ", e, " (", s, " -> ", d, ") is out of range for ", num_src,
-                                         " sources and ", num_dst, " destinations"});
+      detail::throw_message<GraphError>({"RelationStore: edge ", e, " (", s, " -> ", d, ") is out of range for ",
+                                         num_src, " sources and ", num_dst, " destinations"});
   }
   RelationStore r;
   r.num_src_ = num_src;
@@ -198,7 +199,8 @@ void RelationStore<Scalar>::validate(std::string_view relation_name) const {
   for (Index d = 0; d < num_dst_; ++d)
     if (offsets_[static_cast<std::size_t>(d) + 1] < offsets_[static_cast<std::size_t>(d)])
       fail({"offsets decrease at destination ", d});
-  if (offsets_.back() != num_edges()) fail({"offsets end at ", offsets_.back(), " but there are ", num_edges(), " edges"});
+  if (offsets_.back() != num_edges())
+    fail({"offsets end at ", offsets_.back(), " but there are ", num_edges(), " edges"});
   if (dst_.size() != src_.size() || edge_ids_.size() != src_.size() || edge_attr_.rows() != num_edges())
     fail({"per-edge arrays have different lengths"});
   for (Index e = 0; e < num_edges(); ++e) {

@@ -87,8 +87,9 @@ namespace detail {
 inline void check_candidate_offsets(std::string_view builder, std::span<const Index> offsets, Index num_lists,
                                     std::size_t num_indices) {
   if (static_cast<Index>(offsets.size()) != num_lists + 1) {
-    throw_argument_error(builder, {"candidate_offsets"},
-                         {"has ", offsets.size(), " entries; expected ", num_lists + 1, " (one per destination, plus one)"});
+    throw_argument_error(
+        builder, {"candidate_offsets"},
+        {"has ", offsets.size(), " entries; expected ", num_lists + 1, " (one per destination, plus one)"});
   }
   if (offsets[0] != 0) throw_argument_error(builder, {"candidate_offsets[0]"}, {"is ", offsets[0], "; expected 0"});
   for (Index i = 0; i < num_lists; ++i) {
@@ -118,8 +119,9 @@ inline void check_unique_in_list(std::string_view builder, std::span<const Index
   for (Index k = first; k < last; ++k) {
     const Index s = indices[static_cast<std::size_t>(k)];
     if (last_seen[static_cast<std::size_t>(s)] == list) {
-      throw_argument_error(builder, {"candidate_indices[", k, "]"},
-                           {"repeats source ", s, " in list ", list, "; expected each candidate at most once per list"});
+      throw_argument_error(
+          builder, {"candidate_indices[", k, "]"},
+          {"repeats source ", s, " in list ", list, "; expected each candidate at most once per list"});
     }
     last_seen[static_cast<std::size_t>(s)] = list;
   }

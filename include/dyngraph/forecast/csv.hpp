@@ -135,8 +135,8 @@ public:
   }
   /// Throws error(column, problem) with the problem given as pieces (see dyngraph/util/error_message.hpp), so
   /// that a check only stores them and the message is built out of the parsing code.
-  [[noreturn, gnu::cold, gnu::noinline]] void throw_error(std::size_t column,
-                                                          std::initializer_list<dyngraph::detail::MessagePiece> problem) const {
+  [[noreturn, gnu::cold, gnu::noinline]] void throw_error(
+      std::size_t column, std::initializer_list<dyngraph::detail::MessagePiece> problem) const {
     throw error(column, dyngraph::detail::message(problem));
   }
 
@@ -144,7 +144,8 @@ private:
   InputError error_here(std::string problem) const {
     return InputError(file_, InputError::Location::at_line(record_line_), "record", std::move(problem));
   }
-  [[noreturn, gnu::cold, gnu::noinline]] void throw_here(std::initializer_list<dyngraph::detail::MessagePiece> problem) const {
+  [[noreturn, gnu::cold, gnu::noinline]] void throw_here(
+      std::initializer_list<dyngraph::detail::MessagePiece> problem) const {
     throw error_here(dyngraph::detail::message(problem));
   }
 
@@ -153,8 +154,7 @@ private:
     const std::size_t start = pos_;
     bool escaped = false;
     for (;;) {
-      if (pos_ >= text_.size())
-        throw_here({"field ", fields_.size() + 1, ": unterminated quoted field"});
+      if (pos_ >= text_.size()) throw_here({"field ", fields_.size() + 1, ": unterminated quoted field"});
       const char c = text_[pos_];
       if (c == '"') {
         if (pos_ + 1 < text_.size() && text_[pos_ + 1] == '"') {
@@ -202,8 +202,7 @@ DYNGRAPH_DECL double parse_csv_double(const CsvReader& r, std::size_t column)
   if (s.empty()) throw r.error(column, "empty, expected a number");
   double v = 0;
   const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (ec != std::errc() || end != s.data() + s.size())
-    r.throw_error(column, {"'", s, "' is not a number"});
+  if (ec != std::errc() || end != s.data() + s.size()) r.throw_error(column, {"'", s, "' is not a number"});
   if (!std::isfinite(v)) r.throw_error(column, {"'", s, "' is not finite, expected a finite number"});
   return v;
 }

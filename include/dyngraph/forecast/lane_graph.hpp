@@ -91,7 +91,8 @@ DYNGRAPH_DECL LaneGraph build_lane_graph(const LaneMap& map_in, const LaneGraphO
 #if DYNGRAPH_FUNCTION_BODIES
 {
   if (!(options.max_cross_distance >= 0))
-    dyngraph::detail::throw_message<Error>({"build_lane_graph: max_cross_distance must be >= 0, got ", options.max_cross_distance});
+    dyngraph::detail::throw_message<Error>(
+        {"build_lane_graph: max_cross_distance must be >= 0, got ", options.max_cross_distance});
   LaneMap map = map_in;  // validate() reindexes; keep the caller's map untouched
   map.validate();
   LaneGraph g;
@@ -112,7 +113,8 @@ DYNGRAPH_DECL LaneGraph build_lane_graph(const LaneMap& map_in, const LaneGraphO
       const double dx = c(i + 1, 0) - c(i, 0), dy = c(i + 1, 1) - c(i, 1);
       const double len = std::hypot(dx, dy);
       if (!(len > 0))
-        dyngraph::detail::throw_message<GraphError>({"build_lane_graph: lane ", lane.id, " has a zero-length centreline segment ", i});
+        dyngraph::detail::throw_message<GraphError>(
+            {"build_lane_graph: lane ", lane.id, " has a zero-length centreline segment ", i});
       g.centers(node, 0) = 0.5 * (c(i, 0) + c(i + 1, 0));
       g.centers(node, 1) = 0.5 * (c(i, 1) + c(i + 1, 1));
       g.directions(node, 0) = dx / len;

@@ -122,9 +122,10 @@ public:
       if (lane.right_neighbor) check_ref(lane, *lane.right_neighbor, "right neighbour");
       if (lane.centerline.rows() < 2)
         dyngraph::detail::throw_message<GraphError>({"lane map '", name, "': lane ", lane.id, " has a centreline with ",
-                                           lane.centerline.rows(), " point(s), expected at least 2"});
+                                                     lane.centerline.rows(), " point(s), expected at least 2"});
       if (!lane.centerline.allFinite())
-        dyngraph::detail::throw_message<GraphError>({"lane map '", name, "': lane ", lane.id, " has a non-finite centreline point"});
+        dyngraph::detail::throw_message<GraphError>(
+            {"lane map '", name, "': lane ", lane.id, " has a non-finite centreline point"});
     }
   }
 

@@ -57,8 +57,8 @@ ad::Var<Scalar> aggregate_neighbors(ad::Var<Scalar> y, const RelationStore<Scala
   t.check_var(y, "aggregate_neighbors");
   if (op == Aggregation::Softmax) throw Error("aggregate_neighbors: softmax aggregation needs per-edge scores");
   if (y.rows() != edges.num_src())
-    dyngraph::detail::throw_message<Error>({"aggregate_neighbors: y has ", y.rows(), " rows, the relation has ", edges.num_src(),
-                                  " source nodes"});
+    dyngraph::detail::throw_message<Error>(
+        {"aggregate_neighbors: y has ", y.rows(), " rows, the relation has ", edges.num_src(), " source nodes"});
   struct Csc {
     std::vector<Index> offsets, src;
   };

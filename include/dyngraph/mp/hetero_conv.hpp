@@ -137,19 +137,21 @@ public:
       : nn::Module<Scalar>(store, std::move(prefix)), o_(std::move(options)) {
     if (o_.in_dims.size() != Schema::num_node_types)
       dyngraph::detail::throw_message<Error>({"HeteroConv '", this->prefix(), "': in_dims has ", o_.in_dims.size(),
-                                    " entries, the schema has ", Schema::num_node_types, " node types"});
-    if (o_.out_dim <= 0) dyngraph::detail::throw_message<Error>({"HeteroConv '", this->prefix(), "': out_dim must be > 0"});
+                                              " entries, the schema has ", Schema::num_node_types, " node types"});
+    if (o_.out_dim <= 0)
+      dyngraph::detail::throw_message<Error>({"HeteroConv '", this->prefix(), "': out_dim must be > 0"});
     check_position_scale(o_.position_scale, "HeteroConv '" + this->prefix() + "'");
     if (o_.message_dim == 0) o_.message_dim = o_.out_dim;
     if (o_.hidden == 0) o_.hidden = o_.out_dim;
     if (o_.relations.empty()) o_.relations.assign(Schema::num_relations, o_.relation);
     if (o_.relations.size() != Schema::num_relations)
       dyngraph::detail::throw_message<Error>({"HeteroConv '", this->prefix(), "': relations has ", o_.relations.size(),
-                                    " entries, the schema has ", Schema::num_relations, " relations"});
+                                              " entries, the schema has ", Schema::num_relations, " relations"});
     if (o_.updated_types.empty()) o_.updated_types.assign(Schema::num_node_types, true);
     if (o_.updated_types.size() != Schema::num_node_types)
-      dyngraph::detail::throw_message<Error>({"HeteroConv '", this->prefix(), "': updated_types has ", o_.updated_types.size(),
-                                    " entries, the schema has ", Schema::num_node_types, " node types"});
+      dyngraph::detail::throw_message<Error>({"HeteroConv '", this->prefix(), "': updated_types has ",
+                                              o_.updated_types.size(), " entries, the schema has ",
+                                              Schema::num_node_types, " node types"});
     const auto meta = Schema::metadata();
     self_.resize(Schema::num_node_types);
     for (std::size_t t = 0; t < Schema::num_node_types; ++t)
@@ -179,8 +181,8 @@ public:
     for (std::size_t t = 0; t < Schema::num_node_types; ++t) {
       if (x.at(t).cols() != o_.in_dims[t])
         dyngraph::detail::throw_message<Error>({"HeteroConv '", this->prefix(), "': features of node type ",
-                                      Schema::metadata().node_types[t], " have ", x.at(t).cols(), " columns, expected ",
-                                      o_.in_dims[t]});
+                                                Schema::metadata().node_types[t], " have ", x.at(t).cols(),
+                                                " columns, expected ", o_.in_dims[t]});
       if (self_[t]) terms[t].push_back(self_[t]->forward(tape, x.at(t)));
     }
     std::size_t r = 0;
@@ -222,12 +224,12 @@ detail::HeteroConvRelation<Scalar> detail::make_hetero_conv_relation(
     const RelationOptions& ro, const HeteroConvOptions& o, const std::string& dst_type, bool dst_updated,
     Index in_dst, Index in_src, nn::Rng& rng) {
   if (!dst_updated)
-    dyngraph::detail::throw_message<Error>({"HeteroConv '", prefix, "': relation ", relation, " goes into node type ", dst_type,
-                                  ", which updated_types excludes"});
+    dyngraph::detail::throw_message<Error>({"HeteroConv '", prefix, "': relation ", relation, " goes into node type ",
+                                            dst_type, ", which updated_types excludes"});
   if (ro.message == MessageKind::SourceLinear && ro.edge_attr_dim != 0)
-    dyngraph::detail::throw_message<Error>({"HeteroConv '", prefix, "': relation ", relation,
-                                  " has SourceLinear messages, which take no edge attributes (edge_attr_dim = ",
-                                  ro.edge_attr_dim, ")"});
+    dyngraph::detail::throw_message<Error>(
+        {"HeteroConv '", prefix, "': relation ", relation,
+         " has SourceLinear messages, which take no edge attributes (edge_attr_dim = ", ro.edge_attr_dim, ")"});
   const std::string name = parameter_safe_name(relation);
   // The Mlp message is nn::MLP's layers under nn::MLP's names, built here layer by layer so that the forward pass
   // can split the first weight by columns.
@@ -252,10 +254,10 @@ void detail::check_hetero_conv_edge_attributes(const RelationStore<Scalar>& edge
                                                const std::string& prefix, const std::string& relation) {
   const Index found = edges.edge_attr().cols();
   if ((edges.num_edges() == 0 && found == 0) || found == ro.edge_attr_dim) return;
-  dyngraph::detail::throw_message<Error>({"HeteroConv '", prefix, "': relation ", relation, " has ", found, " edge attribute columns, expected ",
-                                ro.edge_attr_dim,
-                                " (RelationOptions::edge_attr_dim); build it with to_relation_store(list, "
-                                "DistanceAttribute::none) if the columns are not message inputs"});
+  dyngraph::detail::throw_message<Error>({"HeteroConv '", prefix, "': relation ", relation, " has ", found,
+                                          " edge attribute columns, expected ", ro.edge_attr_dim,
+                                          " (RelationOptions::edge_attr_dim); build it with to_relation_store(list, "
+                                          "DistanceAttribute::none) if the columns are not message inputs"});
 }
 
 template <class Scalar>

@@ -73,12 +73,13 @@ RowMatrix<Scalar> relative_positions(const RelationStore<Scalar>& edges, const C
                                      const Coordinates& dst_coords, const RowMatrix<Scalar>* dst_heading = nullptr,
                                      double position_scale = 1.0) {
   if (src_coords.rows() != edges.num_src() || dst_coords.rows() != edges.num_dst())
-    dyngraph::detail::throw_message<Error>({"relative_positions: coordinates (", src_coords.rows(), " sources, ", dst_coords.rows(),
-                                  " destinations) do not match the relation (", edges.num_src(), ", ",
-                                  edges.num_dst(), ")"});
+    dyngraph::detail::throw_message<Error>({"relative_positions: coordinates (", src_coords.rows(), " sources, ",
+                                            dst_coords.rows(), " destinations) do not match the relation (",
+                                            edges.num_src(), ", ", edges.num_dst(), ")"});
   if (dst_heading != nullptr && (dst_heading->rows() != edges.num_dst() || dst_heading->cols() != 2))
-    dyngraph::detail::throw_message<Error>({"relative_positions: the heading is ", dst_heading->rows(), " x ", dst_heading->cols(),
-                                  ", expected ", edges.num_dst(), " x 2 (cos, sin per destination)"});
+    dyngraph::detail::throw_message<Error>({"relative_positions: the heading is ", dst_heading->rows(), " x ",
+                                            dst_heading->cols(), ", expected ", edges.num_dst(),
+                                            " x 2 (cos, sin per destination)"});
   const Index n = edges.num_edges();
   const double inv_scale = 1.0 / position_scale;
   RowMatrix<Scalar> out(n, 3);
@@ -110,13 +111,13 @@ const RowMatrix<Scalar>& receiver_heading(const NodeStore<Scalar>& dst, const st
     dyngraph::detail::throw_message<Error>({where, "has no attribute '", heading_attribute, "' (N x 2: cos, sin)"});
   const RowMatrix<Scalar>& heading = dst.attribute(heading_attribute);
   if (heading.cols() != 2 || heading.rows() != dst.size())
-    dyngraph::detail::throw_message<Error>({where, "has attribute '", heading_attribute, "' of ", heading.rows(), " x ", heading.cols(),
-                                  ", expected ", dst.size(), " x 2 (cos, sin)"});
+    dyngraph::detail::throw_message<Error>({where, "has attribute '", heading_attribute, "' of ", heading.rows(), " x ",
+                                            heading.cols(), ", expected ", dst.size(), " x 2 (cos, sin)"});
   for (Index i = 0; i < heading.rows(); ++i) {
     const double length = std::hypot(static_cast<double>(heading(i, 0)), static_cast<double>(heading(i, 1)));
     if (!(std::abs(length - 1.0) <= 1e-3))
-      dyngraph::detail::throw_message<Error>({where, "has attribute '", heading_attribute, "' row ", i, " of length ", length,
-                                    ", expected a unit vector (cos, sin)"});
+      dyngraph::detail::throw_message<Error>({where, "has attribute '", heading_attribute, "' row ", i, " of length ",
+                                              length, ", expected a unit vector (cos, sin)"});
   }
   return heading;
 }
@@ -141,7 +142,8 @@ RowMatrix<Scalar> edge_geometry(const HeteroGraph<Schema, Scalar>& g, RelativeFr
 /// `layer` names the caller.
 inline void check_position_scale(double position_scale, const std::string& layer) {
   if (!(std::isfinite(position_scale) && position_scale > 0.0))
-    dyngraph::detail::throw_message<Error>({layer, ": position_scale must be finite and > 0 (metres per unit), got ", position_scale});
+    dyngraph::detail::throw_message<Error>(
+        {layer, ": position_scale must be finite and > 0 (metres per unit), got ", position_scale});
 }
 
 /// Per destination node of a relation: 1 if it has at least one in-edge, else 0 -> num_dst x 1.

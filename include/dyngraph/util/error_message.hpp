@@ -84,9 +84,10 @@ template <class E>
 }
 
 /// Throws InputError(file, where, message(field), message(problem)).
-[[noreturn, gnu::cold, gnu::noinline]] inline void throw_input_error(const std::string& file, InputError::Location where,
-                                                                    std::initializer_list<MessagePiece> field,
-                                                                    std::initializer_list<MessagePiece> problem) {
+[[noreturn, gnu::cold, gnu::noinline]] inline void throw_input_error(const std::string& file,
+                                                                     InputError::Location where,
+                                                                     std::initializer_list<MessagePiece> field,
+                                                                     std::initializer_list<MessagePiece> problem) {
   throw InputError(file, where, message(field), message(problem));
 }
 

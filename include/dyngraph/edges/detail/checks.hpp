@@ -55,7 +55,8 @@ inline void check_length(std::string_view builder, std::string_view field, doubl
 /// The same for entry `index` of the array `field` (named "field[index]").
 inline void check_length(std::string_view builder, std::string_view field, Index index, double value) {
   if (!std::isfinite(value) || value < 0.0)
-    throw_argument_error(builder, {field, "[", index, "]"}, {"is ", value, "; expected a finite length >= 0 in metres"});
+    throw_argument_error(builder, {field, "[", index, "]"},
+                         {"is ", value, "; expected a finite length >= 0 in metres"});
 }
 
 /// Throws if a neighbour cap is negative.

@@ -159,7 +159,8 @@ DYNGRAPH_DECL ChallengeCsv parse_challenge_csv(std::string_view text, const std:
                     {"changes within track '", a.id, "' of case ", sc.id});
     const auto step = static_cast<std::size_t>(row.frame_id - 1);
     if (a.valid[step])
-      r.throw_error(cols.frame_id, {"duplicate (case_id, track_id, frame_id) = (", sc.id, ", ", a.id, ", ", row.frame_id, ")"});
+      r.throw_error(cols.frame_id,
+                    {"duplicate (case_id, track_id, frame_id) = (", sc.id, ", ", a.id, ", ", row.frame_id, ")"});
     a.valid[step] = 1;
     a.states[step] = row.state;
   }

@@ -124,18 +124,19 @@ DYNGRAPH_DECL LaneMap lane_map_from_osm(const OsmDocument& doc, const geo::Local
         if (m.role != role) continue;
         if (m.type != "way")
           dyngraph::detail::throw_input_error(doc.file, at_relation, {"relation ", rel.id, " ", role},
-                                            {"the ", role, " member must be a way, found a ", m.type});
+                                              {"the ", role, " member must be a way, found a ", m.type});
         if (found)
           dyngraph::detail::throw_input_error(doc.file, at_relation, {"relation ", rel.id, " ", role},
-                                            {"a lanelet needs exactly one ", role, " bound, found several"});
+                                              {"a lanelet needs exactly one ", role, " bound, found several"});
         found = doc.way(m.ref);
       }
       if (!found)
-        dyngraph::detail::throw_input_error(doc.file, at_relation, {"relation ", rel.id, " ", role},
-                                          {"a lanelet needs a ", role, " bound (member type=\"way\" role=\"", role, "\")"});
+        dyngraph::detail::throw_input_error(
+            doc.file, at_relation, {"relation ", rel.id, " ", role},
+            {"a lanelet needs a ", role, " bound (member type=\"way\" role=\"", role, "\")"});
       if (found->node_refs.size() < 2)
         dyngraph::detail::throw_input_error(doc.file, at_relation, {"relation ", rel.id, " ", role},
-                                          {"bound way ", found->id, " has fewer than 2 nodes"});
+                                            {"bound way ", found->id, " has fewer than 2 nodes"});
       return *found;
     };
     const OsmWay& lw = bound("left");
@@ -157,8 +158,9 @@ DYNGRAPH_DECL LaneMap lane_map_from_osm(const OsmDocument& doc, const geo::Local
     lane.type = lane_type;
     for (auto [b, out] : {std::pair{&left, &lane.left}, std::pair{&right, &lane.right}}) {
       if (remove_zero_length_chords(b->points).rows() < 2)
-        dyngraph::detail::throw_input_error(doc.file, at_relation, {"relation ", rel.id, b == &left ? " left" : " right"},
-                                          {"bound way ", b->way->id, " has fewer than 2 distinct points"});
+        dyngraph::detail::throw_input_error(doc.file, at_relation,
+                                            {"relation ", rel.id, b == &left ? " left" : " right"},
+                                            {"bound way ", b->way->id, " has fewer than 2 distinct points"});
       out->points = b->points;
       out->mark = lane_mark_from_tags(b->way->tags);
       out->color = mark_color_from_tags(b->way->tags);
@@ -182,10 +184,10 @@ DYNGRAPH_DECL LaneMap lane_map_from_osm(const OsmDocument& doc, const geo::Local
     // Each lanelet ending at these nodes links to every lanelet starting here: bounding the group bounds the
     // links by kMaxLaneletsSharingStart x lanelets (20,000 lanelets on one node pair would make 4e8).
     if (starting_here.size() > kMaxLaneletsSharingStart)
-      dyngraph::detail::throw_input_error(doc.file, InputError::Location::at_line(built[i].line), {"relation ", map.lanes[i].id},
-                                        {"more than ", kMaxLaneletsSharingStart, " lanelets start at nodes ",
-                                         built[i].left.front_node, " and ", built[i].right.front_node,
-                                         " (kMaxLaneletsSharingStart; a road splits into a few lanes, not hundreds)"});
+      dyngraph::detail::throw_input_error(
+          doc.file, InputError::Location::at_line(built[i].line), {"relation ", map.lanes[i].id},
+          {"more than ", kMaxLaneletsSharingStart, " lanelets start at nodes ", built[i].left.front_node, " and ",
+           built[i].right.front_node, " (kMaxLaneletsSharingStart; a road splits into a few lanes, not hundreds)"});
     by_right_way[{built[i].right.way->id, built[i].right.reversed}].push_back(i);
   }
   for (std::size_t i = 0; i < built.size(); ++i) {

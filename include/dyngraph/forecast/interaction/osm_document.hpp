@@ -93,8 +93,8 @@ private:
     idx.reserve(items.size());
     for (std::size_t i = 0; i < items.size(); ++i)
       if (!idx.emplace(items[i].id, i).second)
-        dyngraph::detail::throw_input_error(file, InputError::Location::at_line(items[i].line), {what, " ", items[i].id},
-                                            {"duplicate ", what, " id"});
+        dyngraph::detail::throw_input_error(file, InputError::Location::at_line(items[i].line),
+                                            {what, " ", items[i].id}, {"duplicate ", what, " id"});
   }
   template <class T>
   static const T* lookup(const std::vector<T>& items, const std::unordered_map<std::int64_t, std::size_t>& idx,
@@ -128,7 +128,9 @@ template <class T>
 T parse_osm_number(const pugi::xml_node& el, const char* attr, const std::string& file, std::uint64_t line,
                    const std::string& element) {
   const pugi::xml_attribute a = el.attribute(attr);
-  if (!a) dyngraph::detail::throw_input_error(file, InputError::Location::at_line(line), {element, " ", attr}, {"missing attribute"});
+  if (!a)
+    dyngraph::detail::throw_input_error(file, InputError::Location::at_line(line), {element, " ", attr},
+                                        {"missing attribute"});
   const std::string_view s = a.value();
   T v{};
   const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
@@ -137,7 +139,8 @@ T parse_osm_number(const pugi::xml_node& el, const char* attr, const std::string
                                         {"'", s, "' is not a valid number"});
   if constexpr (std::is_floating_point_v<T>)
     if (!std::isfinite(v))
-      dyngraph::detail::throw_input_error(file, InputError::Location::at_line(line), {element, " ", attr}, {"'", s, "' is not finite"});
+      dyngraph::detail::throw_input_error(file, InputError::Location::at_line(line), {element, " ", attr},
+                                          {"'", s, "' is not finite"});
   return v;
 }
 
@@ -147,8 +150,8 @@ inline OsmTags parse_osm_tags(const pugi::xml_node& el, const std::string& file,
   for (pugi::xml_node t : el.children("tag")) {
     const pugi::xml_attribute k = t.attribute("k"), v = t.attribute("v");
     if (!k || !v)
-      dyngraph::detail::throw_input_error(file, InputError::Location::at_line(lines.line_of(t.offset_debug())), {element, " tag"},
-                                        {"a tag needs attributes k and v"});
+      dyngraph::detail::throw_input_error(file, InputError::Location::at_line(lines.line_of(t.offset_debug())),
+                                          {element, " tag"}, {"a tag needs attributes k and v"});
     tags.emplace_back(k.value(), v.value());
   }
   return tags;
@@ -194,9 +197,11 @@ DYNGRAPH_DECL OsmDocument parse_osm(std::string_view xml, std::string file)
       n.lat = detail::parse_osm_number<double>(el, "lat", doc.file, line, what);
       n.lon = detail::parse_osm_number<double>(el, "lon", doc.file, line, what);
       if (std::abs(n.lat) > 90.0)
-        dyngraph::detail::throw_input_error(doc.file, InputError::Location::at_line(line), {what, " lat"}, {"outside [-90, 90] degrees"});
+        dyngraph::detail::throw_input_error(doc.file, InputError::Location::at_line(line), {what, " lat"},
+                                            {"outside [-90, 90] degrees"});
       if (std::abs(n.lon) > 180.0)
-        dyngraph::detail::throw_input_error(doc.file, InputError::Location::at_line(line), {what, " lon"}, {"outside [-180, 180] degrees"});
+        dyngraph::detail::throw_input_error(doc.file, InputError::Location::at_line(line), {what, " lon"},
+                                            {"outside [-180, 180] degrees"});
       n.tags = detail::parse_osm_tags(el, doc.file, lines, what);
     } else if (name == "way") {
       OsmWay& w = doc.ways.emplace_back();
@@ -218,7 +223,7 @@ DYNGRAPH_DECL OsmDocument parse_osm(std::string_view xml, std::string file)
         mem.ref = detail::parse_osm_number<std::int64_t>(m, "ref", doc.file, line_of(m), what + " member");
         if (mem.type != "node" && mem.type != "way" && mem.type != "relation")
           dyngraph::detail::throw_input_error(doc.file, InputError::Location::at_line(line_of(m)), {what, " member"},
-                                            {"type '", mem.type, "', expected node, way or relation"});
+                                              {"type '", mem.type, "', expected node, way or relation"});
       }
       r.tags = detail::parse_osm_tags(el, doc.file, lines, what);
     }
@@ -228,15 +233,16 @@ DYNGRAPH_DECL OsmDocument parse_osm(std::string_view xml, std::string file)
     for (std::int64_t ref : w.node_refs)
       if (!doc.node(ref))
         dyngraph::detail::throw_input_error(doc.file, InputError::Location::at_line(w.line), {"way ", w.id, " nd"},
-                                          {"references node ", ref, ", which does not exist"});
+                                            {"references node ", ref, ", which does not exist"});
   for (const OsmRelation& r : doc.relations)
     for (const OsmMember& m : r.members) {
       const bool found = m.type == "node" ? doc.node(m.ref) != nullptr
                          : m.type == "way" ? doc.way(m.ref) != nullptr
                                            : doc.relation(m.ref) != nullptr;
       if (!found)
-        dyngraph::detail::throw_input_error(doc.file, InputError::Location::at_line(r.line), {"relation ", r.id, " member"},
-                                          {"references ", m.type, " ", m.ref, " (role '", m.role, "'), which does not exist"});
+        dyngraph::detail::throw_input_error(
+            doc.file, InputError::Location::at_line(r.line), {"relation ", r.id, " member"},
+            {"references ", m.type, " ", m.ref, " (role '", m.role, "'), which does not exist"});
     }
   return doc;
 }

@@ -143,12 +143,14 @@ DYNGRAPH_DECL InteractionCaseMetrics evaluate_interaction_case(const Scenario& g
     const Agent& agent = gt.agents[static_cast<std::size_t>(agents[static_cast<std::size_t>(n)])];
     slots[static_cast<std::size_t>(n)] = pred.slot_of(agents[static_cast<std::size_t>(n)]);
     if (slots[static_cast<std::size_t>(n)] < 0)
-      dyngraph::detail::throw_message<Error>({"case '", gt.id, "': the prediction has no trajectory for agent '", agent.id, "'"});
+      dyngraph::detail::throw_message<Error>(
+          {"case '", gt.id, "': the prediction has no trajectory for agent '", agent.id, "'"});
     if (variant == InteractionVariant::Official)
       for (Index t = 0; t < T; ++t)
         if (!agent.is_valid(first + t))
-          dyngraph::detail::throw_message<Error>({"case '", gt.id, "': target agent '", agent.id, "' has no ground truth at step ",
-                                       first + t, "; the official metrics need all ", T, " future steps"});
+          dyngraph::detail::throw_message<Error>({"case '", gt.id, "': target agent '", agent.id,
+                                                  "' has no ground truth at step ", first + t,
+                                                  "; the official metrics need all ", T, " future steps"});
   }
 
   m.mode_ade.assign(static_cast<std::size_t>(K), 0.0);
