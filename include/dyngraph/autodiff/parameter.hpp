@@ -7,21 +7,31 @@
 /// Lifetimes: a store owns its parameters; a `Parameter&` or `Parameter*` stays valid for the store's lifetime
 /// (adding more parameters never moves existing ones). Thread safety: concurrent reads of values are safe;
 /// anything that writes (add, zero_grad, optimizer steps, Tape::backward flushing gradients) needs exclusive
-/// access.
+/// access. zero_grad and the whole-store passes of optim/ (the gradient norm, clipping, optimizer steps) split
+/// themselves over the intra-op threads (parallel/intra_op.hpp) in gradient chunks (for_each_gradient_chunk);
+/// the caller still needs exclusive access to the store.
 
+#include <algorithm>
 #include <cstddef>
 #include <memory>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <unordered_map>
 #include <utility>
 #include <vector>
 
+#include "dyngraph/parallel/intra_op.hpp"
 #include "dyngraph/util/error.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
 #include "dyngraph/util/types.hpp"
 
 namespace dyngraph::ad {
+
+/// The elements of every gradient fall into chunks of this many consecutive elements (the last chunk of a
+/// parameter may be shorter); whole-store passes split their work at chunk boundaries, which depend on the
+/// parameters' shapes only, never on the thread count (see ParameterStore::for_each_gradient_chunk).
+inline constexpr Index gradient_chunk = Index(1) << 14;
 
 /// One named matrix of trainable values with its gradient.
 /// `grad` is empty (0 x 0) until a backward pass reaches the parameter; it then has the shape of `value`
@@ -130,10 +140,37 @@ public:
   ParameterType& operator[](Index i) noexcept { return *params_[static_cast<std::size_t>(i)]; }
   const ParameterType& operator[](Index i) const noexcept { return *params_[static_cast<std::size_t>(i)]; }
 
-  /// Sets every allocated gradient to zero (keeps the memory; unallocated gradients stay empty).
+  /// Sets every allocated gradient to zero (keeps the memory; unallocated gradients stay empty). Split over the
+  /// intra-op threads like for_each_gradient_chunk.
   void zero_grad() noexcept {
-    for (auto& p : params_)
-      if (p->has_grad()) p->grad.setZero();
+    for_each_gradient_chunk([](ParameterType& p, Index, Index begin, Index end) {
+      std::fill(p.grad.data() + begin, p.grad.data() + end, Scalar(0));
+    });
+  }
+
+  /// Calls f(p, chunk, begin, end) once for every gradient chunk: for every parameter p with has_grad(), in
+  /// registration order, for the element ranges [begin, end) = [k gradient_chunk, min((k + 1) gradient_chunk,
+  /// p.grad.size())) of its row-major storage, k = 0, 1, ...; `chunk` numbers the chunks of the whole store
+  /// consecutively from 0 in that order (store.gradient_chunks() of them). Consecutive runs of chunks run
+  /// concurrently on the intra-op threads when the gradients hold at least parallel::min_parallel_elements
+  /// scalars, on the calling thread otherwise (and inside a parallel::SingleThreadedScope): f must touch only
+  /// elements [begin, end) of p's arrays (or its own slot `chunk` of an output); an exception thrown by f is
+  /// rethrown here after every range of chunks has finished. Since the chunks do not depend on the thread count, a pass whose
+  /// per-chunk result is fixed gives the same result bit for bit at any thread count.
+  template <class F>
+  void for_each_gradient_chunk(const F& f) {
+    chunks_of(*this, f);
+  }
+  template <class F>
+  void for_each_gradient_chunk(const F& f) const {
+    chunks_of(*this, f);
+  }
+  /// Number of chunks for_each_gradient_chunk visits.
+  Index gradient_chunks() const noexcept {
+    Index chunks = 0;
+    for (const auto& p : params_)
+      if (p->has_grad()) chunks += (p->grad.size() + gradient_chunk - 1) / gradient_chunk;
+    return chunks;
   }
 
   /// Iterates over Parameter& in registration order.
@@ -169,6 +206,29 @@ public:
   const_iterator end() const noexcept { return const_iterator(params_.end()); }
 
 private:
+  // for_each_gradient_chunk for a const or a mutable store. Each range of chunks finds its first parameter by
+  // walking the store (a few hundred parameters): no allocation, so zero_grad stays noexcept.
+  template <class Self, class F>
+  static void chunks_of(Self& self, const F& f) {
+    Index scalars = 0;
+    for (const auto& p : self.params_)
+      if (p->has_grad()) scalars += p->grad.size();
+    const bool worthwhile = scalars >= parallel::min_parallel_elements;
+    parallel::parallel_ranges(self.gradient_chunks(), 1, worthwhile, [&](Index first, Index last) {
+      Index chunk = 0;  // number of the first chunk of the parameter at hand
+      for (const auto& owned : self.params_) {
+        if (chunk >= last) return;
+        std::conditional_t<std::is_const_v<Self>, const ParameterType&, ParameterType&> p = *owned;
+        if (!p.has_grad()) continue;
+        const Index n = p.grad.size();
+        const Index chunks = (n + gradient_chunk - 1) / gradient_chunk;
+        for (Index k = std::max<Index>(first - chunk, 0); k < chunks && chunk + k < last; ++k)
+          f(p, chunk + k, k * gradient_chunk, std::min(n, (k + 1) * gradient_chunk));
+        chunk += chunks;
+      }
+    });
+  }
+
   std::vector<std::unique_ptr<ParameterType>> params_;
   std::unordered_map<std::string, Index> by_name_;
 };

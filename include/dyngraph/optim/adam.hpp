@@ -33,10 +33,11 @@ struct AdamOptions {
 
 namespace detail {
 
-/// One Adam/AdamW step on p (assigns p.value, updates the buffers). `decoupled` selects AdamW's decay.
+/// One Adam/AdamW step on elements [begin, end) of p (assigns p.value, updates the buffers "exp_avg" and
+/// "exp_avg_sq" of s), s.step being the step t already advanced. `decoupled` selects AdamW's decay.
 template <class Scalar>
-void adam_update(ad::Parameter<Scalar>& p, std::int64_t t, RowMatrix<Scalar>& m, RowMatrix<Scalar>& v,
-                 const AdamOptions& o, double lr, bool decoupled) {
+void adam_update(ad::Parameter<Scalar>& p, Scalar* mm, Scalar* vv, std::int64_t t, const AdamOptions& o, double lr,
+                 bool decoupled, Index begin, Index end) {
   // Coefficients are formed in double and rounded once, as torch does with its Python-float arguments.
   const Scalar b1 = static_cast<Scalar>(o.beta1), b2 = static_cast<Scalar>(o.beta2);
   const Scalar one_minus_b1 = static_cast<Scalar>(1.0 - o.beta1);
@@ -50,10 +51,7 @@ void adam_update(ad::Parameter<Scalar>& p, std::int64_t t, RowMatrix<Scalar>& m,
   const Scalar decay = static_cast<Scalar>(1.0 - lr * o.weight_decay);
   Scalar* w = p.value.data();
   const Scalar* g = p.grad.data();
-  Scalar* mm = m.data();
-  Scalar* vv = v.data();
-  const Index n = p.value.size();
-  for (Index i = 0; i < n; ++i) {
+  for (Index i = begin; i < end; ++i) {
     Scalar gi = g[i];
     if (decoupled)
       w[i] *= decay;
@@ -89,10 +87,14 @@ protected:
   std::optional<std::string> buffer_value_problem(const std::string& name, Scalar value) const override {
     return detail::adam_buffer_value_problem(name, static_cast<double>(value));
   }
-  void update(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s) override {
+  void begin_update(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s) override {
     ++s.step;
-    detail::adam_update(p, s.step, this->buffer(s, "exp_avg", p), this->buffer(s, "exp_avg_sq", p), o_,
-                        this->learning_rate(), false);
+    this->buffer(s, "exp_avg", p);
+    this->buffer(s, "exp_avg_sq", p);
+  }
+  void update_elements(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s, Index begin, Index end) const override {
+    detail::adam_update(p, this->buffer_data(s, "exp_avg"), this->buffer_data(s, "exp_avg_sq"), s.step, o_,
+                        this->learning_rate(), false, begin, end);
   }
 
 private:
@@ -117,10 +119,14 @@ protected:
   std::optional<std::string> buffer_value_problem(const std::string& name, Scalar value) const override {
     return detail::adam_buffer_value_problem(name, static_cast<double>(value));
   }
-  void update(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s) override {
+  void begin_update(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s) override {
     ++s.step;
-    detail::adam_update(p, s.step, this->buffer(s, "exp_avg", p), this->buffer(s, "exp_avg_sq", p), o_,
-                        this->learning_rate(), true);
+    this->buffer(s, "exp_avg", p);
+    this->buffer(s, "exp_avg_sq", p);
+  }
+  void update_elements(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s, Index begin, Index end) const override {
+    detail::adam_update(p, this->buffer_data(s, "exp_avg"), this->buffer_data(s, "exp_avg_sq"), s.step, o_,
+                        this->learning_rate(), true, begin, end);
   }
 
 private:

@@ -3,8 +3,14 @@
 /// Gradient clipping by global norm (torch.nn.utils.clip_grad_norm_ with norm_type 2): the L2 norm of all
 /// gradients of a store taken together; if it exceeds max_norm, every gradient is scaled by
 /// max_norm / (norm + 1e-6). Parameters without a gradient are ignored.
+///
+/// Thread safety: both functions split their work over the intra-op threads (parallel/intra_op.hpp; on the
+/// calling thread alone inside a parallel::SingleThreadedScope) and need exclusive access to the store's
+/// gradients, as any write to a store does.
 
 #include <cmath>
+#include <cstddef>
+#include <vector>
 
 #include "dyngraph/autodiff/parameter.hpp"
 #include "dyngraph/util/error.hpp"
@@ -12,26 +18,61 @@
 
 namespace dyngraph::optim {
 
-/// The global L2 norm of the gradients of `store` (accumulated in double, in registration order).
+namespace detail {
+
+/// Lanes of the gradient norm's sum of squares: element i of a chunk goes to lane i mod 16.
+inline constexpr Index norm_lanes = 16;
+
+/// The sum of squares of g[0, n) in double: element i into lane i mod norm_lanes (independent chains the
+/// compiler vectorises), then the lanes added pairwise (lane 2j + lane 2j+1, then pairs of those, ...).
+template <class Scalar>
+double sum_of_squares_in_lanes(const Scalar* g, Index n) {
+  double lane[norm_lanes] = {};
+  Index i = 0;
+  for (; i + norm_lanes <= n; i += norm_lanes)
+    for (Index l = 0; l < norm_lanes; ++l) lane[l] += static_cast<double>(g[i + l]) * static_cast<double>(g[i + l]);
+  for (Index l = 0; i < n; ++i, ++l) lane[l] += static_cast<double>(g[i]) * static_cast<double>(g[i]);
+  for (Index width = norm_lanes / 2; width >= 1; width /= 2)
+    for (Index l = 0; l < width; ++l) lane[l] = lane[2 * l] + lane[2 * l + 1];
+  return lane[0];
+}
+
+}  // namespace detail
+
+/// The global L2 norm of the gradients of `store`: the square root of a sum of squares accumulated in double.
+/// Summation order (fixed by the parameters' shapes alone, so the result is the same bit for bit at any
+/// intra-op thread count): each gradient chunk (ad::gradient_chunk elements of one parameter, see
+/// ParameterStore::for_each_gradient_chunk) is summed by detail::sum_of_squares_in_lanes (16 lanes, added
+/// pairwise), and the chunk sums are added one after the other in chunk order (registration order, then element
+/// order). Chunks are summed concurrently on the intra-op threads. A float gradient's squares are exact in
+/// double, so the relative error is at most about (gradient_chunk / 16 + 4 + chunks) * 2^-53.
 template <class Scalar>
 double global_grad_norm(const ad::ParameterStore<Scalar>& store) {
+  std::vector<double> chunk_sums(static_cast<std::size_t>(store.gradient_chunks()));
+  store.for_each_gradient_chunk([&](const ad::Parameter<Scalar>& p, Index chunk, Index begin, Index end) {
+    chunk_sums[static_cast<std::size_t>(chunk)] = detail::sum_of_squares_in_lanes(p.grad.data() + begin, end - begin);
+  });
   double sum_squared = 0;
-  for (const ad::Parameter<Scalar>& p : store) {
-    const Scalar* g = p.grad.data();
-    for (Index i = 0; i < p.grad.size(); ++i) sum_squared += static_cast<double>(g[i]) * g[i];
-  }
+  for (const double s : chunk_sums) sum_squared += s;
   return std::sqrt(sum_squared);
 }
 
 /// Scales the gradients of `store` in place so that their global norm is at most `max_norm` (> 0).
-/// Returns the norm before clipping. Gradients are untouched when the norm is already <= max_norm.
+/// Returns the norm before clipping. Gradients are untouched when the norm is already <= max_norm; otherwise
+/// every element is multiplied by static_cast<Scalar>(coef), split over the intra-op threads in gradient chunks
+/// (element-wise, so the same at any thread count).
 template <class Scalar>
 double clip_grad_norm(ad::ParameterStore<Scalar>& store, double max_norm) {
   if (!(max_norm > 0)) throw Error("clip_grad_norm: max_norm must be > 0");
   const double norm = global_grad_norm(store);
   const double coef = max_norm / (norm + 1e-6);
-  if (coef < 1.0)
-    for (ad::Parameter<Scalar>& p : store) p.grad *= static_cast<Scalar>(coef);
+  if (coef < 1.0) {
+    const Scalar scale = static_cast<Scalar>(coef);
+    store.for_each_gradient_chunk([scale](ad::Parameter<Scalar>& p, Index, Index begin, Index end) {
+      Scalar* g = p.grad.data();
+      for (Index i = begin; i < end; ++i) g[i] *= scale;
+    });
+  }
   return norm;
 }
 

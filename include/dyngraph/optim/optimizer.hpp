@@ -10,11 +10,15 @@
 /// keeps zero-filled gradients: those count as gradients (torch 1.x's zero_grad(set_to_none=False)), so
 /// momentum keeps moving such parameters.
 ///
-/// Thread safety: an optimizer is single-threaded; step() writes parameter values and needs exclusive access
-/// to the store.
+/// Thread safety: one step() at a time per optimizer; step() writes parameter values and needs exclusive access
+/// to the store. step() itself splits the element-wise update over the intra-op threads (parallel/intra_op.hpp)
+/// in gradient chunks (ad::ParameterStore::for_each_gradient_chunk; on the calling thread alone inside a
+/// parallel::SingleThreadedScope); every element is updated by the same formula whatever the chunk, so values
+/// and state buffers are the same bit for bit at any thread count.
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -51,12 +55,23 @@ public:
   /// Applies one update to every parameter of `store` that has a gradient (see the file comment), then
   /// increments steps(). Throws dyngraph::Error if a gradient's shape differs from its value's.
   void step(ad::ParameterStore<Scalar>& store) {
+    // Serial part, in registration order: checks, state lookup (may insert), step counts, buffer allocation.
+    std::vector<ParameterState<Scalar>*> states(static_cast<std::size_t>(store.size()), nullptr);
     for (ad::Parameter<Scalar>& p : store) {
       if (p.grad.size() == 0) continue;
       if (p.grad.rows() != p.value.rows() || p.grad.cols() != p.value.cols())
         throw Error("optimizer: gradient of '" + p.name + "' has the wrong shape");
-      update(p, state_[p.name]);
     }
+    for (ad::Parameter<Scalar>& p : store) {
+      if (p.grad.size() == 0) continue;
+      ParameterState<Scalar>& s = state_[p.name];
+      begin_update(p, s);
+      states[static_cast<std::size_t>(p.index)] = &s;
+    }
+    // Element-wise part, over the intra-op threads: reads the state map only (find), writes disjoint elements.
+    store.for_each_gradient_chunk([&](ad::Parameter<Scalar>& p, Index, Index begin, Index end) {
+      update_elements(p, *states[static_cast<std::size_t>(p.index)], begin, end);
+    });
     ++steps_;
   }
 
@@ -118,8 +133,14 @@ protected:
   explicit Optimizer(double lr) : lr_(lr) {
     if (!(lr >= 0)) throw Error("optimizer: learning rate must be >= 0");
   }
-  /// Updates one parameter in place from p.grad (assigns p.value) and advances its state.
-  virtual void update(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s) = 0;
+  /// Advances the state of p for the step about to be taken (its step count; buffers created with `buffer`).
+  /// Called on the calling thread, once per parameter with a gradient, before any update_elements.
+  virtual void begin_update(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s) = 0;
+  /// Updates elements [begin, end) of p.value (assigns) and of the buffers of s from p.grad. Called
+  /// concurrently for disjoint ranges of one parameter and of different ones: reads s (the buffers through
+  /// `buffer_data`) and writes only those elements.
+  virtual void update_elements(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s, Index begin,
+                               Index end) const = 0;
   /// The buffers this kind keeps per parameter (restore refuses others).
   virtual std::vector<std::string> buffer_names() const = 0;
   /// Why `value` cannot be an element of buffer `name` beyond being finite (nullopt: it can).
@@ -133,6 +154,8 @@ protected:
     if (inserted) it->second.setZero(p.value.rows(), p.value.cols());
     return it->second;
   }
+  /// The storage of the existing buffer `name` of `s` (a lookup only: safe from concurrent update_elements).
+  static Scalar* buffer_data(ParameterState<Scalar>& s, const std::string& name) { return s.buffers.find(name)->second.data(); }
 
 private:
   double lr_;

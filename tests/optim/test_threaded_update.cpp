@@ -1,0 +1,189 @@
+// The whole-store passes split over intra-op threads (ParameterStore::for_each_gradient_chunk): which chunks they
+// visit, the gradient norm against a long-double brute-force sum, and that zero_grad, the norm, clipping and the
+// Adam, AdamW and SGD steps give the same values and buffers, bit for bit, at 1, 2 and 3 threads.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <mutex>
+#include <random>
+#include <set>
+#include <thread>
+#include <tuple>
+#include <vector>
+
+#include "dyngraph/optim.hpp"
+#include "dyngraph/parallel.hpp"
+
+using namespace dyngraph;
+
+namespace {
+
+// Sets the process-wide intra-op thread count for one scope and restores 1 (the default) after it.
+struct ThreadCount {
+  explicit ThreadCount(int n) { parallel::set_intra_op_threads(n); }
+  ThreadCount(const ThreadCount&) = delete;
+  ThreadCount& operator=(const ThreadCount&) = delete;
+  ~ThreadCount() { parallel::set_intra_op_threads(1); }
+};
+
+// Parameters of awkward sizes (one chunk exactly, one element past a chunk, a long one, small ones) and one
+// without a gradient; gradients spread over six orders of magnitude, both signs. About 420 k scalars: enough for
+// the passes to split over the threads (parallel::min_parallel_elements).
+void fill(ad::ParameterStore<float>& store, unsigned seed) {
+  const std::vector<std::pair<Index, Index>> shapes{{300, 1000}, {7, 3}, {1, ad::gradient_chunk},
+                                                     {1, ad::gradient_chunk + 1}, {256, 256}, {1, 1}, {40, 5}};
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> mantissa(-1.0, 1.0), exponent(-3.0, 3.0);
+  for (std::size_t k = 0; k < shapes.size(); ++k) {
+    auto& p = store.add("p" + std::to_string(k), RowMatrix<float>::Zero(shapes[k].first, shapes[k].second));
+    p.grad.resize(p.value.rows(), p.value.cols());
+    for (Index i = 0; i < p.value.size(); ++i) {
+      p.value.data()[i] = static_cast<float>(mantissa(rng));
+      p.grad.data()[i] = static_cast<float>(mantissa(rng) * std::pow(10.0, exponent(rng)));
+    }
+  }
+  store.add("no_grad", 3, 3);
+}
+
+std::vector<RowMatrix<float>> values_and_grads(const ad::ParameterStore<float>& store) {
+  std::vector<RowMatrix<float>> out;
+  for (const auto& p : store) {
+    out.push_back(p.value);
+    out.push_back(p.grad);
+  }
+  return out;
+}
+
+bool identical(const std::vector<RowMatrix<float>>& a, const std::vector<RowMatrix<float>>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (a[i].rows() != b[i].rows() || a[i].cols() != b[i].cols() || !(a[i].array() == b[i].array()).all()) return false;
+  return true;
+}
+
+// Three steps of `opt` from a fresh store, each on its own gradient: the values, the gradients and every state
+// buffer afterwards.
+template <class Opt>
+std::vector<RowMatrix<float>> after_three_steps(Opt opt) {
+  ad::ParameterStore<float> store;
+  fill(store, 5);
+  std::mt19937 rng(6);
+  std::uniform_real_distribution<float> u(-1.f, 1.f);
+  for (int step = 0; step < 3; ++step) {
+    for (auto& p : store)
+      if (p.has_grad())
+        for (Index i = 0; i < p.grad.size(); ++i) p.grad.data()[i] = u(rng);
+    opt.step(store);
+  }
+  std::vector<RowMatrix<float>> out = values_and_grads(store);
+  for (const auto& [name, s] : opt.state())
+    for (const auto& [buffer, m] : s.buffers) out.push_back(m);
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("for_each_gradient_chunk visits every chunk of every gradient once, at any thread count") {
+  ad::ParameterStore<float> store;
+  fill(store, 1);
+  // Expected: per parameter with a gradient, ranges of gradient_chunk elements in order, numbered consecutively.
+  std::set<std::tuple<Index, Index, Index, Index>> expected;  // chunk, parameter, begin, end
+  Index chunk = 0;
+  for (const auto& p : store)
+    if (p.has_grad())
+      for (Index b = 0; b < p.grad.size(); b += ad::gradient_chunk)
+        expected.emplace(chunk++, p.index, b, std::min(p.grad.size(), b + ad::gradient_chunk));
+  CHECK(store.gradient_chunks() == chunk);
+  CHECK(chunk == 19 + 1 + 1 + 2 + 4 + 1 + 1);  // 300 000 = 18 x 16 384 + 5 088, ...
+  for (int threads : {1, 2, 3}) {
+    CAPTURE(threads);
+    ThreadCount scope(threads);
+    std::mutex mutex;
+    std::multiset<std::tuple<Index, Index, Index, Index>> seen;
+    std::set<std::thread::id> ids;
+    const ad::ParameterStore<float>& read_only = store;
+    read_only.for_each_gradient_chunk([&](const ad::Parameter<float>& p, Index c, Index begin, Index end) {
+      std::lock_guard<std::mutex> lock(mutex);
+      seen.emplace(c, p.index, begin, end);
+    });
+    CHECK(std::set<std::tuple<Index, Index, Index, Index>>(seen.begin(), seen.end()) == expected);
+    CHECK(seen.size() == expected.size());
+    {
+      parallel::SingleThreadedScope single;  // a DataParallel worker: everything on the calling thread
+      store.for_each_gradient_chunk([&](ad::Parameter<float>&, Index, Index, Index) {
+        std::lock_guard<std::mutex> lock(mutex);
+        ids.insert(std::this_thread::get_id());
+      });
+    }
+    CHECK(ids == std::set<std::thread::id>{std::this_thread::get_id()});
+  }
+}
+
+TEST_CASE("global_grad_norm: within its derived bound of a long-double brute-force sum, the same at 1, 2, 3 threads") {
+  ad::ParameterStore<float> store;
+  fill(store, 2);
+  long double exact = 0;
+  Index scalars = 0;
+  for (const auto& p : store)
+    for (Index i = 0; i < p.grad.size(); ++i) {
+      exact += static_cast<long double>(p.grad.data()[i]) * p.grad.data()[i];
+      ++scalars;
+    }
+  // Squares of floats are exact in double (and in long double). Every term passes through at most
+  // gradient_chunk / 16 additions in its lane, 4 pairwise lane additions and one addition per chunk sum: a sum of
+  // non-negative terms with at most m additions on any path is within gamma_m = m u / (1 - m u) relative (u =
+  // 2^-53); the square root halves that and adds one rounding. The brute-force sum itself is within
+  // scalars * 2^-64 (long double, x86 extended precision: 64-bit mantissa).
+  const double u = std::ldexp(1.0, -53);
+  const double m = double(ad::gradient_chunk / 16 + 4 + store.gradient_chunks());
+  const double gamma = m * u / (1 - m * u);
+  const double bound = gamma / 2 + u + double(scalars) * std::ldexp(1.0, -std::numeric_limits<long double>::digits);
+  const double reference = static_cast<double>(std::sqrt(exact));
+  const double one = optim::global_grad_norm(store);
+  CHECK(std::abs(one - reference) <= bound * reference);
+  CHECK(bound < 1e-13);
+  for (int threads : {2, 3}) {
+    CAPTURE(threads);
+    ThreadCount scope(threads);
+    CHECK(optim::global_grad_norm(store) == one);
+  }
+}
+
+TEST_CASE("zero_grad and clip_grad_norm give the same gradients at 1, 2 and 3 threads") {
+  auto run = [](int threads) {
+    ThreadCount scope(threads);
+    ad::ParameterStore<float> store;
+    fill(store, 3);
+    const double norm = optim::clip_grad_norm(store, 1.0);
+    auto clipped = values_and_grads(store);
+    store.zero_grad();
+    for (const auto& p : store) CHECK((p.grad.array() == 0.f).all());
+    CHECK(store.at("no_grad").grad.size() == 0);
+    clipped.push_back(RowMatrix<float>::Constant(1, 1, static_cast<float>(norm)));
+    return clipped;
+  };
+  const auto one = run(1);
+  CHECK(one.back()(0, 0) > 1.0f);  // the gradients were clipped
+  CHECK(identical(run(2), one));
+  CHECK(identical(run(3), one));
+}
+
+TEST_CASE("Adam, AdamW and SGD steps give the same values and buffers at 1, 2 and 3 threads") {
+  auto check = [](const auto& make) {
+    std::vector<RowMatrix<float>> one;
+    {
+      ThreadCount scope(1);
+      one = after_three_steps(make());
+    }
+    for (int threads : {2, 3}) {
+      CAPTURE(threads);
+      ThreadCount scope(threads);
+      CHECK(identical(after_three_steps(make()), one));
+    }
+  };
+  check([] { return optim::Adam<float>({.lr = 0.01, .weight_decay = 0.1}); });
+  check([] { return optim::AdamW<float>({.lr = 0.01, .weight_decay = 0.1}); });
+  check([] { return optim::SGD<float>({.lr = 0.01, .momentum = 0.9, .weight_decay = 0.1, .nesterov = true}); });
+  check([] { return optim::SGD<float>({.lr = 0.01, .momentum = 0.9, .dampening = 0.2}); });
+  check([] { return optim::SGD<float>({.lr = 0.01}); });
+}
