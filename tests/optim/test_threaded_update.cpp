@@ -4,6 +4,8 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <mutex>
 #include <random>
 #include <set>
@@ -186,4 +188,27 @@ TEST_CASE("Adam, AdamW and SGD steps give the same values and buffers at 1, 2 an
   check([] { return optim::SGD<float>({.lr = 0.01, .momentum = 0.9, .weight_decay = 0.1, .nesterov = true}); });
   check([] { return optim::SGD<float>({.lr = 0.01, .momentum = 0.9, .dampening = 0.2}); });
   check([] { return optim::SGD<float>({.lr = 0.01}); });
+}
+
+TEST_CASE_TEMPLATE("Adam's vectorised square_roots equal std::sqrt bit for bit, special values included", Scalar, float,
+                   double) {
+  using limits = std::numeric_limits<Scalar>;
+  std::vector<Scalar> x{Scalar(0), -Scalar(0), limits::denorm_min(), limits::min(), limits::max(), limits::infinity(),
+                        Scalar(2), Scalar(1e-30), Scalar(0.25)};
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> e(-30.0, 30.0);
+  while (x.size() < 203) x.push_back(static_cast<Scalar>(std::pow(10.0, e(rng))));  // not a multiple of any width
+  std::vector<Scalar> out(x.size());
+  for (std::size_t n : {std::size_t(0), std::size_t(3), x.size()}) {
+    CAPTURE(n);
+    optim::detail::square_roots(x.data(), out.data(), static_cast<Index>(n));
+    for (std::size_t i = 0; i < n; ++i) {
+      CAPTURE(x[i]);
+      const Scalar want = std::sqrt(x[i]);
+      CHECK(std::memcmp(&out[i], &want, sizeof(Scalar)) == 0);
+    }
+  }
+  const std::vector<Scalar> negative(33, Scalar(-1));  // through the vector instructions and the scalar tail
+  optim::detail::square_roots(negative.data(), out.data(), 33);
+  for (std::size_t i = 0; i < 33; ++i) CHECK(std::isnan(out[i]));
 }

@@ -11,7 +11,12 @@
 /// t is counted per parameter (a parameter without a gradient in a step keeps its count, as in torch).
 /// State buffers: "exp_avg" (m) and "exp_avg_sq" (v), shaped like the parameter.
 
+#include <algorithm>
 #include <cmath>
+#include <type_traits>
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
 #include <optional>
 #include <string>
 #include <string_view>
@@ -33,6 +38,34 @@ struct AdamOptions {
 
 namespace detail {
 
+/// Elements per block of adam_update (on the stack).
+inline constexpr Index sqrt_block = 256;
+
+/// out[i] = sqrt(x[i]) for i in [0, n), the IEEE square root (correctly rounded, NaN for a negative x) as
+/// std::sqrt gives it, but with vector instructions: std::sqrt's errno handling (no -fno-math-errno in this
+/// project) keeps the compiler from vectorising a loop that calls it, which made it Adam's bottleneck.
+template <class Scalar>
+void square_roots(const Scalar* x, Scalar* out, Index n) {
+  Index i = 0;
+#if defined(__AVX512F__)
+  if constexpr (std::is_same_v<Scalar, float>)
+    for (; i + 16 <= n; i += 16) _mm512_storeu_ps(out + i, _mm512_sqrt_ps(_mm512_loadu_ps(x + i)));
+  else if constexpr (std::is_same_v<Scalar, double>)
+    for (; i + 8 <= n; i += 8) _mm512_storeu_pd(out + i, _mm512_sqrt_pd(_mm512_loadu_pd(x + i)));
+#elif defined(__AVX__)
+  if constexpr (std::is_same_v<Scalar, float>)
+    for (; i + 8 <= n; i += 8) _mm256_storeu_ps(out + i, _mm256_sqrt_ps(_mm256_loadu_ps(x + i)));
+  else if constexpr (std::is_same_v<Scalar, double>)
+    for (; i + 4 <= n; i += 4) _mm256_storeu_pd(out + i, _mm256_sqrt_pd(_mm256_loadu_pd(x + i)));
+#elif defined(__SSE2__)
+  if constexpr (std::is_same_v<Scalar, float>)
+    for (; i + 4 <= n; i += 4) _mm_storeu_ps(out + i, _mm_sqrt_ps(_mm_loadu_ps(x + i)));
+  else if constexpr (std::is_same_v<Scalar, double>)
+    for (; i + 2 <= n; i += 2) _mm_storeu_pd(out + i, _mm_sqrt_pd(_mm_loadu_pd(x + i)));
+#endif
+  for (; i < n; ++i) out[i] = std::sqrt(x[i]);
+}
+
 /// One Adam/AdamW step on elements [begin, end) of p (assigns p.value, updates the buffers "exp_avg" and
 /// "exp_avg_sq" of s), s.step being the step t already advanced. `decoupled` selects AdamW's decay.
 template <class Scalar>
@@ -51,15 +84,21 @@ void adam_update(ad::Parameter<Scalar>& p, Scalar* mm, Scalar* vv, std::int64_t 
   const Scalar decay = static_cast<Scalar>(1.0 - lr * o.weight_decay);
   Scalar* w = p.value.data();
   const Scalar* g = p.grad.data();
-  for (Index i = begin; i < end; ++i) {
-    Scalar gi = g[i];
-    if (decoupled)
-      w[i] *= decay;
-    else if (wd != Scalar(0))
-      gi += wd * w[i];
-    mm[i] = mm[i] * b1 + one_minus_b1 * gi;
-    vv[i] = vv[i] * b2 + one_minus_b2 * gi * gi;
-    w[i] -= step_size * (mm[i] / (std::sqrt(vv[i]) / inv_bias2_sqrt + eps));
+  // In blocks: the moments (a loop the compiler vectorises), their square roots (square_roots), the weights.
+  Scalar root[sqrt_block];
+  for (Index first = begin; first < end; first += sqrt_block) {
+    const Index last = std::min(end, first + sqrt_block);
+    for (Index i = first; i < last; ++i) {
+      Scalar gi = g[i];
+      if (decoupled)
+        w[i] *= decay;
+      else if (wd != Scalar(0))
+        gi += wd * w[i];
+      mm[i] = mm[i] * b1 + one_minus_b1 * gi;
+      vv[i] = vv[i] * b2 + one_minus_b2 * gi * gi;
+    }
+    square_roots(vv + first, root, last - first);
+    for (Index i = first; i < last; ++i) w[i] -= step_size * (mm[i] / (root[i - first] / inv_bias2_sqrt + eps));
   }
 }
 
