@@ -1,7 +1,8 @@
 // The optimizer update of one training step on the parameter store of ProgD's `interaction` preset (the real
 // model's parameters, about 21 M floats): store.zero_grad(), optim::global_grad_norm, optim::clip_grad_norm (a
-// norm above max_norm, so every gradient is rescaled) and AdamW::step, at 1 and 2 intra-op threads. Counter
-// GB/s: bytes each call must read and write (4 per float per array touched) over its time.
+// norm above max_norm, so every gradient is rescaled) and AdamW::step, at 1 and 2 intra-op threads. Timed by the
+// wall clock (the CPU column is the calling thread's alone). Counter GB/s: bytes each call must read and write
+// (4 per float per array touched) per wall second.
 // Run: ./dev build && ./build/bench/bench_optim --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
 
@@ -31,7 +32,8 @@ ProgdStore& progd_store() {
 struct Threads {
   benchmark::State& state;
   double bytes_per_call;
-  Threads(benchmark::State& s, double arrays) : state(s), bytes_per_call(arrays * 4.0 * double(progd_store().store.scalar_count())) {
+  Threads(benchmark::State& s, double arrays)
+      : state(s), bytes_per_call(arrays * 4.0 * double(progd_store().store.scalar_count())) {
     dyngraph::parallel::set_intra_op_threads(static_cast<int>(s.range(0)));
     state.counters["floats"] = double(progd_store().store.scalar_count());
   }
@@ -82,9 +84,9 @@ void BM_AdamWStep(benchmark::State& state) {
   }
 }
 
-BENCHMARK(BM_ZeroGrad)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_GlobalGradNorm)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_ClipGradNorm)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_AdamWStep)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ZeroGrad)->ArgName("threads")->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_GlobalGradNorm)->ArgName("threads")->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ClipGradNorm)->ArgName("threads")->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_AdamWStep)->ArgName("threads")->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 
 }  // namespace
