@@ -28,20 +28,20 @@ ProgdStore& progd_store() {
   return s;
 }
 
-// Sets the intra-op thread count from the benchmark's argument and the GB/s counter on exit.
+// Sets the intra-op thread count from the benchmark's argument, and the GB/s counter on exit.
 struct Threads {
   benchmark::State& state;
   double bytes_per_call;
+  dyngraph::parallel::IntraOpThreadsScope scope;
   Threads(benchmark::State& s, double arrays)
-      : state(s), bytes_per_call(arrays * 4.0 * double(progd_store().store.scalar_count())) {
-    dyngraph::parallel::set_intra_op_threads(static_cast<int>(s.range(0)));
+      : state(s), bytes_per_call(arrays * 4.0 * double(progd_store().store.scalar_count())),
+        scope(static_cast<int>(s.range(0))) {
     state.counters["floats"] = double(progd_store().store.scalar_count());
   }
   Threads(const Threads&) = delete;
   Threads& operator=(const Threads&) = delete;
   ~Threads() {
     state.counters["GB/s"] = benchmark::Counter(bytes_per_call * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
-    dyngraph::parallel::set_intra_op_threads(1);
   }
 };
 

@@ -21,14 +21,6 @@ using namespace dyngraph::ad;
 
 namespace {
 
-// Sets the process-wide intra-op thread count for one scope and restores 1 (the default) after it.
-struct IntraOpThreads {
-  explicit IntraOpThreads(int n) { parallel::set_intra_op_threads(n); }
-  IntraOpThreads(const IntraOpThreads&) = delete;
-  IntraOpThreads& operator=(const IntraOpThreads&) = delete;
-  ~IntraOpThreads() { parallel::set_intra_op_threads(1); }
-};
-
 template <class Scalar>
 RowMatrix<Scalar> random_matrix(Index r, Index c, unsigned seed) {
   std::mt19937 g(seed);
@@ -66,7 +58,7 @@ void same_at_every_thread_count(const std::vector<RowMatrix<Scalar>>& inputs, co
   const auto one = values_and_grads<Scalar>(inputs, op);
   for (int threads : {2, 3}) {
     CAPTURE(threads);
-    IntraOpThreads scope(threads);
+    parallel::IntraOpThreadsScope scope(threads);
     const auto many = values_and_grads<Scalar>(inputs, op);
     REQUIRE(many.size() == one.size());
     for (std::size_t i = 0; i < one.size(); ++i) {
@@ -111,7 +103,7 @@ TEST_CASE("parallel_ranges: consecutive ranges at multiples of the granule, one 
   CHECK(parallel::intra_op_threads() == 1);
   CHECK(ranges_of(400, 48, true).first == R{{0, 400}});
   {
-    IntraOpThreads scope(2);
+    parallel::IntraOpThreadsScope scope(2);
     CHECK(parallel::intra_op_threads() == 2);
     // 400 / 2 = 200 rounds to 192 (4 x 48).
     CHECK(ranges_of(400, 48, true).first == R{{0, 192}, {192, 400}});
@@ -127,7 +119,7 @@ TEST_CASE("parallel_ranges: consecutive ranges at multiples of the granule, one 
     }
   }
   {
-    IntraOpThreads scope(3);
+    parallel::IntraOpThreadsScope scope(3);
     CHECK(ranges_of(1000, 1, true).first == R{{0, 333}, {333, 666}, {666, 1000}});
     CHECK(ranges_of(100, 48, true).first == R{{0, 48}, {48, 100}});  // at most n / granule parts
   }
@@ -135,7 +127,7 @@ TEST_CASE("parallel_ranges: consecutive ranges at multiples of the granule, one 
 }
 
 TEST_CASE("parallel_ranges runs the parts on the pool's threads and rethrows a part's exception") {
-  IntraOpThreads scope(2);
+  parallel::IntraOpThreadsScope scope(2);
   // Part 0 waits until part 1 has started: it can only finish if the two parts run concurrently.
   std::atomic<bool> second_started{false};
   std::set<std::thread::id> threads;
@@ -159,6 +151,22 @@ TEST_CASE("parallel_ranges runs the parts on the pool's threads and rethrows a p
   parallel::parallel_ranges(2, 1, true, [&](Index, Index) { ++parts; });
   CHECK(parts == 2);
   CHECK_THROWS_AS(parallel::set_intra_op_threads(0), Error);
+}
+
+TEST_CASE("IntraOpThreadsScope sets the thread count for its lifetime and restores the one before it") {
+  REQUIRE(parallel::intra_op_threads() == 1);
+  {
+    parallel::IntraOpThreadsScope outer(2);
+    CHECK(parallel::intra_op_threads() == 2);
+    {
+      parallel::IntraOpThreadsScope inner(3);
+      CHECK(parallel::intra_op_threads() == 3);
+    }
+    CHECK(parallel::intra_op_threads() == 2);
+  }
+  CHECK(parallel::intra_op_threads() == 1);
+  CHECK_THROWS_AS(parallel::IntraOpThreadsScope(0), Error);
+  CHECK(parallel::intra_op_threads() == 1);
 }
 
 TEST_CASE("threaded products equal one thread bit for bit, forward and backward, at ProgD's shapes and odd ones") {
@@ -201,7 +209,7 @@ TEST_CASE("DataParallel's gradients do not depend on the intra-op thread count")
   for (int data_threads : {1, 2}) {
     CAPTURE(data_threads);
     const auto one = gradients(data_threads);
-    IntraOpThreads scope(2);
+    parallel::IntraOpThreadsScope scope(2);
     const auto two = gradients(data_threads);
     CHECK(two.first == one.first);
     CHECK((two.second.array() == one.second.array()).all());

@@ -20,14 +20,6 @@ using namespace dyngraph;
 
 namespace {
 
-// Sets the process-wide intra-op thread count for one scope and restores 1 (the default) after it.
-struct ThreadCount {
-  explicit ThreadCount(int n) { parallel::set_intra_op_threads(n); }
-  ThreadCount(const ThreadCount&) = delete;
-  ThreadCount& operator=(const ThreadCount&) = delete;
-  ~ThreadCount() { parallel::set_intra_op_threads(1); }
-};
-
 // Parameters of awkward sizes (one chunk exactly, one element past a chunk, a long one, small ones) and one
 // without a gradient; gradients spread over six orders of magnitude, both signs. About 420 k scalars: enough for
 // the passes to split over the threads (parallel::min_parallel_elements).
@@ -99,7 +91,7 @@ TEST_CASE("for_each_gradient_chunk visits every chunk of every gradient once, at
   CHECK(chunk == 19 + 1 + 1 + 2 + 4 + 1 + 1);  // 300 000 = 18 x 16 384 + 5 088, ...
   for (int threads : {1, 2, 3}) {
     CAPTURE(threads);
-    ThreadCount scope(threads);
+    parallel::IntraOpThreadsScope scope(threads);
     std::mutex mutex;
     std::multiset<std::tuple<Index, Index, Index, Index>> seen;
     std::set<std::thread::id> ids;
@@ -146,14 +138,14 @@ TEST_CASE("global_grad_norm: within its derived bound of a long-double brute-for
   CHECK(bound < 1e-13);
   for (int threads : {2, 3}) {
     CAPTURE(threads);
-    ThreadCount scope(threads);
+    parallel::IntraOpThreadsScope scope(threads);
     CHECK(optim::global_grad_norm(store) == one);
   }
 }
 
 TEST_CASE("zero_grad and clip_grad_norm give the same gradients at 1, 2 and 3 threads") {
   auto run = [](int threads) {
-    ThreadCount scope(threads);
+    parallel::IntraOpThreadsScope scope(threads);
     ad::ParameterStore<float> store;
     fill(store, 3);
     const double norm = optim::clip_grad_norm(store, 1.0);
@@ -174,12 +166,12 @@ TEST_CASE("Adam, AdamW and SGD steps give the same values and buffers at 1, 2 an
   auto check = [](const auto& make) {
     std::vector<RowMatrix<float>> one;
     {
-      ThreadCount scope(1);
+      parallel::IntraOpThreadsScope scope(1);
       one = after_three_steps(make());
     }
     for (int threads : {2, 3}) {
       CAPTURE(threads);
-      ThreadCount scope(threads);
+      parallel::IntraOpThreadsScope scope(threads);
       CHECK(identical(after_three_steps(make()), one));
     }
   };

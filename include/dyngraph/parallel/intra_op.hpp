@@ -191,6 +191,19 @@ inline void set_intra_op_threads(int threads) {
 /// The thread count set by set_intra_op_threads (1 by default).
 inline int intra_op_threads() noexcept { return detail::IntraOpPool::instance().threads(); }
 
+/// Sets the intra-op thread count for its lifetime and restores the previous count when destroyed (a test or a
+/// benchmark that varies the count). Process-wide like set_intra_op_threads: not for concurrent use.
+class IntraOpThreadsScope {
+public:
+  explicit IntraOpThreadsScope(int threads) : previous_(intra_op_threads()) { set_intra_op_threads(threads); }
+  IntraOpThreadsScope(const IntraOpThreadsScope&) = delete;
+  IntraOpThreadsScope& operator=(const IntraOpThreadsScope&) = delete;
+  ~IntraOpThreadsScope() { set_intra_op_threads(previous_); }
+
+private:
+  int previous_;
+};
+
 /// While alive, operations on the constructing thread run on that thread only (see the file comment).
 /// Destroy it on the thread that created it.
 class SingleThreadedScope {
