@@ -111,20 +111,19 @@ inline std::optional<std::string> adam_buffer_value_problem(const std::string& n
   return std::nullopt;
 }
 
-}  // namespace detail
-
-/// Adam with L2 weight decay added to the gradient (torch.optim.Adam).
+/// What Adam and AdamW share: the options, the two buffers and the update. Only `decoupled` (AdamW's weight
+/// decay on the weights instead of L2 on the gradient) tells them apart.
 template <class Scalar>
-class Adam : public Optimizer<Scalar> {
+class AdamFamily : public Optimizer<Scalar> {
 public:
-  explicit Adam(AdamOptions options = {}) : Optimizer<Scalar>(options.lr), o_(options) {}
-  std::string_view kind() const override { return "adam"; }
   const AdamOptions& options() const noexcept { return o_; }
 
 protected:
-  std::vector<std::string> buffer_names() const override { return detail::adam_buffer_names(); }
+  AdamFamily(AdamOptions options, bool decoupled) : Optimizer<Scalar>(options.lr), o_(options), decoupled_(decoupled) {}
+
+  std::vector<std::string> buffer_names() const override { return adam_buffer_names(); }
   std::optional<std::string> buffer_value_problem(const std::string& name, Scalar value) const override {
-    return detail::adam_buffer_value_problem(name, static_cast<double>(value));
+    return adam_buffer_value_problem(name, static_cast<double>(value));
   }
   void begin_update(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s) override {
     ++s.step;
@@ -132,49 +131,42 @@ protected:
     this->buffer(s, "exp_avg_sq", p);
   }
   void update_elements(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s, Index begin, Index end) const override {
-    detail::adam_update(p, this->buffer_data(s, "exp_avg"), this->buffer_data(s, "exp_avg_sq"), s.step, o_,
-                        this->learning_rate(), false, begin, end);
+    adam_update(p, this->buffer_data(s, "exp_avg"), this->buffer_data(s, "exp_avg_sq"), s.step, o_,
+                this->learning_rate(), decoupled_, begin, end);
   }
 
 private:
   AdamOptions o_;
+  bool decoupled_;
+};
+
+}  // namespace detail
+
+/// Adam with L2 weight decay added to the gradient (torch.optim.Adam).
+template <class Scalar>
+class Adam : public detail::AdamFamily<Scalar> {
+public:
+  explicit Adam(AdamOptions options = {}) : detail::AdamFamily<Scalar>(options, false) {}
+  std::string_view kind() const override { return "adam"; }
 };
 
 /// AdamW: Adam with decoupled weight decay (torch.optim.AdamW). Default weight_decay 0.01 as in torch.
 template <class Scalar>
-class AdamW : public Optimizer<Scalar> {
+class AdamW : public detail::AdamFamily<Scalar> {
 public:
   static AdamOptions defaults() {
     AdamOptions o;
     o.weight_decay = 0.01;
     return o;
   }
-  explicit AdamW(AdamOptions options = defaults()) : Optimizer<Scalar>(options.lr), o_(options) {}
+  explicit AdamW(AdamOptions options = defaults()) : detail::AdamFamily<Scalar>(options, true) {}
   std::string_view kind() const override { return "adamw"; }
-  const AdamOptions& options() const noexcept { return o_; }
-
-protected:
-  std::vector<std::string> buffer_names() const override { return detail::adam_buffer_names(); }
-  std::optional<std::string> buffer_value_problem(const std::string& name, Scalar value) const override {
-    return detail::adam_buffer_value_problem(name, static_cast<double>(value));
-  }
-  void begin_update(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s) override {
-    ++s.step;
-    this->buffer(s, "exp_avg", p);
-    this->buffer(s, "exp_avg_sq", p);
-  }
-  void update_elements(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s, Index begin, Index end) const override {
-    detail::adam_update(p, this->buffer_data(s, "exp_avg"), this->buffer_data(s, "exp_avg_sq"), s.step, o_,
-                        this->learning_rate(), true, begin, end);
-  }
-
-private:
-  AdamOptions o_;
 };
 
 // The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
 // dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
 #define DYNGRAPH_INSTANTIATIONS_OPTIM_ADAM(PREFIX, Scalar) \
+  PREFIX template class detail::AdamFamily<Scalar>; \
   PREFIX template class Adam<Scalar>; \
   PREFIX template class AdamW<Scalar>;
 DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_OPTIM_ADAM)
