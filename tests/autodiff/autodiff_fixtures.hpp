@@ -1,8 +1,11 @@
 #pragma once
-// Matrices shared by the autodiff tests.
+// Matrices and the gradient-check function type shared by the autodiff tests.
+#include <functional>
 #include <initializer_list>
 #include <random>
+#include <vector>
 
+#include "dyngraph/autodiff/tape.hpp"
 #include "dyngraph/util/types.hpp"
 
 namespace autodiff_test {
@@ -26,5 +29,11 @@ inline RowMatrix<double> mat(Index r, Index c, std::initializer_list<double> v) 
   for (double x : v) m.data()[k++] = x;
   return m;
 }
+
+/// A function for `check_gradients`, type-erased: `check_gradients<F>` is a template on the function, so passing
+/// every test's lambda as this one type compiles it once per test program instead of once per lambda (it was 40 %
+/// of the autodiff tests' object code; docs/performance.md, "Build cost").
+using GradFunction = std::function<dyngraph::ad::Var<double>(dyngraph::ad::Tape<double>&,
+                                                             const std::vector<dyngraph::ad::Var<double>>&)>;
 
 }  // namespace autodiff_test

@@ -56,7 +56,7 @@ TEST_CASE("fused attention equals the composed ops, with and without masks") {
     auto fused = scaled_dot_product_attention(v[0], v[1], v[2], {.batch = B, .heads = H}, {k, a});
     auto ref = composed(v, B, H, k, a);
     CHECK((fused.value() - ref.value()).cwiseAbs().maxCoeff() < 1e-12);
-    auto f = [&](Tape<double>&, const Vs& x) {
+    const GradFunction f = [&](Tape<double>&, const Vs& x) {
       return scaled_dot_product_attention(x[0], x[1], x[2], {.batch = B, .heads = H}, {k, a});
     };
     const auto r = check_gradients(f, in);
@@ -68,7 +68,9 @@ TEST_CASE("attention reads packed Q|K|V columns, self-attention through one node
   const Index B = 2, L = 3, E = 4, H = 2;
   const M qkv = attention_input(B * L, 3 * E, 7);
   const AttentionLayout packed_layout{.batch = B, .heads = H, .embed_dim = E, .q_col = 0, .k_col = E, .v_col = 2 * E};
-  auto f = [&](Tape<double>&, const Vs& x) { return scaled_dot_product_attention(x[0], x[0], x[0], packed_layout); };
+  const GradFunction f = [&](Tape<double>&, const Vs& x) {
+    return scaled_dot_product_attention(x[0], x[0], x[0], packed_layout);
+  };
   const auto r = check_gradients(f, {qkv});
   CHECK_MESSAGE(r.ok, r.report);
   Tape<double> t;
@@ -89,7 +91,7 @@ TEST_CASE("attention: fully masked query rows give zeros; empty batches and bad 
   t.backward(sum(y));
   CHECK(q.grad() == M::Zero(L, E));
   // zero-length sequences
-  auto f = [&](Tape<double>&, const Vs& x) {
+  const GradFunction f = [&](Tape<double>&, const Vs& x) {
     return scaled_dot_product_attention(x[0], x[1], x[1], {.batch = 2, .heads = 2});
   };
   auto r = check_gradients(f, {M(0, 4), M(0, 4)});

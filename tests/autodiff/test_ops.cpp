@@ -14,9 +14,7 @@ namespace {
 using M = RowMatrix<double>;
 using Vs = std::vector<Var<double>>;
 
-
-template <class F>
-void grad_ok(F f, const std::vector<M>& in, ParameterStore<double>* store = nullptr) {
+void grad_ok(const GradFunction& f, const std::vector<M>& in, ParameterStore<double>* store = nullptr) {
   const GradCheckResult r = check_gradients(f, in, store);
   CHECK_MESSAGE(r.ok, r.report);
 }

@@ -157,7 +157,7 @@ TEST_CASE("ParameterStore: names, order, lookup") {
 
 TEST_CASE("check_gradients catches a wrong gradient and an overwriting backward") {
   // A deliberately wrong op: value x^2, backward claims 3x.
-  auto wrong = [](Tape<double>& t, const std::vector<Var<double>>& in) {
+  const GradFunction wrong = [](Tape<double>& t, const std::vector<Var<double>>& in) {
     const Index out = t.push_op(in[0].rows(), in[0].cols(), {in[0].id});
     t.value_mut(out) = in[0].value().array().square().matrix();
     if (t.requires_grad(out))
@@ -168,7 +168,7 @@ TEST_CASE("check_gradients catches a wrong gradient and an overwriting backward"
   };
   CHECK_FALSE(check_gradients(wrong, {mat(1, 3, {0.5, -1, 2})}).ok);
   // Right derivative but assigns instead of adding.
-  auto overwrite = [](Tape<double>& t, const std::vector<Var<double>>& in) {
+  const GradFunction overwrite = [](Tape<double>& t, const std::vector<Var<double>>& in) {
     const Index out = t.push_op(in[0].rows(), in[0].cols(), {in[0].id});
     t.value_mut(out) = in[0].value().array().square().matrix();
     if (t.requires_grad(out))
@@ -178,7 +178,7 @@ TEST_CASE("check_gradients catches a wrong gradient and an overwriting backward"
     return t.var(out);
   };
   CHECK_FALSE(check_gradients(overwrite, {mat(1, 3, {0.5, -1, 2})}).ok);
-  auto right = [](Tape<double>&, const std::vector<Var<double>>& in) { return square(in[0]); };
+  const GradFunction right = [](Tape<double>&, const std::vector<Var<double>>& in) { return square(in[0]); };
   const auto r = check_gradients(right, {mat(1, 3, {0.5, -1, 2})});
   CHECK_MESSAGE(r.ok, r.report);
 }

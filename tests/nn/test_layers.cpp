@@ -2,6 +2,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <functional>
 #include <random>
 #include <thread>
 
@@ -33,8 +34,10 @@ std::vector<std::string> names(const ParameterStore<double>& s) {
 void randomise(ParameterStore<double>& s, unsigned seed) {
   for (auto& p : s) p.value = rnd(p.value.rows(), p.value.cols(), seed++);
 }
-template <class F>
-void grad_ok(F f, const std::vector<M>& in, ParameterStore<double>& store) {
+// check_gradients is a template on the function: one std::function type for every lambda compiles it once here
+// instead of once per lambda (docs/performance.md, "Build cost").
+using GradFunction = std::function<Var<double>(Tape<double>&, const Vs&)>;
+void grad_ok(const GradFunction& f, const std::vector<M>& in, ParameterStore<double>& store) {
   const auto r = check_gradients(f, in, &store);
   CHECK_MESSAGE(r.ok, r.report);
 }
