@@ -8,7 +8,8 @@ find_package(doctest REQUIRED)
 # and the forecast readers are compiled once, not in every test file), except the suites listed here, which keep
 # plain header-only use tested: odr (every public header in two translation units) and nn (the layers and the
 # operations they call, instantiated in the test itself). The install test's consumers and the fuzzers are
-# header-only too. Extra programs of a folder (extra.cmake) follow their folder.
+# header-only too. Extra programs of a folder (extra.cmake) follow their folder, except nn's PyTorch parity program,
+# which links dyngraph::compiled (tests/nn/extra.cmake).
 set(DYNGRAPH_HEADER_ONLY_TEST_SUITES odr nn)
 # dyngraph_test_link_compiled(MODULE TARGET): links dyngraph::compiled into TARGET unless MODULE is header-only.
 function(dyngraph_test_link_compiled module target)
