@@ -94,7 +94,14 @@ function(dyngraph_progd_cli_test name)
     add_executable(test_${name} ${CMAKE_CURRENT_SOURCE_DIR}/progd_executable.cpp)  # its own object: the path
     dyngraph_target_sources(test_${name} ${CMAKE_CURRENT_SOURCE_DIR} ${ARGN})
     target_link_libraries(test_${name} PRIVATE dyngraph_test_main dyngraph::progd_compiled)
-    add_dependencies(test_${name} progd)
+    # The program runs progd, so progd is built first. With Ninja only the link waits for it (a dependency on the
+    # file): the objects compile beside progd's, which otherwise made them the last steps of a fresh build
+    # (docs/performance.md, "Build cost"). Other generators cannot depend on another folder's file: the target.
+    if(CMAKE_GENERATOR MATCHES "Ninja")
+      set_property(TARGET test_${name} APPEND PROPERTY LINK_DEPENDS $<TARGET_FILE:progd>)
+    else()
+      add_dependencies(test_${name} progd)
+    endif()
     add_test(NAME ${name} COMMAND test_${name})
   endif()
 endfunction()
