@@ -4,6 +4,7 @@
 /// differentiable operations and check_gradients.
 #include "dyngraph/autodiff/attention.hpp"
 #include "dyngraph/autodiff/check_gradients.hpp"
+#include "dyngraph/autodiff/column_blocks.hpp"
 #include "dyngraph/autodiff/elementwise.hpp"
 #include "dyngraph/autodiff/layer_norm.hpp"
 #include "dyngraph/autodiff/linalg.hpp"

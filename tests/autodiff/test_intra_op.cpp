@@ -8,6 +8,7 @@
 #include <mutex>
 #include <random>
 #include <set>
+#include <span>
 #include <stdexcept>
 #include <thread>
 #include <utility>
@@ -192,6 +193,25 @@ TEST_CASE("threaded row loops (gather_add_rows, relu_gather_add_rows, add_n, lay
                                     [&](const Vs& v) { return relu_gather_add_rows(v[0], ia, v[1], ib, v[2]); });
   same_at_every_thread_count<float>({a, b, a}, [](const Vs& v) { return add_n<float>(v); });
   same_at_every_thread_count<float>({c, g, beta}, [](const Vs& v) { return layer_norm(v[0], v[1], v[2]); });
+  same_at_every_thread_count<float>(
+      {a, b, c}, [&](const Vs& v) { return relu_gather_add_blocks(v[0], 0, ia, v[1], 0, ib, v[2]); });
+}
+
+TEST_CASE("threaded linear_blocks equals one thread: split by rows (400 lane nodes) and by blocks (15 agents)") {
+  using M = RowMatrix<float>;
+  using Vs = std::vector<Var<float>>;
+  const Index d = 256;
+  const M w = random_matrix<float>(d, 2 * d + 3, 20), self = random_matrix<float>(d, d, 21),
+          bias = random_matrix<float>(1, d, 22);
+  const auto blocks = [](const Vs& v) {
+    // The self MLP's first layer and a message layer's receiver and sender columns, as in HeteroConv.
+    const std::vector<WeightBlock<float>> b{{v[1], 0, v[2], true}, {v[3], 0}, {v[3], 256}};
+    return linear_blocks(v[0], std::span<const WeightBlock<float>>(b));
+  };
+  for (Index rows : {Index(400), Index(15), Index(97)}) {
+    CAPTURE(rows);
+    same_at_every_thread_count<float>({random_matrix<float>(rows, d, 23), self, bias, w}, blocks);
+  }
 }
 
 TEST_CASE("DataParallel's gradients do not depend on the intra-op thread count") {

@@ -11,9 +11,11 @@
 ///           columns divided by `position_scale` (metres per unit; the graph itself stays in metres). The first
 ///           layer runs split by columns of its weight W = [W_i | W_j | W_r]: x W_i^T once per destination node
 ///           and x W_j^T once per source node, gathered and added per edge, plus
-///           [geometry, edge attributes] W_r^T + b per edge, with the ReLU, in one ad::relu_gather_add_rows node;
+///           [geometry, edge attributes] W_r^T + b per edge, with the ReLU, in one ad::relu_gather_add_blocks node;
 ///           the same function as the concatenation, with
-///           O(N d h) instead of O(E d h) work for the node terms. MessageKind::SourceLinear: W_r x_j + b_r (no
+///           O(N d h) instead of O(E d h) work for the node terms. The node terms of every relation that reads
+///           a type's features and g_T's first layer are one ad::linear_blocks node per type (one tape node,
+///           no copies of weight slices; the relation terms and g_T read its column blocks). MessageKind::SourceLinear: W_r x_j + b_r (no
 ///           receiver or geometry terms, no edge attributes), which runs the fused kernel (aggregate_neighbors)
 ///           for sum, mean and max: no E x F matrix is built.
 ///   AGG_r   sum, mean (divides by the number of messages received), max, or softmax attention
@@ -30,11 +32,13 @@
 /// only send, and its output Var is its input Var unchanged (in_T columns, not out_dim).
 /// Thread safety: forward only reads the parameters, so one layer may run on several tapes at once.
 
+#include <array>
 #include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "dyngraph/autodiff/column_blocks.hpp"
 #include "dyngraph/autodiff/elementwise.hpp"
 #include "dyngraph/autodiff/linalg.hpp"
 #include "dyngraph/autodiff/segment.hpp"
@@ -114,13 +118,24 @@ template <class Scalar>
 void check_hetero_conv_edge_attributes(const RelationStore<Scalar>& edges, const RelationOptions& ro,
                                        const std::string& prefix, const std::string& relation);
 
+/// The node terms of an Mlp message's first layer, x_dst W_i^T and x_src W_j^T (hidden columns each): column
+/// blocks of the destination's and the source's ad::linear_blocks products, starting at the given columns.
+template <class Scalar>
+struct MessageNodeTerms {
+  ad::Var<Scalar> receiver;
+  Index receiver_col = 0;
+  ad::Var<Scalar> sender;
+  Index sender_col = 0;
+};
+
 /// The term of one relation with at least one edge for its destination type: mask_r * f_r(AGG_r of m_r(e)),
-/// num_dst x out_dim. x_src, x_dst: features of the source and destination types; geometry: the relation's
-/// edge_geometry for an Mlp message (E x 3), unused (may be empty) for SourceLinear.
+/// num_dst x out_dim. x_src: features of the source type (read by a SourceLinear message); node_terms and
+/// geometry (the relation's edge_geometry, E x 3): read by an Mlp message, unused (may be empty) for
+/// SourceLinear.
 template <class Scalar>
 ad::Var<Scalar> hetero_conv_relation_term(ad::Tape<Scalar>& tape, const RelationStore<Scalar>& edges,
                                           const RelationOptions& ro, const HeteroConvRelation<Scalar>& m,
-                                          ad::Var<Scalar> x_src, ad::Var<Scalar> x_dst,
+                                          ad::Var<Scalar> x_src, const MessageNodeTerms<Scalar>& node_terms,
                                           const RowMatrix<Scalar>& geometry);
 
 }  // namespace detail
@@ -176,15 +191,22 @@ public:
   /// (the attribute width is checked whenever the relation has edges or attribute columns), or if the
   /// receiver frame is asked for and a destination type lacks a valid `heading` attribute.
   Features forward(ad::Tape<Scalar>& tape, const HeteroGraph<Schema, Scalar>& g, const Features& x) const {
-    Features out;
-    std::array<std::vector<ad::Var<Scalar>>, Schema::num_node_types> terms;
+    constexpr std::size_t npos = static_cast<std::size_t>(-1);
+    // Every first layer that reads the features of one node type runs as ONE product per type
+    // (ad::linear_blocks): g_T's first layer (bias and ReLU fused) and, for each Mlp relation with edges, the
+    // receiver block x_dst W_i^T and the sender block x_src W_j^T of its first message layer. The relation
+    // terms and g_T's second layer read the blocks of that product.
+    std::array<std::vector<ad::WeightBlock<Scalar>>, Schema::num_node_types> blocks;
     for (std::size_t t = 0; t < Schema::num_node_types; ++t) {
       if (x.at(t).cols() != o_.in_dims[t])
         dyngraph::detail::throw_message<Error>({"HeteroConv '", this->prefix(), "': features of node type ",
                                                 Schema::metadata().node_types[t], " have ", x.at(t).cols(),
                                                 " columns, expected ", o_.in_dims[t]});
-      if (self_[t]) terms[t].push_back(self_[t]->forward(tape, x.at(t)));
+      if (!self_[t]) continue;
+      const nn::Linear<Scalar>& first = self_[t]->layer(0);
+      blocks[t].push_back({tape.param(first.weight()), 0, tape.param(*first.bias()), true});
     }
+    std::vector<std::array<std::size_t, 2>> message_blocks(Schema::num_relations, {npos, npos});  // receiver, sender
     std::size_t r = 0;
     Schema::for_each_relation([&](auto tag) {
       using R = typename decltype(tag)::type;
@@ -192,14 +214,42 @@ public:
       constexpr std::size_t di = Schema::template node_index<typename R::Dst>();
       const RelationStore<Scalar>& edges = g.template edges<R>();
       const std::size_t ri = r++;
-      const RelationOptions& ro = o_.relations[ri];
-      detail::check_hetero_conv_edge_attributes(edges, ro, this->prefix(), R::name());
-      if (edges.num_edges() == 0) return;  // every destination is isolated: the term is exactly 0
-      const RowMatrix<Scalar> geometry = ro.message == MessageKind::Mlp
-                                             ? edge_geometry<R>(g, o_.relative_frame, o_.position_scale)
-                                             : RowMatrix<Scalar>();
-      terms[di].push_back(detail::hetero_conv_relation_term(tape, edges, ro, rel_[ri], x.at(si), x.at(di), geometry));
+      detail::check_hetero_conv_edge_attributes(edges, o_.relations[ri], this->prefix(), R::name());
+      if (edges.num_edges() == 0 || o_.relations[ri].message != MessageKind::Mlp) return;
+      const ad::Var<Scalar> w = tape.param(rel_[ri].message_first->weight());
+      message_blocks[ri][0] = blocks[di].size();
+      blocks[di].push_back({w, 0});
+      message_blocks[ri][1] = blocks[si].size();
+      blocks[si].push_back({w, o_.in_dims[di]});
     });
+    std::array<ad::Var<Scalar>, Schema::num_node_types> products;
+    std::array<std::vector<Index>, Schema::num_node_types> columns;  // first column of each block in products[t]
+    std::array<std::vector<ad::Var<Scalar>>, Schema::num_node_types> terms;
+    for (std::size_t t = 0; t < Schema::num_node_types; ++t) {
+      if (blocks[t].empty()) continue;
+      const std::span<const ad::WeightBlock<Scalar>> type_blocks(blocks[t]);
+      products[t] = ad::linear_blocks(x.at(t), type_blocks);
+      columns[t] = ad::linear_blocks_offsets(type_blocks);
+      if (self_[t]) terms[t].push_back(self_[t]->layer(1).forward(tape, ad::slice_cols(products[t], 0, o_.hidden)));
+    }
+    r = 0;
+    Schema::for_each_relation([&](auto tag) {
+      using R = typename decltype(tag)::type;
+      constexpr std::size_t si = Schema::template node_index<typename R::Src>();
+      constexpr std::size_t di = Schema::template node_index<typename R::Dst>();
+      const RelationStore<Scalar>& edges = g.template edges<R>();
+      const std::size_t ri = r++;
+      const RelationOptions& ro = o_.relations[ri];
+      if (edges.num_edges() == 0) return;  // every destination is isolated: the term is exactly 0
+      RowMatrix<Scalar> geometry;
+      detail::MessageNodeTerms<Scalar> node_terms;
+      if (ro.message == MessageKind::Mlp) {
+        geometry = edge_geometry<R>(g, o_.relative_frame, o_.position_scale);
+        node_terms = {products[di], columns[di][message_blocks[ri][0]], products[si], columns[si][message_blocks[ri][1]]};
+      }
+      terms[di].push_back(detail::hetero_conv_relation_term(tape, edges, ro, rel_[ri], x.at(si), node_terms, geometry));
+    });
+    Features out;
     for (std::size_t t = 0; t < Schema::num_node_types; ++t) {
       if (terms[t].empty()) {
         out.at(t) = x.at(t);
@@ -263,7 +313,7 @@ void detail::check_hetero_conv_edge_attributes(const RelationStore<Scalar>& edge
 template <class Scalar>
 ad::Var<Scalar> detail::hetero_conv_relation_term(ad::Tape<Scalar>& tape, const RelationStore<Scalar>& edges,
                                                   const RelationOptions& ro, const HeteroConvRelation<Scalar>& m,
-                                                  ad::Var<Scalar> x_src, ad::Var<Scalar> x_dst,
+                                                  ad::Var<Scalar> x_src, const MessageNodeTerms<Scalar>& node_terms,
                                                   const RowMatrix<Scalar>& geometry) {
   const Index nd = edges.num_dst();
   // AGG_r: num_dst x message_dim.
@@ -275,16 +325,16 @@ ad::Var<Scalar> detail::hetero_conv_relation_term(ad::Tape<Scalar>& tape, const 
       msg = ad::gather_rows(m.message_first->forward(tape, x_src), edges.src());
     } else {
       const nn::Linear<Scalar>& first = *m.message_first;
-      const Index in_dst = x_dst.cols(), in_src = x_src.cols(), edge_cols = 3 + ro.edge_attr_dim;
+      const Index edge_cols = 3 + ro.edge_attr_dim;
       RowMatrix<Scalar> edge_inputs(edges.num_edges(), edge_cols);  // [geometry, edge attributes]
       edge_inputs.leftCols(3) = geometry;
       edge_inputs.rightCols(edge_cols - 3) = edges.edge_attr();
       const ad::Var<Scalar> w = tape.param(first.weight());
-      const ad::Var<Scalar> receiver = ad::linear(x_dst, ad::slice_cols(w, 0, in_dst));       // N_dst x hidden
-      const ad::Var<Scalar> sender = ad::linear(x_src, ad::slice_cols(w, in_dst, in_src));    // N_src x hidden
       const ad::Var<Scalar> per_edge = ad::linear(tape.constant(std::move(edge_inputs)),
-                                                  ad::slice_cols(w, in_dst + in_src, edge_cols), tape.param(*first.bias()));
-      const ad::Var<Scalar> hidden = ad::relu_gather_add_rows(receiver, edges.dst(), sender, edges.src(), per_edge);
+                                                  ad::slice_cols(w, w.cols() - edge_cols, edge_cols), tape.param(*first.bias()));
+      const ad::Var<Scalar> hidden =
+          ad::relu_gather_add_blocks(node_terms.receiver, node_terms.receiver_col, edges.dst(), node_terms.sender,
+                                     node_terms.sender_col, edges.src(), per_edge);
       msg = m.message_second->forward(tape, hidden);
     }
     switch (ro.aggregation) {
@@ -316,7 +366,8 @@ ad::Var<Scalar> detail::hetero_conv_relation_term(ad::Tape<Scalar>& tape, const 
       const RelationStore<Scalar>&, const RelationOptions&, const std::string&, const std::string&);               \
   PREFIX template ad::Var<Scalar> detail::hetero_conv_relation_term<Scalar>(                                       \
       ad::Tape<Scalar>&, const RelationStore<Scalar>&, const RelationOptions&,                                     \
-      const detail::HeteroConvRelation<Scalar>&, ad::Var<Scalar>, ad::Var<Scalar>, const RowMatrix<Scalar>&);
+      const detail::HeteroConvRelation<Scalar>&, ad::Var<Scalar>, const detail::MessageNodeTerms<Scalar>&,         \
+      const RowMatrix<Scalar>&);
 DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_MP_HETERO_CONV)
 
 }  // namespace dyngraph::mp

@@ -53,6 +53,8 @@ public:
   }
 
   const MLPOptions& options() const noexcept { return opt_; }
+  /// Linear layer i (0 <= i < depth), e.g. to run the first layer as a block of a larger product.
+  const Linear<Scalar>& layer(std::size_t i) const { return layers_.at(i); }
 
 private:
   MLPOptions opt_;
