@@ -1,16 +1,15 @@
 #pragma once
 /// \file
-/// Several linear maps of one input as ONE product, and a consumer that reads its column blocks in place.
+/// Several linear maps of one input as ONE tape node, and a consumer that reads its column blocks in place.
 ///
-/// linear_blocks(x, blocks): x (n x in) times every block's weight columns, side by side, as one GEMM
-///     y = x [W_0[:, c_0 : c_0 + in); W_1[:, c_1 : c_1 + in); ...]^T + [b_0, b_1, ...]   -> n x (sum of out_k)
+/// linear_blocks(x, blocks): x (n x in) times every block's weight columns, side by side,
+///     y = [x W_0[:, c_0 : c_0 + in)^T + b_0, x W_1[:, c_1 : c_1 + in)^T + b_1, ...]   -> n x (sum of out_k)
 ///   with max(., 0) on the blocks marked relu. Block k's columns of y start at the sum of the earlier blocks'
-///   out_k (linear_blocks_offsets). One n x sum(out_k) product packs x once and runs near the GEMM's peak where
-///   the separate n x in x out_k products (ProgD: 11 of 400 x 256 x 256 for the lane features of one layer)
-///   each pay the packing and call overhead. The weight blocks are copied once into one matrix per call (the
-///   products they replace copied the same column slices). Values: every entry is summed over `in` exactly as
-///   by its own product (Eigen's kernel blocks k independently of the other sizes); the gradient of x is ONE
-///   product over all blocks, so its float sums run in another order than the sum of the separate products'.
+///   out_k (linear_blocks_offsets). Each block is its own GEMM, written into its column block of y and reading
+///   the weight's columns in place: the same products as separate linear / linear_relu nodes on slice_cols of
+///   the weights, without the weight-slice copies and with one node instead of two per block. (One GEMM over all
+///   blocks was measured slower at ProgD's sizes, see docs/performance.md.) Values: each block as the product it
+///   stands for; the gradient of x sums the blocks' contributions in block order.
 ///
 /// relu_gather_add_blocks(a, a_col, ia, b, b_col, ib, c): out(e, :) = max(a(ia[e], a_col : a_col + w) +
 ///   b(ib[e], b_col : b_col + w) + c(e, :), 0) with w = c.cols(): relu_gather_add_rows on column blocks of a and
@@ -18,7 +17,9 @@
 ///
 /// Backward accumulates (+=) into x, the weights' column ranges and the biases (linear_blocks), and into the
 /// rows of a's and b's column blocks and into c (relu_gather_add_blocks). Gradients at exactly 0 after a ReLU
-/// are 0, as relu's. Products are split over the intra-op threads as linalg.hpp's.
+/// are 0, as relu's. linear_blocks splits over the intra-op threads by rows of y (by blocks below
+/// 2 x split_granule rows), never along `in`: bit-identical at any thread count. The blocks and index spans are
+/// read during the call only (the indices are copied for backward).
 
 #include <span>
 #include <string>

@@ -207,14 +207,9 @@ public:
       blocks[t].push_back({tape.param(first.weight()), 0, tape.param(*first.bias()), true});
     }
     std::vector<std::array<std::size_t, 2>> message_blocks(Schema::num_relations, {npos, npos});  // receiver, sender
-    std::size_t r = 0;
-    Schema::for_each_relation([&](auto tag) {
-      using R = typename decltype(tag)::type;
-      constexpr std::size_t si = Schema::template node_index<typename R::Src>();
-      constexpr std::size_t di = Schema::template node_index<typename R::Dst>();
-      const RelationStore<Scalar>& edges = g.template edges<R>();
-      const std::size_t ri = r++;
-      detail::check_hetero_conv_edge_attributes(edges, o_.relations[ri], this->prefix(), R::name());
+    for_each_relation_store(g, [&](auto tag, std::size_t si, std::size_t di, const RelationStore<Scalar>& edges,
+                                   std::size_t ri) {
+      detail::check_hetero_conv_edge_attributes(edges, o_.relations[ri], this->prefix(), decltype(tag)::type::name());
       if (edges.num_edges() == 0 || o_.relations[ri].message != MessageKind::Mlp) return;
       const ad::Var<Scalar> w = tape.param(rel_[ri].message_first->weight());
       message_blocks[ri][0] = blocks[di].size();
@@ -232,13 +227,9 @@ public:
       columns[t] = ad::linear_blocks_offsets(type_blocks);
       if (self_[t]) terms[t].push_back(self_[t]->layer(1).forward(tape, ad::slice_cols(products[t], 0, o_.hidden)));
     }
-    r = 0;
-    Schema::for_each_relation([&](auto tag) {
+    for_each_relation_store(g, [&](auto tag, std::size_t si, std::size_t di, const RelationStore<Scalar>& edges,
+                                   std::size_t ri) {
       using R = typename decltype(tag)::type;
-      constexpr std::size_t si = Schema::template node_index<typename R::Src>();
-      constexpr std::size_t di = Schema::template node_index<typename R::Dst>();
-      const RelationStore<Scalar>& edges = g.template edges<R>();
-      const std::size_t ri = r++;
       const RelationOptions& ro = o_.relations[ri];
       if (edges.num_edges() == 0) return;  // every destination is isolated: the term is exactly 0
       RowMatrix<Scalar> geometry;
@@ -263,6 +254,18 @@ public:
   const HeteroConvOptions& options() const noexcept { return o_; }
 
 private:
+  // f(tag, source type, destination type, the relation's edges in g, relation index) for every relation, schema
+  // order (decltype(tag)::type is the relation).
+  template <class F>
+  static void for_each_relation_store(const HeteroGraph<Schema, Scalar>& g, const F& f) {
+    std::size_t ri = 0;
+    Schema::for_each_relation([&](auto tag) {
+      using R = typename decltype(tag)::type;
+      f(tag, Schema::template node_index<typename R::Src>(), Schema::template node_index<typename R::Dst>(),
+        g.template edges<R>(), ri++);
+    });
+  }
+
   HeteroConvOptions o_;
   std::vector<std::optional<nn::MLP<Scalar>>> self_;  // per node type; empty for types not updated
   std::vector<detail::HeteroConvRelation<Scalar>> rel_;  // per relation, schema order
