@@ -17,12 +17,13 @@
 
 #include <cassert>
 #include <cstdint>
-#include <functional>
+#include <initializer_list>
 #include <string>
 #include <unordered_map>
 #include <utility>
 #include <vector>
 
+#include "dyngraph/autodiff/backward_closure.hpp"
 #include "dyngraph/autodiff/parameter.hpp"
 #include "dyngraph/util/error.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
@@ -62,7 +63,8 @@ template <class Scalar>
 class Tape {
 public:
   using Matrix = RowMatrix<Scalar>;
-  using Backward = std::function<void(Tape&)>;
+  /// A node's backward closure: any callable void(Tape&), moved in (backward_closure.hpp).
+  using Backward = BackwardClosure<Scalar>;
 
   Tape() = default;
   Tape(const Tape&) = delete;
