@@ -85,14 +85,14 @@ public:
     threads_.store(threads, std::memory_order_relaxed);
   }
 
-  // Runs task(part) for part in [0, parts); false (and nothing run) when the pool is busy or has no worker.
-  template <class Task>
-  bool try_run(Index parts, const Task& task) {
+  // Runs call(context, part) for part in [0, parts); false (and nothing run) when the pool is busy or has no
+  // worker. Not a template: one copy of the hand-off serves every operation.
+  bool try_run(Index parts, const void* context, void (*call)(const void*, Index)) {
     std::unique_lock<std::mutex> lock(run_mutex_, std::try_to_lock);
     if (!lock.owns_lock() || workers_.empty()) return false;
     parts_ = parts;
-    context_ = &task;
-    call_ = [](const void* c, Index part) { (*static_cast<const Task*>(c))(part); };
+    context_ = context;
+    call_ = call;
     error_ = nullptr;
     next_part_.store(0, std::memory_order_relaxed);
     acknowledged_.store(0, std::memory_order_relaxed);
@@ -214,6 +214,34 @@ public:
   ~SingleThreadedScope() { --detail::single_threaded_depth; }
 };
 
+namespace detail {
+
+// parallel_ranges with the function type erased: one instantiation of the splitting and the hand-off for all
+// callers; each caller's body is compiled once, in its run function.
+inline void parallel_ranges_erased(Index n, Index granule, bool worthwhile, const void* f,
+                                   void (*run)(const void*, Index, Index)) {
+  IntraOpPool& pool = IntraOpPool::instance();
+  const Index parts = std::min<Index>(pool.threads(), n / std::max<Index>(granule, 1));
+  if (!worthwhile || parts < 2 || single_threaded_depth > 0) {
+    run(f, Index(0), n);
+    return;
+  }
+  struct Split {
+    Index n, granule, parts;
+    const void* f;
+    void (*run)(const void*, Index, Index);
+    Index bound(Index p) const { return p == parts ? n : (n * p / parts + granule / 2) / granule * granule; }
+  };
+  const Split split{n, granule, parts, f, run};
+  auto part = [](const void* c, Index p) {
+    const Split& s = *static_cast<const Split*>(c);
+    s.run(s.f, s.bound(p), s.bound(p + 1));
+  };
+  if (!pool.try_run(parts, &split, part)) run(f, Index(0), n);
+}
+
+}  // namespace detail
+
 /// Runs f(begin, end) over a partition of [0, n) into consecutive ranges, one per pool thread, each starting at
 /// a multiple of `granule` (so there are at most n / granule ranges), concurrently; or f(0, n) on the calling
 /// thread when `worthwhile` is false, the intra-op thread count is 1, the calling thread is in a
@@ -221,14 +249,9 @@ public:
 /// rethrown here after every range has finished.
 template <class F>
 void parallel_ranges(Index n, Index granule, bool worthwhile, const F& f) {
-  detail::IntraOpPool& pool = detail::IntraOpPool::instance();
-  const Index parts = std::min<Index>(pool.threads(), n / std::max<Index>(granule, 1));
-  if (!worthwhile || parts < 2 || detail::single_threaded_depth > 0) {
-    f(Index(0), n);
-    return;
-  }
-  auto bound = [&](Index p) { return p == parts ? n : (n * p / parts + granule / 2) / granule * granule; };
-  if (!pool.try_run(parts, [&](Index p) { f(bound(p), bound(p + 1)); })) f(Index(0), n);
+  detail::parallel_ranges_erased(n, granule, worthwhile, &f, [](const void* c, Index begin, Index end) {
+    (*static_cast<const F*>(c))(begin, end);
+  });
 }
 
 }  // namespace dyngraph::parallel
