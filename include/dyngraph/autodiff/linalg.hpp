@@ -22,27 +22,50 @@ inline void check_inner(const char* op, Index left_cols, Index right_rows, const
                 ", " + right + " has " + std::to_string(right_rows) + ")");
 }
 
-// dst += lhs * rhs on the intra-op threads. Each part takes a block of dst's rows (of dst's columns when dst has
-// too few rows to split), runs before(block, first column) on it, adds its product and runs after(block): the
-// split never crosses the inner dimension, so every element is summed as by one whole-matrix GEMM.
-template <class Scalar, class Lhs, class Rhs, class Before, class After>
-void add_product(RowMatrix<Scalar>& dst, const Lhs& lhs, const Rhs& rhs, const Before& before, const After& after) {
+// What add_product does to each block of dst around adding its product: before, keep the block (accumulate),
+// zero it (assign) or set every row to the bias's entries of the block's columns; after, optionally max(., 0).
+// Plain data rather than callbacks, so that each pair of operand types instantiates add_product once.
+template <class Scalar>
+struct ProductBlockSteps {
+  bool zero = false;
+  const RowMatrix<Scalar>* bias = nullptr;  // 1 x dst.cols(), or null
+  bool relu = false;
+
+  template <class Block>
+  void before(Block& block, Index first_col) const {
+    if (zero)
+      block.setZero();
+    else if (bias != nullptr)
+      block.rowwise() = bias->row(0).segment(first_col, block.cols());
+  }
+  template <class Block>
+  void after(Block& block) const {
+    if (relu) relu_in_place(block);
+  }
+};
+
+// dst += lhs * rhs on the intra-op threads, with `steps` around each block. Each part takes a block of dst's
+// rows (of dst's columns when dst has too few rows to split), runs steps.before on it, adds its product and
+// runs steps.after: the split never crosses the inner dimension, so every element is summed as by one
+// whole-matrix GEMM.
+template <class Scalar, class Lhs, class Rhs>
+void add_product(RowMatrix<Scalar>& dst, const Lhs& lhs, const Rhs& rhs, const ProductBlockSteps<Scalar>& steps) {
   const Index m = dst.rows(), n = dst.cols();
   const bool worthwhile = 2.0 * static_cast<double>(m) * static_cast<double>(n) * static_cast<double>(lhs.cols()) >=
                           parallel::min_parallel_flops;
   if (m >= 2 * parallel::split_granule || n < 2 * parallel::split_granule) {
     parallel::parallel_ranges(m, parallel::split_granule, worthwhile, [&](Index r0, Index r1) {
       auto block = dst.middleRows(r0, r1 - r0);
-      before(block, Index(0));
+      steps.before(block, Index(0));
       block.noalias() += lhs.middleRows(r0, r1 - r0) * rhs;
-      after(block);
+      steps.after(block);
     });
   } else {
     parallel::parallel_ranges(n, parallel::split_granule, worthwhile, [&](Index c0, Index c1) {
       auto block = dst.middleCols(c0, c1 - c0);
-      before(block, c0);
+      steps.before(block, c0);
       block.noalias() += lhs * rhs.middleCols(c0, c1 - c0);
-      after(block);
+      steps.after(block);
     });
   }
 }
@@ -50,11 +73,11 @@ void add_product(RowMatrix<Scalar>& dst, const Lhs& lhs, const Rhs& rhs, const B
 // dst += lhs * rhs (accumulate) or dst = lhs * rhs (assign; Eigen's own assignment also zero-fills, then adds).
 template <class Scalar, class Lhs, class Rhs>
 void add_product(RowMatrix<Scalar>& dst, const Lhs& lhs, const Rhs& rhs) {
-  add_product(dst, lhs, rhs, [](auto&, Index) {}, [](auto&) {});
+  add_product(dst, lhs, rhs, ProductBlockSteps<Scalar>{});
 }
 template <class Scalar, class Lhs, class Rhs>
 void assign_product(RowMatrix<Scalar>& dst, const Lhs& lhs, const Rhs& rhs) {
-  add_product(dst, lhs, rhs, [](auto& block, Index) { block.setZero(); }, [](auto&) {});
+  add_product(dst, lhs, rhs, ProductBlockSteps<Scalar>{.zero = true});
 }
 
 }  // namespace detail
@@ -114,15 +137,8 @@ Var<Scalar> linear_node(Var<Scalar> x, Var<Scalar> weight, Var<Scalar> bias, boo
     throw Error(std::string(op) + ": bias must be 1x" + std::to_string(weight.rows()) + ", got " +
                 std::to_string(bias.rows()) + "x" + std::to_string(bias.cols()));
   const Index out = t.push_op(x.rows(), weight.rows(), {x.id, weight.id, bias.id});
-  {
-    const auto& b = t.value(bias.id);
-    detail::add_product(
-        t.value_mut(out), t.value(x.id), t.value(weight.id).transpose(),
-        [&b](auto& block, Index c0) { block.rowwise() = b.row(0).segment(c0, block.cols()); },
-        [relu](auto& block) {
-          if (relu) detail::relu_in_place(block);
-        });
-  }
+  detail::add_product(t.value_mut(out), t.value(x.id), t.value(weight.id).transpose(),
+                      detail::ProductBlockSteps<Scalar>{.bias = &t.value(bias.id), .relu = relu});
   if (t.requires_grad(out)) {
     t.set_backward(out, [ix = x.id, iw = weight.id, ib = bias.id, out, relu](Tape<Scalar>& tp) {
       const RowMatrix<Scalar>& g = relu ? detail::relu_masked_grad(tp, out) : tp.grad(out);
