@@ -3,6 +3,7 @@
 /// Umbrella header of the autodiff module (namespace dyngraph::ad): the matrix tape, parameters,
 /// differentiable operations and check_gradients.
 #include "dyngraph/autodiff/attention.hpp"
+#include "dyngraph/autodiff/backward_closure.hpp"
 #include "dyngraph/autodiff/check_gradients.hpp"
 #include "dyngraph/autodiff/elementwise.hpp"
 #include "dyngraph/autodiff/layer_norm.hpp"

@@ -1,5 +1,9 @@
 #include <doctest/doctest.h>
 
+#include <array>
+#include <memory>
+#include <utility>
+
 #include "autodiff_fixtures.hpp"
 #include "dyngraph/autodiff.hpp"
 
@@ -181,4 +185,69 @@ TEST_CASE("check_gradients catches a wrong gradient and an overwriting backward"
   auto right = [](Tape<double>&, const std::vector<Var<double>>& in) { return square(in[0]); };
   const auto r = check_gradients(right, {mat(1, 3, {0.5, -1, 2})});
   CHECK_MESSAGE(r.ok, r.report);
+}
+
+TEST_CASE("BackwardClosure calls, moves and destroys its callable exactly once, in place or on the heap") {
+  Tape<double> t;
+  BackwardClosure<double> empty;
+  CHECK_FALSE(empty);
+  BackwardClosure<double> cleared = nullptr;
+  CHECK_FALSE(cleared);
+
+  // Trivially copyable and small: stored in place, moved by copying its bytes.
+  int calls = 0;
+  BackwardClosure<double> small = [&calls, step = 2](Tape<double>&) { calls += step; };
+  BackwardClosure<double> moved_small = std::move(small);
+  CHECK_FALSE(small);  // a moved-from closure is empty
+  REQUIRE(moved_small);
+  moved_small(t);
+  CHECK(calls == 2);
+
+  // Not trivially copyable (owns a shared_ptr), small and larger than the inline storage: each copy of the
+  // shared_ptr that the closure holds is alive while the closure holds it and gone once it is cleared.
+  auto token = std::make_shared<int>(5);
+  std::array<double, 2 * BackwardClosure<double>::inline_bytes / sizeof(double)> big_capture{};
+  big_capture.back() = 3.0;
+  BackwardClosure<double> owning = [token, &calls](Tape<double>&) { calls += *token; };
+  BackwardClosure<double> heap = [token, big_capture, &calls](Tape<double>&) {
+    calls += static_cast<int>(big_capture.back());
+  };
+  CHECK(token.use_count() == 3);
+  BackwardClosure<double> owning_moved = std::move(owning);
+  BackwardClosure<double> heap_moved = std::move(heap);
+  CHECK(token.use_count() == 3);
+  CHECK_FALSE(owning);
+  CHECK_FALSE(heap);  
+  owning_moved(t);
+  heap_moved(t);
+  CHECK(calls == 2 + 5 + 3);
+
+  // Move assignment destroys the callable it replaces; = nullptr destroys the held one.
+  owning_moved = std::move(heap_moved);
+  CHECK(token.use_count() == 2);
+  owning_moved(t);
+  CHECK(calls == 13);
+  owning_moved = nullptr;
+  CHECK_FALSE(owning_moved);
+  CHECK(token.use_count() == 1);
+}
+
+TEST_CASE("backward closures that own memory survive the tape's growth and are released by reset") {
+  auto token = std::make_shared<int>(1);
+  Tape<double> t;
+  auto x = t.input(mat(1, 1, {2}));
+  Var<double> y = x;
+  for (int k = 0; k < 100; ++k) {  // the node vector reallocates several times with the closures in it
+    const Index out = t.push_op(1, 1, {y.id});
+    t.value_mut(out) = y.value();
+    t.set_backward(out, [iy = y.id, out, token](Tape<double>& tp) {
+      tp.grad_acc(iy) += tp.grad(out) * double(*token);
+    });
+    y = t.var(out);
+  }
+  CHECK(token.use_count() == 101);
+  t.backward(y);
+  CHECK(x.grad()(0, 0) == 1.0);
+  t.reset();
+  CHECK(token.use_count() == 1);
 }

@@ -18,6 +18,8 @@
 #include <type_traits>
 #include <utility>
 
+#include "dyngraph/util/explicit_instantiation.hpp"
+
 namespace dyngraph::ad {
 
 template <class Scalar>
@@ -115,5 +117,10 @@ private:
   // null for a trivially copyable callable stored in place (moved by copying the bytes, nothing to destroy).
   void (*manage_)(void*, void*) noexcept = nullptr;
 };
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_AD_BACKWARD_CLOSURE(PREFIX, Scalar) PREFIX template class BackwardClosure<Scalar>;
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_BACKWARD_CLOSURE)
 
 }  // namespace dyngraph::ad

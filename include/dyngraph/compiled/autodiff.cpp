@@ -1,6 +1,7 @@
 // dyngraph::compiled: the float and double instantiations of dyngraph/autodiff/ (see
 // dyngraph/util/explicit_instantiation.hpp).
 #include "dyngraph/autodiff/attention.hpp"
+#include "dyngraph/autodiff/backward_closure.hpp"
 #include "dyngraph/autodiff/elementwise.hpp"
 #include "dyngraph/autodiff/layer_norm.hpp"
 #include "dyngraph/autodiff/linalg.hpp"
@@ -18,6 +19,7 @@
 namespace dyngraph::ad {
 
 DYNGRAPH_DEFINE_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_ATTENTION)
+DYNGRAPH_DEFINE_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_BACKWARD_CLOSURE)
 DYNGRAPH_DEFINE_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_ELEMENTWISE)
 DYNGRAPH_DEFINE_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_LAYER_NORM)
 DYNGRAPH_DEFINE_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_LINALG)
