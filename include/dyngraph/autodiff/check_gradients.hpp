@@ -15,9 +15,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <random>
 #include <sstream>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "dyngraph/autodiff/parameter.hpp"
@@ -54,15 +56,19 @@ inline double gradient_error(const RowMatrix<double>& analytic, const RowMatrix<
   return diff / std::max(analytic.norm() + numeric.norm(), floor);
 }
 
-}  // namespace detail
+// The function check_gradients checks, with its type erased: `call(context, tape, inputs)`.
+struct GradCheckFunction {
+  void* context;
+  Var<double> (*call)(void* context, Tape<double>& tape, const std::vector<Var<double>>& inputs);
+  Var<double> operator()(Tape<double>& tape, const std::vector<Var<double>>& inputs) const {
+    return call(context, tape, inputs);
+  }
+};
 
-/// Checks the gradients of `f` with respect to every matrix of `inputs` and every parameter of `params`
-/// (nullptr: none). `f` is called as `Var<double> f(Tape<double>&, const std::vector<Var<double>>& inputs)`
-/// and may call `tape.param(params->at(name))`. Parameter values are perturbed in place and restored;
-/// parameter gradients are restored to what they were.
-template <class F>
-GradCheckResult check_gradients(F&& f, const std::vector<RowMatrix<double>>& inputs,
-                                ParameterStore<double>* params = nullptr, GradCheckOptions opt = {}) {
+// The body of check_gradients, one copy per translation unit whatever the number of functions checked.
+inline GradCheckResult check_gradients_erased(const GradCheckFunction& f,
+                                              const std::vector<RowMatrix<double>>& inputs,
+                                              ParameterStore<double>* params, GradCheckOptions opt) {
   GradCheckResult result;
   std::ostringstream report;
   std::mt19937_64 rng(opt.seed);
@@ -163,6 +169,25 @@ GradCheckResult check_gradients(F&& f, const std::vector<RowMatrix<double>>& inp
   }
   result.report = report.str();
   return result;
+}
+
+}  // namespace detail
+
+/// Checks the gradients of `f` with respect to every matrix of `inputs` and every parameter of `params`
+/// (nullptr: none). `f` is called as `Var<double> f(Tape<double>&, const std::vector<Var<double>>& inputs)`
+/// and may call `tape.param(params->at(name))`. Parameter values are perturbed in place and restored;
+/// parameter gradients are restored to what they were. (Only the call of f depends on F: the check itself is
+/// compiled once per translation unit.)
+template <class F>
+GradCheckResult check_gradients(F&& f, const std::vector<RowMatrix<double>>& inputs,
+                                ParameterStore<double>* params = nullptr, GradCheckOptions opt = {}) {
+  using Fn = std::remove_reference_t<F>;
+  const detail::GradCheckFunction erased{
+      const_cast<void*>(static_cast<const void*>(std::addressof(f))),
+      [](void* context, Tape<double>& tape, const std::vector<Var<double>>& vars) -> Var<double> {
+        return (*static_cast<Fn*>(context))(tape, vars);
+      }};
+  return detail::check_gradients_erased(erased, inputs, params, opt);
 }
 
 }  // namespace dyngraph::ad
