@@ -65,10 +65,12 @@ struct GradCheckFunction {
   }
 };
 
-// The body of check_gradients, one copy per translation unit whatever the number of functions checked.
-inline GradCheckResult check_gradients_erased(const GradCheckFunction& f,
-                                              const std::vector<RowMatrix<double>>& inputs,
-                                              ParameterStore<double>* params, GradCheckOptions opt) {
+// The body of check_gradients, one copy whatever the number of functions checked. A template (instantiated for
+// double only: Scalar stands for double) so that only a file that checks gradients compiles it; with
+// DYNGRAPH_COMPILED it is compiled once, in the dyngraph::compiled library (the list at the end of this header).
+template <class Scalar>
+GradCheckResult check_gradients_erased(const GradCheckFunction& f, const std::vector<RowMatrix<Scalar>>& inputs,
+                                       ParameterStore<Scalar>* params, GradCheckOptions opt) {
   GradCheckResult result;
   std::ostringstream report;
   std::mt19937_64 rng(opt.seed);
@@ -78,64 +80,64 @@ inline GradCheckResult check_gradients_erased(const GradCheckFunction& f,
   };
 
   // Analytic pass with pre-seeded gradients.
-  Tape<double> tape;
-  std::vector<Var<double>> vars;
+  Tape<Scalar> tape;
+  std::vector<Var<Scalar>> vars;
   for (const auto& m : inputs) vars.push_back(tape.input(m));
-  const Var<double> out = f(tape, vars);
-  const RowMatrix<double> out_value = out.value();
+  const Var<Scalar> out = f(tape, vars);
+  const RowMatrix<Scalar> out_value = out.value();
   if (!out_value.allFinite()) fail("the output has non-finite entries");
-  const RowMatrix<double> cotangent = detail::random_matrix(out_value.rows(), out_value.cols(), rng);
+  const RowMatrix<Scalar> cotangent = detail::random_matrix(out_value.rows(), out_value.cols(), rng);
 
-  std::vector<RowMatrix<double>> input_seed;
+  std::vector<RowMatrix<Scalar>> input_seed;
   for (const auto& v : vars) {
     input_seed.push_back(detail::random_matrix(v.rows(), v.cols(), rng));
     tape.grad_acc(v.id) += input_seed.back();
   }
-  std::vector<RowMatrix<double>> saved_grad, param_seed;
+  std::vector<RowMatrix<Scalar>> saved_grad, param_seed;
   const Index np = params != nullptr ? params->size() : 0;
   for (Index i = 0; i < np; ++i) {
-    Parameter<double>& p = (*params)[i];
+    Parameter<Scalar>& p = (*params)[i];
     saved_grad.push_back(p.grad);
     param_seed.push_back(detail::random_matrix(p.value.rows(), p.value.cols(), rng));
     p.grad = param_seed.back();
   }
   tape.backward(out, cotangent);
-  std::vector<RowMatrix<double>> analytic_inputs, analytic_params;
+  std::vector<RowMatrix<Scalar>> analytic_inputs, analytic_params;
   for (std::size_t i = 0; i < vars.size(); ++i) analytic_inputs.push_back(vars[i].grad() - input_seed[i]);
   for (Index i = 0; i < np; ++i) {
-    Parameter<double>& p = (*params)[i];
+    Parameter<Scalar>& p = (*params)[i];
     analytic_params.push_back(p.grad - param_seed[static_cast<std::size_t>(i)]);
     p.grad = saved_grad[static_cast<std::size_t>(i)];
   }
 
   // <f(inputs), cotangent> without recording gradients.
-  auto objective = [&](const std::vector<RowMatrix<double>>& xs, RowMatrix<double>* value_out) {
-    Tape<double> t;
-    NoGradGuard<double> guard(t);
-    std::vector<Var<double>> vs;
+  auto objective = [&](const std::vector<RowMatrix<Scalar>>& xs, RowMatrix<Scalar>* value_out) {
+    Tape<Scalar> t;
+    NoGradGuard<Scalar> guard(t);
+    std::vector<Var<Scalar>> vs;
     for (const auto& m : xs) vs.push_back(t.input(m));
-    const Var<double> o = f(t, vs);
+    const Var<Scalar> o = f(t, vs);
     if (value_out != nullptr) *value_out = o.value();
     return (o.value().array() * cotangent.array()).sum();
   };
   {
-    RowMatrix<double> nograd_value;
+    RowMatrix<Scalar> nograd_value;
     objective(inputs, &nograd_value);
     if (nograd_value.rows() != out_value.rows() || nograd_value.cols() != out_value.cols() ||
         !((nograd_value - out_value).array().abs() <= 1e-12 * (1.0 + out_value.array().abs())).all())
       fail("the no-grad forward differs from the recording forward");
   }
   auto step_for = [&](double x) { return opt.eps_rel * std::max(1.0, std::abs(x)); };
-  auto record = [&](const std::string& what, const RowMatrix<double>& analytic, const RowMatrix<double>& numeric) {
+  auto record = [&](const std::string& what, const RowMatrix<Scalar>& analytic, const RowMatrix<Scalar>& numeric) {
     const double e = detail::gradient_error(analytic, numeric, opt.denominator_floor);
     result.max_error = std::max(result.max_error, e);
     report << what << " (" << analytic.rows() << "x" << analytic.cols() << "): error " << e << "\n";
     if (!(e <= opt.tolerance)) fail(what + ": analytic and numeric gradients differ");
   };
 
-  std::vector<RowMatrix<double>> xs = inputs;
+  std::vector<RowMatrix<Scalar>> xs = inputs;
   for (std::size_t i = 0; i < xs.size(); ++i) {
-    RowMatrix<double> numeric(xs[i].rows(), xs[i].cols());
+    RowMatrix<Scalar> numeric(xs[i].rows(), xs[i].cols());
     for (Index k = 0; k < xs[i].size(); ++k) {
       const double x0 = xs[i].data()[k];
       const double h = step_for(x0);
@@ -153,8 +155,8 @@ inline GradCheckResult check_gradients_erased(const GradCheckFunction& f,
     record("input " + std::to_string(i), analytic_inputs[i], numeric);
   }
   for (Index i = 0; i < np; ++i) {
-    Parameter<double>& p = (*params)[i];
-    RowMatrix<double> numeric(p.value.rows(), p.value.cols());
+    Parameter<Scalar>& p = (*params)[i];
+    RowMatrix<Scalar> numeric(p.value.rows(), p.value.cols());
     for (Index k = 0; k < p.value.size(); ++k) {
       const double x0 = p.value.data()[k];
       const double h = step_for(x0);
@@ -177,7 +179,7 @@ inline GradCheckResult check_gradients_erased(const GradCheckFunction& f,
 /// (nullptr: none). `f` is called as `Var<double> f(Tape<double>&, const std::vector<Var<double>>& inputs)`
 /// and may call `tape.param(params->at(name))`. Parameter values are perturbed in place and restored;
 /// parameter gradients are restored to what they were. (Only the call of f depends on F: the check itself is
-/// compiled once per translation unit.)
+/// compiled once per translation unit, or once in dyngraph::compiled.)
 template <class F>
 GradCheckResult check_gradients(F&& f, const std::vector<RowMatrix<double>>& inputs,
                                 ParameterStore<double>* params = nullptr, GradCheckOptions opt = {}) {
@@ -187,7 +189,17 @@ GradCheckResult check_gradients(F&& f, const std::vector<RowMatrix<double>>& inp
       [](void* context, Tape<double>& tape, const std::vector<Var<double>>& vars) -> Var<double> {
         return (*static_cast<Fn*>(context))(tape, vars);
       }};
-  return detail::check_gradients_erased(erased, inputs, params, opt);
+  return detail::check_gradients_erased<double>(erased, inputs, params, opt);
 }
+
+// The one instantiation of this header (double only, so not a float-and-double list): extern with
+// DYNGRAPH_COMPILED, defined once in the dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_AD_CHECK_GRADIENTS_DOUBLE(PREFIX)                                       \
+  PREFIX template GradCheckResult detail::check_gradients_erased<double>(                              \
+      const detail::GradCheckFunction&, const std::vector<RowMatrix<double>>&, ParameterStore<double>*, \
+      GradCheckOptions);
+#if defined(DYNGRAPH_COMPILED)
+DYNGRAPH_INSTANTIATIONS_AD_CHECK_GRADIENTS_DOUBLE(extern)
+#endif
 
 }  // namespace dyngraph::ad

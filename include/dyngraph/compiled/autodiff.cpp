@@ -2,6 +2,7 @@
 // dyngraph/util/explicit_instantiation.hpp).
 #include "dyngraph/autodiff/attention.hpp"
 #include "dyngraph/autodiff/backward_closure.hpp"
+#include "dyngraph/autodiff/check_gradients.hpp"
 #include "dyngraph/autodiff/elementwise.hpp"
 #include "dyngraph/autodiff/layer_norm.hpp"
 #include "dyngraph/autodiff/linalg.hpp"
@@ -20,6 +21,7 @@ namespace dyngraph::ad {
 
 DYNGRAPH_DEFINE_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_ATTENTION)
 DYNGRAPH_DEFINE_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_BACKWARD_CLOSURE)
+DYNGRAPH_INSTANTIATIONS_AD_CHECK_GRADIENTS_DOUBLE()
 DYNGRAPH_DEFINE_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_ELEMENTWISE)
 DYNGRAPH_DEFINE_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_LAYER_NORM)
 DYNGRAPH_DEFINE_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_LINALG)
