@@ -95,7 +95,8 @@ private:
   void check_sizes(const RelationStore<Scalar>& store) const {
     const Index ns = num_nodes<typename R::Src>(), nd = num_nodes<typename R::Dst>();
     if (store.num_src() != ns || store.num_dst() != nd)
-      detail::throw_message<GraphError>({"relation ", R::name(), ": built for ", store.num_src(), " sources and ",
+      detail::throw_message<GraphError>({"relation ", R::Src::name, "->", R::Rel::name, "->", R::Dst::name,
+                                         ": built for ", store.num_src(), " sources and ",
                                          store.num_dst(), " destinations, but the graph has ", ns, " '", R::Src::name,
                                          "' and ", nd, " '", R::Dst::name, "' nodes"});
   }

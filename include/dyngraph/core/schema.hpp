@@ -30,6 +30,19 @@ concept Tag = requires {
   { T::name } -> std::convertible_to<std::string_view>;
 };
 
+namespace detail {
+
+/// "src->rel->dst". Not inlined: a relation's name is built for errors and I/O, and every Relation::name() call
+/// site (one per relation of a schema, in every per-relation template) would otherwise carry the three appends.
+[[gnu::noinline]] inline std::string relation_name(std::string_view src, std::string_view rel, std::string_view dst) {
+  std::string out;
+  out.reserve(src.size() + rel.size() + dst.size() + 4);
+  out.append(src).append("->").append(rel).append("->").append(dst);
+  return out;
+}
+
+}  // namespace detail
+
 /// A typed relation from node type `SrcT` to node type `DstT`, named by the tag `RelT`.
 template <Tag SrcT, Tag RelT, Tag DstT>
 struct Relation {
@@ -37,9 +50,7 @@ struct Relation {
   using Rel = RelT;
   using Dst = DstT;
   /// "src->rel->dst", e.g. "lane->candidate->agent".
-  static std::string name() {
-    return std::string(Src::name) + "->" + std::string(Rel::name) + "->" + std::string(Dst::name);
-  }
+  static std::string name() { return detail::relation_name(Src::name, Rel::name, Dst::name); }
 };
 
 /// Anything shaped like Relation<Src, Rel, Dst>.
