@@ -19,6 +19,7 @@
 #include "dyngraph/forecast/lane_graph.hpp"
 #include "dyngraph/util/error.hpp"
 #include "dyngraph/util/types.hpp"
+#include "progd/compiled_functions.hpp"
 
 namespace progd {
 
@@ -278,7 +279,8 @@ inline void check_non_negative(const std::string& key, double v) {
 
 }  // namespace detail
 
-inline void Config::validate() const {
+#if PROGD_FUNCTION_BODIES
+PROGD_DECL void Config::validate() const {
   using detail::config_error;
   if (hidden < 1) config_error("hidden", "must be >= 1");
   if (observed_steps < 1) config_error("observed_steps", "must be >= 1");
@@ -320,11 +322,14 @@ inline void Config::validate() const {
   detail::check_non_negative("candidates.max_path_length_m", candidates.max_path_length);
   detail::check_non_negative("candidates.pedestrian_radius_m", candidates.pedestrian_radius);
 }
+#endif
 
 /// Reads a config: `preset` (default "interaction") gives the starting values, then `ablation` (1..8, optional)
 /// is applied, then every other key overrides. Throws dyngraph::Error naming the key on any problem, and
 /// validates the result.
-inline Config config_from_json(const nlohmann::json& j) {
+PROGD_DECL Config config_from_json(const nlohmann::json& j)
+#if PROGD_FUNCTION_BODIES
+{
   Config c;
   {
     detail::ObjectReader root(j, "");
@@ -401,9 +406,14 @@ inline Config config_from_json(const nlohmann::json& j) {
   c.validate();
   return c;
 }
+#else
+;
+#endif
 
 /// Parses JSON text (see config_from_json); a syntax error names `source` and the byte offset.
-inline Config config_from_json_text(std::string_view text, const std::string& source = "<config>") {
+PROGD_DECL Config config_from_json_text(std::string_view text, const std::string& source = "<config>")
+#if PROGD_FUNCTION_BODIES
+{
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
@@ -412,9 +422,14 @@ inline Config config_from_json_text(std::string_view text, const std::string& so
   }
   return config_from_json(j);
 }
+#else
+;
+#endif
 
 /// Every setting as JSON (config_from_json(to_json(c)) == c, the ablation expanded into its settings).
-inline nlohmann::json to_json(const Config& c) {
+PROGD_DECL nlohmann::json to_json(const Config& c)
+#if PROGD_FUNCTION_BODIES
+{
   nlohmann::json j;
   j["preset"] = c.preset == "custom" ? "interaction" : c.preset;
   j["hidden"] = c.hidden;
@@ -454,5 +469,8 @@ inline nlohmann::json to_json(const Config& c) {
                      {"pedestrian_radius_m", q.pedestrian_radius}};
   return j;
 }
+#else
+;
+#endif
 
 }  // namespace progd

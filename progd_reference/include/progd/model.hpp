@@ -34,6 +34,7 @@ class Model : public nn::Module<Scalar> {
 public:
   Model(ad::ParameterStore<Scalar>& store, const Config& config, std::string prefix = "")
       : Model(store, config, std::move(prefix), validated_rng(config)) {}
+  ~Model();
 
   const Config& config() const noexcept { return config_; }
 
@@ -71,6 +72,10 @@ Model<Scalar>::Model(ad::ParameterStore<Scalar>& store, const Config& config, st
       road_gcn_(store, this->child_name("road_gcn"), config, rng),
       fusion_(store, this->child_name("fusion"), config, rng),
       decoder_(store, this->child_name("decoder"), config, rng) {}
+
+// Declared, so that the destruction of every block is in the library too (an implicit destructor is inline).
+template <class Scalar>
+Model<Scalar>::~Model() = default;
 
 template <class Scalar>
 DecoderOutputs<Scalar> Model<Scalar>::forward(ad::Tape<Scalar>& tape, const SceneBatch<Scalar>& b,

@@ -11,11 +11,14 @@
 
 #include "dyngraph/forecast/prediction.hpp"
 #include "dyngraph/util/error.hpp"
+#include "progd/compiled_functions.hpp"
 
 namespace progd {
 
 /// `predictions` appended to `out`.
-inline void append_prediction_bytes(const std::vector<dyngraph::forecast::Prediction>& predictions, std::string& out) {
+PROGD_DECL void append_prediction_bytes(const std::vector<dyngraph::forecast::Prediction>& predictions, std::string& out)
+#if PROGD_FUNCTION_BODIES
+{
   auto put = [&](const void* p, std::size_t n) { out.append(static_cast<const char*>(p), n); };
   auto put_size = [&](std::size_t n) {
     const std::uint64_t v = n;
@@ -37,10 +40,15 @@ inline void append_prediction_bytes(const std::vector<dyngraph::forecast::Predic
     put(p.probabilities.data(), static_cast<std::size_t>(p.probabilities.size()) * sizeof(double));
   }
 }
+#else
+;
+#endif
 
 /// Every prediction append_prediction_bytes wrote into `bytes`, appended to `out` in order. Throws dyngraph::Error
 /// if the bytes end early.
-inline void read_prediction_bytes(const std::string& bytes, std::vector<dyngraph::forecast::Prediction>& out) {
+PROGD_DECL void read_prediction_bytes(const std::string& bytes, std::vector<dyngraph::forecast::Prediction>& out)
+#if PROGD_FUNCTION_BODIES
+{
   std::size_t at = 0;
   auto get = [&](void* p, std::size_t n) {
     if (n > bytes.size() - at) throw dyngraph::Error("read_prediction_bytes: the bytes end inside a prediction");
@@ -72,5 +80,8 @@ inline void read_prediction_bytes(const std::string& bytes, std::vector<dyngraph
     out.push_back(std::move(p));
   }
 }
+#else
+;
+#endif
 
 }  // namespace progd

@@ -28,6 +28,7 @@
 #include "dyngraph/forecast/scene_inputs.hpp"
 #include "dyngraph/util/atomic_file.hpp"
 #include "dyngraph/util/error.hpp"
+#include "progd/compiled_functions.hpp"
 #include "progd/config.hpp"
 
 namespace progd {
@@ -241,8 +242,10 @@ void scene_fields(IO& io, Scene& s) {
 }  // namespace detail
 
 /// The cache key of the data at `data` read as `format` into inputs for `config` (see the file comment).
-inline std::uint64_t scene_cache_key(const std::filesystem::path& data, dyngraph::forecast::DatasetFormat format,
-                                     const Config& config) {
+PROGD_DECL std::uint64_t scene_cache_key(const std::filesystem::path& data, dyngraph::forecast::DatasetFormat format,
+                                         const Config& config)
+#if PROGD_FUNCTION_BODIES
+{
   namespace fs = std::filesystem;
   std::string settings = "layout 1; format " + std::to_string(static_cast<int>(format)) + "; T_o " +
                          std::to_string(config.observed_steps) + "; T_f " + std::to_string(config.future_steps) +
@@ -268,9 +271,14 @@ inline std::uint64_t scene_cache_key(const std::filesystem::path& data, dyngraph
   }
   return h;
 }
+#else
+;
+#endif
 
 /// Writes `data` as the cache file `file` with `key`, atomically.
-inline void write_scene_cache(const std::filesystem::path& file, std::uint64_t key, const PreprocessedData& data) {
+PROGD_DECL void write_scene_cache(const std::filesystem::path& file, std::uint64_t key, const PreprocessedData& data)
+#if PROGD_FUNCTION_BODIES
+{
   detail::ByteWriter payload;
   payload.put(data.skipped);
   payload.put<std::uint64_t>(data.scenes.size());
@@ -286,10 +294,15 @@ inline void write_scene_cache(const std::filesystem::path& file, std::uint64_t k
   out.put(detail::fnv1a(payload.bytes()));
   dyngraph::write_file_atomically(file, out.bytes());
 }
+#else
+;
+#endif
 
 /// Reads the cache file `file`, which must hold `key`. Throws InputError naming the file (and the byte) when it
 /// is not a complete cache file of that key.
-inline PreprocessedData read_scene_cache(const std::filesystem::path& file, std::uint64_t key) {
+PROGD_DECL PreprocessedData read_scene_cache(const std::filesystem::path& file, std::uint64_t key)
+#if PROGD_FUNCTION_BODIES
+{
   const std::string bytes = dyngraph::forecast::read_text_file(file);
   const std::size_t head = detail::kSceneCacheMagic.size() + 2 * sizeof(std::uint64_t);
   auto fail = [&](const std::string& what) {
@@ -317,5 +330,8 @@ inline PreprocessedData read_scene_cache(const std::filesystem::path& file, std:
   if (!r.done()) r.fail("trailing bytes after the last case");
   return data;
 }
+#else
+;
+#endif
 
 }  // namespace progd

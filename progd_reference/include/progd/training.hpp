@@ -32,6 +32,7 @@
 #include "dyngraph/forecast/dataset_loader.hpp"
 #include "dyngraph/forecast/submission/prediction_scoring.hpp"
 #include "dyngraph/train/fit.hpp"
+#include "progd/compiled_functions.hpp"
 #include "progd/prediction_bytes.hpp"
 #include "progd/predictor.hpp"
 #include "progd/scene_cache.hpp"
@@ -62,7 +63,9 @@ inline std::filesystem::path default_cache_dir() {
 namespace detail {
 
 /// Preprocesses every scenario with at least one target and a ground-truth future (the others cannot train).
-inline PreprocessedData preprocess(const std::filesystem::path& data, const Config& config, const TrainingDataOptions& o) {
+PROGD_DECL PreprocessedData preprocess(const std::filesystem::path& data, const Config& config, const TrainingDataOptions& o)
+#if PROGD_FUNCTION_BODIES
+{
   namespace fc = dyngraph::forecast;
   std::vector<dyngraph::InputError> skipped;
   std::vector<fc::Scenario> scenarios = fc::load_scenarios(data, o.format, o.strict ? nullptr : &skipped);
@@ -94,13 +97,18 @@ inline PreprocessedData preprocess(const std::filesystem::path& data, const Conf
   }
   return out;
 }
+#else
+;
+#endif
 
 }  // namespace detail
 
 /// The cases of `data` as model inputs for `config` (see the file comment). Prints what it skipped and whether
 /// the cache was used to options.messages. Throws dyngraph::Error when no case is usable.
-inline PreprocessedData load_training_data(const std::filesystem::path& data, const Config& config,
-                                           const TrainingDataOptions& o, LoadReport* report = nullptr) {
+PROGD_DECL PreprocessedData load_training_data(const std::filesystem::path& data, const Config& config,
+                                               const TrainingDataOptions& o, LoadReport* report = nullptr)
+#if PROGD_FUNCTION_BODIES
+{
   LoadReport local;
   LoadReport& r = report != nullptr ? *report : local;
   std::ostream discard(nullptr);  // no buffer: every write is dropped
@@ -134,10 +142,15 @@ inline PreprocessedData load_training_data(const std::filesystem::path& data, co
   if (out.scenes.empty()) throw dyngraph::Error(data.string() + ": no usable case to train on");
   return out;
 }
+#else
+;
+#endif
 
 /// Splits `all` into (train, held out): the held-out cases are the first round(fraction x N) of the order
 /// train::epoch_order(train::mix_seed(seed, 0x5EED), 0, N), at least 1 and at most N - 1 (fraction in (0, 1)).
-inline std::pair<PreprocessedData, PreprocessedData> split_held_out(PreprocessedData all, double fraction, std::uint64_t seed) {
+PROGD_DECL std::pair<PreprocessedData, PreprocessedData> split_held_out(PreprocessedData all, double fraction, std::uint64_t seed)
+#if PROGD_FUNCTION_BODIES
+{
   if (!(fraction > 0 && fraction < 1)) throw dyngraph::Error("validation fraction must be in (0, 1)");
   const auto n = static_cast<Index>(all.scenes.size());
   if (n < 2) throw dyngraph::Error("a held-out split needs at least 2 cases");
@@ -154,6 +167,9 @@ inline std::pair<PreprocessedData, PreprocessedData> split_held_out(Preprocessed
   }
   return {std::move(train), std::move(val)};
 }
+#else
+;
+#endif
 
 /// The metric `train_progd` keeps the best checkpoint by, for a data format.
 inline std::string best_metric_name(dyngraph::forecast::DatasetFormat f) {
@@ -165,9 +181,11 @@ inline std::string best_metric_name(dyngraph::forecast::DatasetFormat f) {
 /// INTERACTION, official variant: minJointADE, minJointFDE, minJointMR; AV2: minADE, minFDE (the joint minJADE /
 /// minJFDE). A case the scoring rejects (e.g. a non-finite forecast of a diverged model) is left out and counted in
 /// "skipped_cases"; with no case left the metrics are NaN (never "best").
-inline dyngraph::train::Metrics forecast_metrics(const PreprocessedData& val,
-                                                 const std::vector<dyngraph::forecast::Prediction>& predictions,
-                                                 dyngraph::forecast::DatasetFormat format) {
+PROGD_DECL dyngraph::train::Metrics forecast_metrics(const PreprocessedData& val,
+                                                     const std::vector<dyngraph::forecast::Prediction>& predictions,
+                                                     dyngraph::forecast::DatasetFormat format)
+#if PROGD_FUNCTION_BODIES
+{
   namespace fc = dyngraph::forecast;
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   // Scores case i alone, appending to `scored`; a rejected case counts as skipped.
@@ -202,11 +220,16 @@ inline dyngraph::train::Metrics forecast_metrics(const PreprocessedData& val,
   m["skipped_cases"] = skipped;
   return m;
 }
+#else
+;
+#endif
 
 /// ProgD's forecasts of every case of `val` (chunks of 8 scenes on `threads` threads; forecast::
 /// for_each_case_parallel), in case order. An exception of a chunk reaches the caller.
-inline std::vector<dyngraph::forecast::Prediction> predict_cases(const Predictor& predictor, const PreprocessedData& val,
-                                                                 int threads) {
+PROGD_DECL std::vector<dyngraph::forecast::Prediction> predict_cases(const Predictor& predictor, const PreprocessedData& val,
+                                                                     int threads)
+#if PROGD_FUNCTION_BODIES
+{
   const std::size_t n = val.scenes.size(), chunk = 8, chunks = (n + chunk - 1) / chunk;
   auto forecasts = dyngraph::forecast::for_each_case_parallel(
       chunks, static_cast<unsigned>(std::max(1, threads)), [&](std::size_t c) {
@@ -220,20 +243,30 @@ inline std::vector<dyngraph::forecast::Prediction> predict_cases(const Predictor
     for (Forecast& f : chunk_forecasts) out.push_back(std::move(f.prediction));
   return out;
 }
+#else
+;
+#endif
 
 /// The constant-velocity baseline's metrics on `val` (the reference ProgD must beat).
-inline dyngraph::train::Metrics constant_velocity_metrics(const PreprocessedData& val, dyngraph::forecast::DatasetFormat format) {
+PROGD_DECL dyngraph::train::Metrics constant_velocity_metrics(const PreprocessedData& val, dyngraph::forecast::DatasetFormat format)
+#if PROGD_FUNCTION_BODIES
+{
   const dyngraph::forecast::ConstantVelocityPredictor cv;
   std::vector<dyngraph::forecast::Prediction> predictions;
   for (const auto& gt : val.ground_truth) predictions.push_back(cv.predict(gt));
   return forecast_metrics(val, predictions, format);
 }
+#else
+;
+#endif
 
 /// Trains `predictor`'s model on `train` with `loop` (bounds, batches, files; its optimizer fields are replaced
 /// by config.optimizer), validating on `val` after every epoch (no validation when `val` is empty).
-inline dyngraph::train::TrainResult train_progd(Predictor& predictor, const PreprocessedData& train,
-                                                const PreprocessedData& val, dyngraph::forecast::DatasetFormat format,
-                                                dyngraph::train::TrainOptions loop) {
+PROGD_DECL dyngraph::train::TrainResult train_progd(Predictor& predictor, const PreprocessedData& train,
+                                                    const PreprocessedData& val, dyngraph::forecast::DatasetFormat format,
+                                                    dyngraph::train::TrainOptions loop)
+#if PROGD_FUNCTION_BODIES
+{
   const Config& config = predictor.config();
   loop.optimizer = dyngraph::train::OptimizerKind::adamw;
   loop.adam.lr = config.optimizer.learning_rate;
@@ -274,5 +307,8 @@ inline dyngraph::train::TrainResult train_progd(Predictor& predictor, const Prep
     };
   return dyngraph::train::fit(predictor.parameters(), static_cast<Index>(train.scenes.size()), loss, validate, loop);
 }
+#else
+;
+#endif
 
 }  // namespace progd
