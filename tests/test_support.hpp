@@ -1,7 +1,6 @@
 #pragma once
 // Helpers shared by the test suites: where the real data files are, and scratch directories.
 #include <filesystem>
-#include <random>
 #include <string>
 
 namespace dyngraph::testing {
@@ -20,18 +19,11 @@ const char* progd_executable();
 /// A fresh, empty directory under the system temp directory, removed when the object dies.
 class ScratchDir {
 public:
-  explicit ScratchDir(const std::string& tag) {
-    std::random_device rd;
-    path_ = std::filesystem::temp_directory_path() / ("dyngraph-" + tag + "-" + std::to_string(rd()));
-    std::filesystem::remove_all(path_);
-    std::filesystem::create_directories(path_);
-  }
+  // Defined in test_support.cpp, compiled once instead of in every test object.
+  explicit ScratchDir(const std::string& tag);
   ScratchDir(const ScratchDir&) = delete;
   ScratchDir& operator=(const ScratchDir&) = delete;
-  ~ScratchDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
+  ~ScratchDir();
   const std::filesystem::path& path() const { return path_; }
 
 private:

@@ -1,6 +1,7 @@
 // dyngraph::compiled: the long non-template functions of dyngraph/forecast/ (readers, writers, lane graph,
-// metrics, plots, the synthetic data set) and of dyngraph/edges/ (the grid, radius and candidate builders),
-// compiled once (see dyngraph/util/compiled_functions.hpp). This is the only source that defines
+// metrics, plots, the synthetic data set), of dyngraph/edges/ (the grid, radius and candidate builders) and the
+// ones nearly every program reaches (InputError's message, the input file and JSON boundary, atomic writes,
+// safetensors, the training loop's state and log), compiled once (see dyngraph/util/compiled_functions.hpp). This is the only source that defines
 // DYNGRAPH_COMPILED_FUNCTION_BODIES, so each body is compiled in exactly one object; it includes every header
 // that declares DYNGRAPH_DECL functions (tests/compiled checks the list).
 #define DYNGRAPH_COMPILED_FUNCTION_BODIES
@@ -54,3 +55,11 @@
 #include "dyngraph/forecast/synthetic/maps.hpp"
 #include "dyngraph/forecast/synthetic/road_network.hpp"
 #include "dyngraph/forecast/synthetic/safety.hpp"
+#include "dyngraph/io/safetensors.hpp"
+#include "dyngraph/train/json_lines_log.hpp"
+#include "dyngraph/train/trainer_state.hpp"
+#include "dyngraph/util/atomic_file.hpp"
+#include "dyngraph/util/error.hpp"
+#include "dyngraph/util/error_message.hpp"
+#include "dyngraph/util/input_file.hpp"
+#include "dyngraph/util/json_input.hpp"

@@ -35,6 +35,7 @@
 #include <nlohmann/json.hpp>
 
 #include "dyngraph/util/atomic_file.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 #include "dyngraph/util/input_file.hpp"
 #include "dyngraph/util/json_input.hpp"
@@ -212,11 +213,16 @@ namespace detail {
 /// Largest header the reader accepts (the reference implementation uses the same 100 MB limit).
 inline constexpr std::uint64_t max_safetensors_header_bytes = 100'000'000;
 
-inline std::string shape_string(const std::vector<std::int64_t>& shape) {
+DYNGRAPH_DECL std::string shape_string(const std::vector<std::int64_t>& shape)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   std::string s = "[";
   for (std::size_t i = 0; i < shape.size(); ++i) s += (i ? ", " : "") + std::to_string(shape[i]);
   return s + "]";
 }
+#else
+;
+#endif
 
 [[noreturn]] inline void throw_input_error(const std::string& source, std::uint64_t byte, std::string field,
                                            std::string problem) {
@@ -235,7 +241,9 @@ inline std::optional<std::uint64_t> json_unsigned(const nlohmann::json& v) {
 /// The complete file image of `file` (header + data). Tensors are laid out by descending element size, then
 /// by name, so every tensor is aligned to its element size; the header is space-padded to a multiple of 8.
 /// Metadata is written only when non-empty.
-inline std::string encode_safetensors(const TensorFile& file) {
+DYNGRAPH_DECL std::string encode_safetensors(const TensorFile& file)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   std::vector<const std::pair<const std::string, Tensor>*> order;
   for (const auto& kv : file.tensors) order.push_back(&kv);
   std::stable_sort(order.begin(), order.end(),
@@ -264,10 +272,15 @@ inline std::string encode_safetensors(const TensorFile& file) {
   }
   return out;
 }
+#else
+;
+#endif
 
 /// Parses a complete file image. `source` names the input in error messages. Throws InputError (or its
 /// subclass UnsupportedError for a dtype other than F32/F64/I64) on any malformed input; see the file comment.
-inline TensorFile decode_safetensors(std::string_view image, std::string source) {
+DYNGRAPH_DECL TensorFile decode_safetensors(std::string_view image, std::string source)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   using Loc = InputError::Location;
   auto fail = [&source](std::uint64_t byte, std::string field, std::string problem) {
     detail::throw_input_error(source, byte, std::move(field), std::move(problem));
@@ -378,6 +391,9 @@ inline TensorFile decode_safetensors(std::string_view image, std::string source)
   }
   return file;
 }
+#else
+;
+#endif
 
 /// Writes `file` to `path` atomically (write_file_atomically). Throws dyngraph::Error on I/O failure.
 inline void save_safetensors(const std::filesystem::path& path, const TensorFile& file) {

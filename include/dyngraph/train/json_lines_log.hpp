@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "dyngraph/util/atomic_file.hpp"
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 
 namespace dyngraph::train {
@@ -27,23 +28,7 @@ public:
 
   /// Opens `path` (parent directories created). keep_through_step: keep the existing lines whose "step" is
   /// at most this value and drop the rest; nullopt: start an empty log. Throws dyngraph::Error on I/O failure.
-  JsonLinesLog(const std::filesystem::path& path, std::optional<std::int64_t> keep_through_step) : path_(path) {
-    std::string kept;
-    if (keep_through_step) {
-      std::ifstream in(path);
-      std::string line;
-      while (std::getline(in, line)) {
-        if (in.eof()) break;  // no newline: a torn last line
-        const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
-        if (j.is_object() && j.contains("step") && j["step"].is_number_integer() &&
-            j["step"].get<std::int64_t>() <= *keep_through_step)
-          kept += line + "\n";
-      }
-    }
-    write_file_atomically(path, kept);
-    out_.open(path, std::ios::app);
-    if (!out_) throw Error("cannot open training log " + path.string() + " for appending");
-  }
+  JsonLinesLog(const std::filesystem::path& path, std::optional<std::int64_t> keep_through_step);
 
   bool enabled() const { return out_.is_open(); }
   const std::filesystem::path& path() const noexcept { return path_; }
@@ -59,5 +44,26 @@ private:
   std::filesystem::path path_;
   std::ofstream out_;
 };
+
+#if DYNGRAPH_FUNCTION_BODIES
+DYNGRAPH_DECL JsonLinesLog::JsonLinesLog(const std::filesystem::path& path, std::optional<std::int64_t> keep_through_step)
+    : path_(path) {
+  std::string kept;
+  if (keep_through_step) {
+    std::ifstream in(path);
+    std::string line;
+    while (std::getline(in, line)) {
+      if (in.eof()) break;  // no newline: a torn last line
+      const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+      if (j.is_object() && j.contains("step") && j["step"].is_number_integer() &&
+          j["step"].get<std::int64_t>() <= *keep_through_step)
+        kept += line + "\n";
+    }
+  }
+  write_file_atomically(path, kept);
+  out_.open(path, std::ios::app);
+  if (!out_) throw Error("cannot open training log " + path.string() + " for appending");
+}
+#endif
 
 }  // namespace dyngraph::train

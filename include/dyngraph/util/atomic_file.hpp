@@ -16,6 +16,7 @@
 #include <sys/types.h>
 #include <unistd.h>
 
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 
 namespace dyngraph {
@@ -23,9 +24,14 @@ namespace dyngraph {
 namespace detail {
 
 /// Temporary files of write_file_atomically are named `.<target name>.tmp-<pid>-<random>` next to the target.
-inline std::string atomic_temp_prefix(const std::filesystem::path& target) {
+DYNGRAPH_DECL std::string atomic_temp_prefix(const std::filesystem::path& target)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   return "." + target.filename().string() + ".tmp-";
 }
+#else
+;
+#endif
 
 /// The pid in a temporary file name `<prefix><pid>-<digits>`, or -1 if `name` does not have that form.
 inline long atomic_temp_owner(const std::string& name, const std::string& prefix) {
@@ -42,7 +48,9 @@ inline long atomic_temp_owner(const std::string& name, const std::string& prefix
 /// Removes the temporary files a killed write_file_atomically left for `target`: regular files with exactly
 /// our name pattern whose writing process no longer exists (a live writer's file is never touched, nor
 /// anything else). Best effort: errors are ignored. Costs one listing of the target's directory.
-inline void remove_orphan_temporaries(const std::filesystem::path& dir, const std::filesystem::path& target) {
+DYNGRAPH_DECL void remove_orphan_temporaries(const std::filesystem::path& dir, const std::filesystem::path& target)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   namespace fs = std::filesystem;
   const std::string prefix = atomic_temp_prefix(target);
   std::error_code ec;
@@ -55,13 +63,18 @@ inline void remove_orphan_temporaries(const std::filesystem::path& dir, const st
     fs::remove(it->path(), st_ec);
   }
 }
+#else
+;
+#endif
 
 }  // namespace detail
 
 /// Replaces `path` with `contents` atomically. Creates missing parent directories. Temporary files that an
 /// earlier, killed writer of `path` left behind are removed first (detail::remove_orphan_temporaries).
 /// Throws dyngraph::Error naming the path and the failing system call; the target is untouched on failure.
-inline void write_file_atomically(const std::filesystem::path& path, std::string_view contents) {
+DYNGRAPH_DECL void write_file_atomically(const std::filesystem::path& path, std::string_view contents)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   namespace fs = std::filesystem;
   const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
   std::error_code ec;
@@ -105,5 +118,8 @@ inline void write_file_atomically(const std::filesystem::path& path, std::string
     ::close(dfd);
   }
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph

@@ -9,6 +9,8 @@
 #include <string>
 #include <utility>
 
+#include "dyngraph/util/compiled_functions.hpp"
+
 namespace dyngraph {
 
 /// Base class of every exception dyngraph throws on purpose.
@@ -49,22 +51,29 @@ public:
   const std::string& problem() const noexcept { return problem_; }
 
 private:
+  // Defined after the class: compiled once with dyngraph::compiled (see compiled_functions.hpp), not in every
+  // translation unit that throws an InputError.
   static std::string format(const std::string& file, Location where, const std::string& field,
-                            const std::string& problem) {
-    std::string s = file.empty() ? std::string("<input>") : file;
-    if (where.line) s += ":" + std::to_string(*where.line);
-    if (where.byte_offset) s += "@byte " + std::to_string(*where.byte_offset);
-    s += ": ";
-    if (!field.empty()) s += field + ": ";
-    s += problem;
-    return s;
-  }
+                            const std::string& problem);
 
   std::string file_;
   Location where_;
   std::string field_;
   std::string problem_;
 };
+
+#if DYNGRAPH_FUNCTION_BODIES
+DYNGRAPH_DECL std::string InputError::format(const std::string& file, Location where, const std::string& field,
+                                             const std::string& problem) {
+  std::string s = file.empty() ? std::string("<input>") : file;
+  if (where.line) s += ":" + std::to_string(*where.line);
+  if (where.byte_offset) s += "@byte " + std::to_string(*where.byte_offset);
+  s += ": ";
+  if (!field.empty()) s += field + ": ";
+  s += problem;
+  return s;
+}
+#endif
 
 /// An input feature this library recognises but does not implement (e.g. a parquet codec).
 class UnsupportedError : public InputError {

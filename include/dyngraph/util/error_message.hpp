@@ -21,6 +21,7 @@
 #include <string>
 #include <string_view>
 
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 
 namespace dyngraph::detail {
@@ -43,14 +44,7 @@ public:
   MessagePiece(char) = delete;
   MessagePiece(bool) = delete;
 
-  void append_to(std::string& out) const {
-    switch (kind_) {
-      case Kind::text: out += text_; break;
-      case Kind::signed_integer: out += std::to_string(signed_); break;
-      case Kind::unsigned_integer: out += std::to_string(unsigned_); break;
-      case Kind::real: out += std::to_string(real_); break;
-    }
-  }
+  void append_to(std::string& out) const;  // compiled once with dyngraph::compiled (see compiled_functions.hpp)
 
 private:
   enum class Kind { text, signed_integer, unsigned_integer, real };
@@ -62,6 +56,17 @@ private:
     double real_;
   };
 };
+
+#if DYNGRAPH_FUNCTION_BODIES
+DYNGRAPH_DECL void MessagePiece::append_to(std::string& out) const {
+  switch (kind_) {
+    case Kind::text: out += text_; break;
+    case Kind::signed_integer: out += std::to_string(signed_); break;
+    case Kind::unsigned_integer: out += std::to_string(unsigned_); break;
+    case Kind::real: out += std::to_string(real_); break;
+  }
+}
+#endif
 
 /// The pieces joined.
 [[gnu::cold, gnu::noinline]] inline std::string message(std::initializer_list<MessagePiece> pieces) {

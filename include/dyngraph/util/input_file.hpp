@@ -12,6 +12,7 @@
 #include <system_error>
 #include <utility>
 
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 
 namespace dyngraph {
@@ -35,7 +36,9 @@ auto read_guarded(const std::string& file, Read&& read) -> decltype(std::forward
 
 /// The whole content of `path`. Refuses (InputError, field "file") anything that is not a regular file after
 /// following symlinks: a directory, FIFO, socket or device. Throws InputError if it cannot be opened or read.
-inline std::string read_input_file(const std::filesystem::path& path) {
+DYNGRAPH_DECL std::string read_input_file(const std::filesystem::path& path)
+#if DYNGRAPH_FUNCTION_BODIES
+{
   const std::string name = path.string();
   std::error_code ec;
   const std::filesystem::file_status st = std::filesystem::status(path, ec);
@@ -52,5 +55,8 @@ inline std::string read_input_file(const std::filesystem::path& path) {
     return bytes;
   });
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph

@@ -11,6 +11,7 @@
 #include <unordered_set>
 #include <vector>
 
+#include "dyngraph/util/compiled_functions.hpp"
 #include "dyngraph/util/error.hpp"
 
 namespace dyngraph {
@@ -18,8 +19,10 @@ namespace dyngraph {
 /// Parses `text` (the bytes of `file` from byte `byte_base` on). Throws InputError (`field`, "invalid JSON: ..."
 /// and the byte offset of a syntax error where nlohmann knows it) on any parse failure, and on a key that
 /// appears twice in one object (nlohmann would keep the last silently; the JSON standard leaves it undefined).
-inline nlohmann::json parse_json_input(std::string_view text, const std::string& file, std::uint64_t byte_base = 0,
-                                       const std::string& field = "json") {
+DYNGRAPH_DECL nlohmann::json parse_json_input(std::string_view text, const std::string& file, std::uint64_t byte_base = 0,
+                                              const std::string& field = "json")
+#if DYNGRAPH_FUNCTION_BODIES
+{
   std::vector<std::unordered_set<std::string>> keys_of_open_objects;
   auto check_keys = [&](int /*depth*/, nlohmann::json::parse_event_t event, nlohmann::json& parsed) {
     using Event = nlohmann::json::parse_event_t;
@@ -39,5 +42,8 @@ inline nlohmann::json parse_json_input(std::string_view text, const std::string&
     throw InputError(file, InputError::Location::none(), field, std::string("invalid JSON: ") + e.what());
   }
 }
+#else
+;
+#endif
 
 }  // namespace dyngraph
