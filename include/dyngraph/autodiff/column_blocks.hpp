@@ -26,7 +26,6 @@
 #include <vector>
 
 #include "dyngraph/autodiff/linalg.hpp"
-#include "dyngraph/autodiff/relu_mask.hpp"
 #include "dyngraph/autodiff/segment.hpp"
 #include "dyngraph/autodiff/tape.hpp"
 #include "dyngraph/parallel/intra_op.hpp"
@@ -84,17 +83,16 @@ Var<Scalar> linear_blocks(Var<Scalar> x, std::span<const WeightBlock<Scalar>> bl
     RowMatrix<Scalar>& y = t.value_mut(out);
     const RowMatrix<Scalar>& xv = t.value(x.id);
     // Rows [r0, r1) of blocks [k0, k1): each block starts as its broadcast bias (or 0) and its GEMM adds into it,
-    // reading the weight's columns in place; the ReLU runs on the same rows right after.
+    // reading the weight's columns in place; the ReLU runs on the same rows right after (add_product's steps).
     const auto run = [&](Index r0, Index r1, Index k0, Index k1) {
       for (Index k = k0; k < k1; ++k) {
         const WeightBlock<Scalar>& b = blocks[static_cast<std::size_t>(k)];
         auto dst = y.block(r0, offsets[static_cast<std::size_t>(k)], r1 - r0, b.weight.rows());
-        if (b.bias.valid())
-          dst.rowwise() = t.value(b.bias.id).row(0);
-        else
-          dst.setZero();
+        const detail::ProductBlockSteps<Scalar> steps{
+            .zero = !b.bias.valid(), .bias = b.bias.valid() ? &t.value(b.bias.id) : nullptr, .relu = b.relu};
+        steps.before(dst, Index(0));
         dst.noalias() += xv.middleRows(r0, r1 - r0) * t.value(b.weight.id).middleCols(b.col0, in).transpose();
-        if (b.relu) detail::relu_in_place(dst);
+        steps.after(dst);
       }
     };
     const Index num_blocks = static_cast<Index>(blocks.size());
@@ -164,44 +162,7 @@ Var<Scalar> relu_gather_add_blocks(Var<Scalar> a, Index a_col, std::span<const I
                 std::to_string(a.cols()) + " columns) and b (" + std::to_string(b.cols()) + ")");
   detail::check_indices(ia, a.rows(), op, "ia");
   detail::check_indices(ib, b.rows(), op, "ib");
-  const Index out = t.push_op(m, w, {a.id, b.id, c.id});
-  {
-    const Index sa = a.cols(), sb = b.cols();
-    const Scalar* xa = t.value(a.id).data() + a_col;
-    const Scalar* xb = t.value(b.id).data() + b_col;
-    const Scalar* xc = t.value(c.id).data();
-    RowMatrix<Scalar>& y = t.value_mut(out);
-    parallel::parallel_ranges(m, 1, m * w >= parallel::min_parallel_elements, [&](Index k0, Index k1) {
-      for (Index k = k0; k < k1; ++k) {
-        const Scalar* ra = xa + ia[static_cast<std::size_t>(k)] * sa;
-        const Scalar* rb = xb + ib[static_cast<std::size_t>(k)] * sb;
-        const Scalar* rc = xc + k * w;
-        Scalar* to = y.data() + k * w;
-        for (Index j = 0; j < w; ++j) {
-          const Scalar v = ra[j] + rb[j] + rc[j];
-          to[j] = v > Scalar(0) ? v : Scalar(0);
-        }
-      }
-    });
-  }
-  if (t.requires_grad(out))
-    t.set_backward(out, [id_a = a.id, id_b = b.id, id_c = c.id, out, a_col, b_col, w,
-                         idx_a = std::vector<Index>(ia.begin(), ia.end()),
-                         idx_b = std::vector<Index>(ib.begin(), ib.end())](Tape<Scalar>& tp) {
-      const RowMatrix<Scalar>& g = detail::relu_masked_grad(tp, out);
-      const auto scatter = [&](Index id, Index col, const std::vector<Index>& index) {
-        RowMatrix<Scalar>& ga = tp.grad_acc(id);
-        for (std::size_t k = 0; k < index.size(); ++k) {
-          const Scalar* from = g.data() + static_cast<Index>(k) * w;
-          Scalar* to = ga.data() + index[k] * ga.cols() + col;
-          for (Index j = 0; j < w; ++j) to[j] += from[j];
-        }
-      };
-      if (tp.requires_grad(id_a)) scatter(id_a, a_col, idx_a);
-      if (tp.requires_grad(id_b)) scatter(id_b, b_col, idx_b);
-      if (tp.requires_grad(id_c)) tp.grad_acc(id_c) += g;
-    });
-  return t.var(out);
+  return detail::gather_add_node<Scalar>({a, a_col, ia}, {b, b_col, ib}, w, &c, true);
 }
 
 // The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the

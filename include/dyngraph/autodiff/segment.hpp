@@ -45,12 +45,13 @@ void add_gathered_rows(const Scalar* src, std::span<const Index> index, Scalar* 
   }
 }
 
-/// dst row index[k] += src row k, for every k (row-major rows of width c). Accumulates.
+/// dst row index[k] += src row k, for every k: src has rows of width c; dst's rows are dst_stride apart and c
+/// wide from dst (a column block when dst_stride > c). Accumulates.
 template <class Scalar>
-void add_scattered_rows(const Scalar* src, std::span<const Index> index, Scalar* dst, Index c) {
+void add_scattered_rows(const Scalar* src, std::span<const Index> index, Scalar* dst, Index c, Index dst_stride) {
   for (std::size_t k = 0; k < index.size(); ++k) {
     const Scalar* from = src + static_cast<Index>(k) * c;
-    Scalar* to = dst + index[k] * c;
+    Scalar* to = dst + index[k] * dst_stride;
     for (Index j = 0; j < c; ++j) to[j] += from[j];
   }
 }
@@ -75,17 +76,80 @@ Var<Scalar> gather_rows(Var<Scalar> a, std::span<const Index> index) {
   }
   if (t.requires_grad(out))
     t.set_backward(out, [ia = a.id, out, idx = std::vector<Index>(index.begin(), index.end()), c](Tape<Scalar>& tp) {
-      detail::add_scattered_rows(tp.grad(out).data(), std::span<const Index>(idx), tp.grad_acc(ia).data(), c);
+      detail::add_scattered_rows(tp.grad(out).data(), std::span<const Index>(idx), tp.grad_acc(ia).data(), c, c);
     });
   return t.var(out);
 }
 
 namespace detail {
 
-// a(ia[e], :) + b(ib[e], :) [+ c(e, :)] [then max(., 0)] as one node (gather_add_rows, relu_gather_add_rows).
+/// One operand of gather_add_node: the rows index[e] of var's columns [col, col + width) (var's rows are
+/// var.cols() apart).
 template <class Scalar>
-Var<Scalar> gather_add_node(Var<Scalar> a, std::span<const Index> ia, Var<Scalar> b, std::span<const Index> ib,
-                            const Var<Scalar>* c, bool relu, const char* op) {
+struct GatheredBlock {
+  Var<Scalar> var;
+  Index col = 0;
+  std::span<const Index> index;
+};
+
+/// out(e, :) = a.var(a.index[e], a.col : a.col + width) + b.var(b.index[e], b.col : b.col + width) [+ c(e, :)]
+/// [then max(., 0)] as one node: the kernel of gather_add_rows, relu_gather_add_rows and relu_gather_add_blocks.
+/// The calling operation checks its arguments first (with its own messages): a, b and c live on one tape, both
+/// indices have m entries inside their matrix's rows, both blocks fit in their matrix's columns, c is m x width.
+/// Sums left to right ((a + b) + c). Backward scatter-adds (+=) the (masked) gradient rows into the blocks of a
+/// and b, and adds it into c.
+template <class Scalar>
+Var<Scalar> gather_add_node(const GatheredBlock<Scalar>& a, const GatheredBlock<Scalar>& b, Index width,
+                            const Var<Scalar>* c, bool relu) {
+  Tape<Scalar>& t = *a.var.tape;
+  const Index m = static_cast<Index>(a.index.size());
+  const Index ic = c != nullptr ? c->id : -1;
+  const Index out = c != nullptr ? t.push_op(m, width, {a.var.id, b.var.id, ic}) : t.push_op(m, width, {a.var.id, b.var.id});
+  {
+    const Index stride_a = a.var.cols(), stride_b = b.var.cols();
+    const Scalar* xa = t.value(a.var.id).data() + a.col;
+    const Scalar* xb = t.value(b.var.id).data() + b.col;
+    const Scalar* xc = c != nullptr ? t.value(ic).data() : nullptr;
+    Scalar* y = t.value_mut(out).data();
+    parallel::parallel_ranges(m, 1, m * width >= parallel::min_parallel_elements, [&](Index k0, Index k1) {
+      for (Index k = k0; k < k1; ++k) {
+        const Scalar* ra = xa + a.index[static_cast<std::size_t>(k)] * stride_a;
+        const Scalar* rb = xb + b.index[static_cast<std::size_t>(k)] * stride_b;
+        const Scalar* rc = xc != nullptr ? xc + k * width : nullptr;
+        Scalar* to = y + k * width;
+        for (Index j = 0; j < width; ++j) {
+          Scalar v = ra[j] + rb[j];
+          if (rc != nullptr) v += rc[j];
+          to[j] = relu ? relu_value(v) : v;
+        }
+      }
+    });
+  }
+  if (t.requires_grad(out)) {
+    // Both indices in one vector (a's entries, then b's): one copy, and a closure small enough to be stored inline.
+    std::vector<Index> indices(a.index.begin(), a.index.end());
+    indices.insert(indices.end(), b.index.begin(), b.index.end());
+    t.set_backward(out, [id_a = a.var.id, col_a = a.col, id_b = b.var.id, col_b = b.col, ic, out, width, relu,
+                         indices = std::move(indices)](Tape<Scalar>& tp) {
+      const RowMatrix<Scalar>& g = relu ? relu_masked_grad(tp, out) : tp.grad(out);
+      const std::span<const Index> all(indices);
+      const std::size_t m = indices.size() / 2;
+      const auto scatter = [&](Index id, Index col, std::span<const Index> index) {
+        RowMatrix<Scalar>& ga = tp.grad_acc(id);
+        add_scattered_rows(g.data(), index, ga.data() + col, width, ga.cols());
+      };
+      if (tp.requires_grad(id_a)) scatter(id_a, col_a, all.first(m));
+      if (tp.requires_grad(id_b)) scatter(id_b, col_b, all.last(m));
+      if (ic >= 0 && tp.requires_grad(ic)) tp.grad_acc(ic) += g;
+    });
+  }
+  return t.var(out);
+}
+
+// The argument checks of gather_add_rows and relu_gather_add_rows (c: null for gather_add_rows).
+template <class Scalar>
+void check_gather_add_rows(Var<Scalar> a, std::span<const Index> ia, Var<Scalar> b, std::span<const Index> ib,
+                           const Var<Scalar>* c, const char* op) {
   Tape<Scalar>& t = *a.tape;
   t.check_var(a, op);
   t.check_var(b, op);
@@ -97,42 +161,12 @@ Var<Scalar> gather_add_node(Var<Scalar> a, std::span<const Index> ia, Var<Scalar
                 std::to_string(b.cols()));
   check_indices(ia, a.rows(), op, "ia");
   check_indices(ib, b.rows(), op, "ib");
+  if (c == nullptr) return;
   const Index m = static_cast<Index>(ia.size()), cols = a.cols();
-  if (c != nullptr) {
-    t.check_var(*c, op);
-    if (c->rows() != m || c->cols() != cols)
-      throw Error(std::string(op) + ": c is " + std::to_string(c->rows()) + "x" + std::to_string(c->cols()) +
-                  ", expected " + std::to_string(m) + "x" + std::to_string(cols) + " (one row per index entry)");
-  }
-  const Index ic = c != nullptr ? c->id : -1;
-  const Index out = c != nullptr ? t.push_op(m, cols, {a.id, b.id, ic}) : t.push_op(m, cols, {a.id, b.id});
-  {
-    const Scalar* xa = t.value(a.id).data();
-    const Scalar* xb = t.value(b.id).data();
-    const Scalar* xc = c != nullptr ? t.value(ic).data() : nullptr;
-    auto& y = t.value_mut(out);
-    parallel::parallel_ranges(m, 1, m * cols >= parallel::min_parallel_elements, [&](Index k0, Index k1) {
-      for (Index k = k0; k < k1; ++k) {
-        const Scalar* ra = xa + ia[static_cast<std::size_t>(k)] * cols;
-        const Scalar* rb = xb + ib[static_cast<std::size_t>(k)] * cols;
-        Scalar* to = y.data() + k * cols;
-        for (Index j = 0; j < cols; ++j) to[j] = ra[j] + rb[j];
-        if (xc != nullptr)
-          for (Index j = 0; j < cols; ++j) to[j] += xc[k * cols + j];
-        if (relu) relu_in_place(y.row(k));
-      }
-    });
-  }
-  if (t.requires_grad(out))
-    t.set_backward(out, [id_a = a.id, id_b = b.id, ic, out, cols, relu,
-                         idx_a = std::vector<Index>(ia.begin(), ia.end()),
-                         idx_b = std::vector<Index>(ib.begin(), ib.end())](Tape<Scalar>& tp) {
-      const RowMatrix<Scalar>& g = relu ? relu_masked_grad(tp, out) : tp.grad(out);
-      if (tp.requires_grad(id_a)) add_scattered_rows(g.data(), std::span<const Index>(idx_a), tp.grad_acc(id_a).data(), cols);
-      if (tp.requires_grad(id_b)) add_scattered_rows(g.data(), std::span<const Index>(idx_b), tp.grad_acc(id_b).data(), cols);
-      if (ic >= 0 && tp.requires_grad(ic)) tp.grad_acc(ic) += g;
-    });
-  return t.var(out);
+  t.check_var(*c, op);
+  if (c->rows() != m || c->cols() != cols)
+    throw Error(std::string(op) + ": c is " + std::to_string(c->rows()) + "x" + std::to_string(c->cols()) +
+                ", expected " + std::to_string(m) + "x" + std::to_string(cols) + " (one row per index entry)");
 }
 
 }  // namespace detail
@@ -144,7 +178,8 @@ Var<Scalar> gather_add_node(Var<Scalar> a, std::span<const Index> ia, Var<Scalar
 /// outside its matrix's rows.
 template <class Scalar>
 Var<Scalar> gather_add_rows(Var<Scalar> a, std::span<const Index> ia, Var<Scalar> b, std::span<const Index> ib) {
-  return detail::gather_add_node<Scalar>(a, ia, b, ib, nullptr, false, "gather_add_rows");
+  detail::check_gather_add_rows<Scalar>(a, ia, b, ib, nullptr, "gather_add_rows");
+  return detail::gather_add_node<Scalar>({a, 0, ia}, {b, 0, ib}, a.cols(), nullptr, false);
 }
 
 /// out(e, :) = max(a(ia[e], :) + b(ib[e], :) + c(e, :), 0) with c E x c: relu(add(gather_add_rows(a, ia, b, ib),
@@ -154,7 +189,8 @@ Var<Scalar> gather_add_rows(Var<Scalar> a, std::span<const Index> ia, Var<Scalar
 template <class Scalar>
 Var<Scalar> relu_gather_add_rows(Var<Scalar> a, std::span<const Index> ia, Var<Scalar> b, std::span<const Index> ib,
                                  Var<Scalar> c) {
-  return detail::gather_add_node<Scalar>(a, ia, b, ib, &c, true, "relu_gather_add_rows");
+  detail::check_gather_add_rows<Scalar>(a, ia, b, ib, &c, "relu_gather_add_rows");
+  return detail::gather_add_node<Scalar>({a, 0, ia}, {b, 0, ib}, a.cols(), &c, true);
 }
 
 /// out(s, :) = sum of src(k, :) over k with segment[k] == s: src is E x c -> num_segments x c.
@@ -168,7 +204,7 @@ Var<Scalar> scatter_add_rows(Var<Scalar> src, std::span<const Index> segment, In
   {
     auto& ym = t.value_mut(out);
     ym.setZero();
-    detail::add_scattered_rows(t.value(src.id).data(), segment, ym.data(), c);
+    detail::add_scattered_rows(t.value(src.id).data(), segment, ym.data(), c, c);
   }
   if (t.requires_grad(out))
     t.set_backward(out, [ia = src.id, out, seg = std::vector<Index>(segment.begin(), segment.end()), c](
