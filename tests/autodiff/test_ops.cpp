@@ -1,7 +1,9 @@
 // Every operation: hand-computed values, and check_gradients on ordinary and empty shapes.
 #include <doctest/doctest.h>
 
+#include <array>
 #include <cmath>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -271,6 +273,51 @@ TEST_CASE("gather and scatter rows against brute force, with empty and isolated 
   grad_ok([&](Tape<double>&, const Vs& v) { return scatter_mean_rows(v[0], none, 3); }, {M(0, 3)});
   grad_ok([&](Tape<double>&, const Vs& v) { return scatter_max_rows(v[0], none, 3); }, {M(0, 3)});
   grad_ok([&](Tape<double>&, const Vs& v) { return segment_softmax(v[0], none, 3); }, {M(0, 2)});
+}
+
+TEST_CASE("scatter_max_rows without a gradient: the gradient path's values, empty segments 0, ties, NaN") {
+  // The value of scatter_max_rows(src, segment, n) on a tape that records gradients (arg-max path) and under a
+  // NoGradGuard (no arg-max kept, no zero-fill), and with a constant source (no input needs a gradient).
+  const auto both = [](const M& src, const std::vector<Index>& segment, Index n) {
+    Tape<double> grad_tape, no_grad_tape, constant_tape;
+    const M with_grad = scatter_max_rows(grad_tape.input(src), segment, n).value();
+    NoGradGuard<double> guard(no_grad_tape);
+    const M without = scatter_max_rows(no_grad_tape.input(src), segment, n).value();
+    const M constant = scatter_max_rows(constant_tape.constant(src), segment, n).value();
+    return std::array<M, 3>{with_grad, without, constant};
+  };
+  // Hand values: segments 0, 2 and 4 are empty; ties in segment 1 (7 twice in column 0, -2 twice in column 1).
+  // (Built entry by entry: with a braced list here, GCC 12's SLP vectorizer at -O3 -march=native filled another
+  // test's index vector in this file, ib = {1, 1, 0, 0}, with ones; -fno-tree-slp-vectorize cured it.)
+  std::vector<Index> seg(4, 1);
+  seg[1] = 3;  // {1, 3, 1, 1}
+  const M src = mat(4, 2, {7, -2, 4, 8, 7, -2, 1, -5});
+  for (const M& y : both(src, seg, 5)) CHECK(y == mat(5, 2, {0, 0, 7, -2, 0, 0, 4, 8, 0, 0}));
+  // Ties are won by the first row: -0 before +0 gives -0, +0 before -0 gives +0, on both paths.
+  for (const M& y : both(mat(2, 2, {-0.0, 0.0, 0.0, -0.0}), {0, 0}, 1)) {
+    CHECK(std::signbit(y(0, 0)));
+    CHECK(!std::signbit(y(0, 1)));
+  }
+  // NaN: in a segment's first row it stays; in a later row it is ignored.
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (const M& y : both(mat(3, 2, {nan, 1, 2, nan, 5, 0}), {0, 0, 0}, 1)) {
+    CHECK(std::isnan(y(0, 0)));
+    CHECK(y(0, 1) == 1);
+  }
+  // Random sources with many ties (small integers), rows in only every third segment: the three paths agree.
+  for (Index cols : {1, 3, 17}) {
+    CAPTURE(cols);
+    M r = rnd(60, cols, 81);
+    r = (r.array() * 3).round().matrix();
+    std::vector<Index> s;
+    for (Index k = 0; k < 60; ++k) s.push_back((k * 7) % 30 / 3 * 3 + 1);
+    const auto y = both(r, s, 31);
+    CHECK(y[0] == y[1]);
+    CHECK(y[0] == y[2]);
+    CHECK(y[0].row(0).isZero());
+  }
+  // No rows at all: every segment is empty.
+  for (const M& y : both(M(0, 2), {}, 3)) CHECK(y == M::Zero(3, 2));
 }
 
 TEST_CASE("gather_add_rows: hand-computed values and scatter-added gradients, range and shape errors") {

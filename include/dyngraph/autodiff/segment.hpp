@@ -252,32 +252,55 @@ Var<Scalar> scatter_mean_rows(Var<Scalar> src, std::span<const Index> segment, I
 }
 
 /// out(s, j) = max of src(k, j) over k with segment[k] == s (0 for an empty segment) -> num_segments x c.
-/// The gradient of out(s, j) goes to the first row attaining the maximum (as torch_scatter's scatter_max).
+/// Ties: the first row (in src's order) attaining the maximum wins, and the gradient of out(s, j) goes to that
+/// row alone (as torch_scatter's scatter_max). NaN: a segment's first row initialises it, and a later row
+/// replaces the running value only where it compares greater, so a NaN in a segment's first row stays (out(s, j)
+/// is NaN) and a NaN in a later row is ignored. Each result row is written once from its segment's first row
+/// (no zero-fill; empty segments are set to 0). Without a gradient (a NoGradGuard, or no input requiring one)
+/// no arg-max index is kept; with one, the arg-max (num_segments x c entries) is stored for backward. The same
+/// values either way.
 template <class Scalar>
 Var<Scalar> scatter_max_rows(Var<Scalar> src, std::span<const Index> segment, Index num_segments) {
   Tape<Scalar>& t = *src.tape;
   t.check_var(src, "scatter_max_rows");
   detail::check_segment_args(src.rows(), segment, num_segments, "scatter_max_rows");
   const Index e = src.rows(), c = src.cols();
-  std::vector<Index> arg(static_cast<std::size_t>(num_segments * c), -1);
   const Index out = t.push_op(num_segments, c, {src.id});
+  const bool with_grad = t.requires_grad(out);
+  std::vector<Index> arg;  // with a gradient: the row of src that out(s, j) comes from, at s * c + j
+  if (with_grad) arg.resize(static_cast<std::size_t>(num_segments * c));
   {
     const Scalar* x = t.value(src.id).data();
-    auto& ym = t.value_mut(out);
-    ym.setZero();
-    Scalar* y = ym.data();
+    Scalar* y = t.value_mut(out).data();
+    std::vector<unsigned char> started(static_cast<std::size_t>(num_segments), 0);
     for (Index k = 0; k < e; ++k) {
       const Index s = segment[static_cast<std::size_t>(k)];
-      for (Index j = 0; j < c; ++j) {
-        Index& a = arg[static_cast<std::size_t>(s * c + j)];
-        if (a < 0 || x[k * c + j] > y[s * c + j]) {
-          a = k;
-          y[s * c + j] = x[k * c + j];
-        }
+      const Scalar* from = x + k * c;
+      Scalar* to = y + s * c;
+      Index* a = with_grad ? arg.data() + s * c : nullptr;
+      if (!started[static_cast<std::size_t>(s)]) {
+        started[static_cast<std::size_t>(s)] = 1;
+        for (Index j = 0; j < c; ++j) to[j] = from[j];
+        if (a != nullptr)
+          for (Index j = 0; j < c; ++j) a[j] = k;
+      } else if (a != nullptr) {
+        for (Index j = 0; j < c; ++j)
+          if (from[j] > to[j]) {
+            to[j] = from[j];
+            a[j] = k;
+          }
+      } else {
+        for (Index j = 0; j < c; ++j) to[j] = from[j] > to[j] ? from[j] : to[j];
       }
     }
+    for (Index s = 0; s < num_segments; ++s)
+      if (!started[static_cast<std::size_t>(s)]) {
+        for (Index j = 0; j < c; ++j) y[s * c + j] = Scalar(0);
+        if (with_grad)
+          for (Index j = 0; j < c; ++j) arg[static_cast<std::size_t>(s * c + j)] = -1;
+      }
   }
-  if (t.requires_grad(out))
+  if (with_grad)
     t.set_backward(out, [ia = src.id, out, arg = std::move(arg), c](Tape<Scalar>& tp) {
       const Scalar* g = tp.grad(out).data();
       Scalar* ga = tp.grad_acc(ia).data();
