@@ -181,7 +181,7 @@ TEST_CASE("threaded products equal one thread bit for bit, forward and backward,
   products_match<double>(401, 130, 257);
 }
 
-TEST_CASE("threaded row loops (gather_add_rows, relu_gather_add_rows, add_n, layer_norm) equal one thread") {
+TEST_CASE("threaded row loops (gather_add_rows, relu_gather_add_rows, add_n, masked_add_n, layer_norm) equal one thread") {
   const Index nodes = 400, edges = 1340, d = 256;
   using M = RowMatrix<float>;
   using Vs = std::vector<Var<float>>;
@@ -192,6 +192,12 @@ TEST_CASE("threaded row loops (gather_add_rows, relu_gather_add_rows, add_n, lay
   same_at_every_thread_count<float>({a, b, c},
                                     [&](const Vs& v) { return relu_gather_add_rows(v[0], ia, v[1], ib, v[2]); });
   same_at_every_thread_count<float>({a, b, a}, [](const Vs& v) { return add_n<float>(v); });
+  RowMatrix<float> mask(nodes, 1);
+  for (Index i = 0; i < nodes; ++i) mask(i, 0) = i % 3 == 0 ? 0.0f : 1.0f;
+  const std::vector<const RowMatrix<float>*> masks = {nullptr, &mask, &mask};
+  same_at_every_thread_count<float>({a, b, a}, [&](const Vs& v) {
+    return masked_add_n<float>(v, std::span<const RowMatrix<float>* const>(masks));
+  });
   same_at_every_thread_count<float>({c, g, beta}, [](const Vs& v) { return layer_norm(v[0], v[1], v[2]); });
   same_at_every_thread_count<float>(
       {a, b, c}, [&](const Vs& v) { return relu_gather_add_blocks(v[0], 0, ia, v[1], 0, ib, v[2]); });

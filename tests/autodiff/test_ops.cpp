@@ -3,6 +3,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <span>
 #include <vector>
@@ -77,6 +78,73 @@ TEST_CASE("add_n: hand values, one node for many terms, gradients to every term,
   std::vector<Var<double>> bad = {t.input(M::Zero(2, 3)), t.input(M::Zero(1, 3))};
   CHECK_THROWS_WITH_AS(add_n(std::span<const Var<double>>(bad)), doctest::Contains("term 1 is 1x3, the first is 2x3"),
                        Error);
+}
+
+TEST_CASE("masked_add_n: hand values, add_n over mul by the masks bit for bit, gradients, errors") {
+  Tape<double> t;
+  const M a = mat(3, 2, {1, 2, 3, 4, 5, 6}), b = mat(3, 2, {10, 20, 30, 40, 50, 60}),
+          c = mat(3, 2, {100, 200, 300, 400, 500, 600});
+  const M mb = mat(3, 1, {1, 0, 1}), mc = mat(3, 1, {0, 0, 1});
+  std::vector<Var<double>> terms = {t.input(a), t.input(b), t.input(c)};
+  const std::vector<const M*> masks = {nullptr, &mb, &mc};
+  auto y = masked_add_n(std::span<const Var<double>>(terms), std::span<const M* const>(masks));
+  CHECK(y.value() == mat(3, 2, {11, 22, 3, 4, 555, 666}));
+  t.backward(y, mat(3, 2, {1, 2, 3, 4, 5, 6}));
+  CHECK(terms[0].grad() == mat(3, 2, {1, 2, 3, 4, 5, 6}));
+  CHECK(terms[1].grad() == mat(3, 2, {1, 2, 0, 0, 5, 6}));
+  CHECK(terms[2].grad() == mat(3, 2, {0, 0, 0, 0, 5, 6}));
+
+  // Against add_n over mul(term, constant(mask)), the first term masked too, bit for bit (the signs of zeros
+  // included): values and the gradients of every term.
+  const auto same_bits = [](const M& x, const M& z) {
+    return x.rows() == z.rows() && x.cols() == z.cols() &&
+           std::memcmp(x.data(), z.data(), sizeof(double) * static_cast<std::size_t>(x.size())) == 0;
+  };
+  for (Index cols : {1, 3, 8}) {
+    CAPTURE(cols);
+    const std::vector<M> in = {rnd(7, cols, 31), rnd(7, cols, 32), rnd(7, cols, 33)};
+    const M m0 = mat(7, 1, {1, 0, 0, 1, 1, 0, 1}), m2 = mat(7, 1, {0, 1, 1, 1, 0, 0, 1});
+    const M cot = rnd(7, cols, 34);
+    Tape<double> fused_tape, composed_tape;
+    std::vector<Var<double>> fv, cv;
+    for (const M& x : in) fv.push_back(fused_tape.input(x)), cv.push_back(composed_tape.input(x));
+    const std::vector<const M*> mk = {&m0, nullptr, &m2};
+    auto fused = masked_add_n(std::span<const Var<double>>(fv), std::span<const M* const>(mk));
+    const std::vector<Var<double>> products = {mul(cv[0], composed_tape.constant(m0)), cv[1],
+                                               mul(cv[2], composed_tape.constant(m2))};
+    auto composed = add_n(std::span<const Var<double>>(products));
+    CHECK(same_bits(fused.value(), composed.value()));
+    fused_tape.backward(fused, cot);
+    composed_tape.backward(composed, cot);
+    for (std::size_t i = 0; i < in.size(); ++i) CHECK(same_bits(fv[i].grad(), cv[i].grad()));
+    grad_ok(
+        [&](Tape<double>&, const Vs& v) { return masked_add_n(std::span<const Var<double>>(v), std::span<const M* const>(mk)); },
+        in);
+  }
+  // All masks null: add_n. 0 rows.
+  const std::vector<const M*> none = {nullptr, nullptr};
+  std::vector<Var<double>> two = {t.input(a), t.input(b)};
+  CHECK(masked_add_n(std::span<const Var<double>>(two), std::span<const M* const>(none)).value() ==
+        add_n(std::span<const Var<double>>(two)).value());
+  const M empty_mask(0, 1);
+  const std::vector<const M*> zero_rows_masks = {&empty_mask, nullptr};
+  grad_ok([&](Tape<double>&, const Vs& v) {
+    return masked_add_n(std::span<const Var<double>>(v), std::span<const M* const>(zero_rows_masks));
+  }, {M(0, 3), M(0, 3)});
+
+  CHECK_THROWS_WITH_AS(masked_add_n(std::span<const Var<double>>(), std::span<const M* const>()),
+                       doctest::Contains("masked_add_n: no terms"), Error);
+  CHECK_THROWS_WITH_AS(masked_add_n(std::span<const Var<double>>(two), std::span<const M* const>(masks)),
+                       doctest::Contains("masked_add_n: 3 masks for 2 terms"), Error);
+  const M wide = M::Ones(3, 2), half = mat(3, 1, {1, 0.5, 0});
+  const std::vector<const M*> bad_shape = {nullptr, &wide}, bad_entry = {&half, nullptr};
+  CHECK_THROWS_WITH_AS(masked_add_n(std::span<const Var<double>>(two), std::span<const M* const>(bad_shape)),
+                       doctest::Contains("masked_add_n: the mask of term 1 is 3x2, expected 3x1"), Error);
+  CHECK_THROWS_WITH_AS(masked_add_n(std::span<const Var<double>>(two), std::span<const M* const>(bad_entry)),
+                       doctest::Contains("masked_add_n: the mask of term 0 has 0.5"), Error);
+  std::vector<Var<double>> mismatched = {t.input(a), t.input(M::Zero(2, 2))};
+  CHECK_THROWS_WITH_AS(masked_add_n(std::span<const Var<double>>(mismatched), std::span<const M* const>(none)),
+                       doctest::Contains("masked_add_n: term 1 is 2x2, the first is 3x2"), Error);
 }
 
 TEST_CASE("elementwise ops broadcast rows, columns and scalars") {

@@ -1,13 +1,14 @@
 #pragma once
 /// \file
 /// Elementwise binary operations with broadcasting: add, sub, mul, div, plus scalar forms and operators; add_n
-/// (a sum of many same-shape terms as one node).
+/// (a sum of many same-shape terms as one node) and masked_add_n (the same with 0/1 row masks on the terms).
 ///
 /// Broadcasting: each operand is rows x cols where every dimension either equals the result's or is 1
 /// (a 1 x C row broadcasts down the rows, an R x 1 column across the columns, 1 x 1 everywhere). The result
 /// dimension is the non-1 one (0 if either operand has 0 there and the other 1). Gradients of a broadcast
 /// operand are summed over the broadcast dimension and accumulated (+=).
 
+#include <algorithm>
 #include <span>
 #include <string>
 #include <utility>
@@ -120,41 +121,114 @@ Var<Scalar> add(Var<Scalar> a, Var<Scalar> b) {
       a, b, "add", [](Scalar x, Scalar y) { return x + y; }, [](Scalar, Scalar, Scalar) { return Scalar(1); },
       [](Scalar, Scalar, Scalar) { return Scalar(1); });
 }
+namespace detail {
+
+// add_n and masked_add_n: terms[0] + terms[1] + ... as one node, term i's rows times row_masks[i] where it is
+// given (row_masks: empty, or one entry per term). `op` names the caller in errors.
+template <class Scalar>
+Var<Scalar> add_n_node(std::span<const Var<Scalar>> terms, std::span<const RowMatrix<Scalar>* const> row_masks,
+                       const char* op) {
+  if (terms.empty()) throw Error(std::string(op) + ": no terms");
+  Tape<Scalar>& t = *terms[0].tape;
+  std::vector<Index> ids;
+  for (const Var<Scalar>& v : terms) {
+    t.check_var(v, op);
+    if (v.rows() != terms[0].rows() || v.cols() != terms[0].cols())
+      throw Error(std::string(op) + ": term " + std::to_string(ids.size()) + " is " + std::to_string(v.rows()) + "x" +
+                  std::to_string(v.cols()) + ", the first is " + std::to_string(terms[0].rows()) + "x" +
+                  std::to_string(terms[0].cols()));
+    ids.push_back(v.id);
+  }
+  const Index rows = terms[0].rows(), cols = terms[0].cols();
+  // masks[i]: term i's mask entry per row, or empty (no mask); masks is empty when no term has one.
+  std::vector<std::vector<Scalar>> masks;
+  if (!row_masks.empty()) {
+    masks.resize(terms.size());
+    for (std::size_t i = 0; i < terms.size(); ++i) {
+      if (row_masks[i] == nullptr) continue;
+      const RowMatrix<Scalar>& m = *row_masks[i];
+      if (m.rows() != rows || m.cols() != 1)
+        throw Error(std::string(op) + ": the mask of term " + std::to_string(i) + " is " + std::to_string(m.rows()) +
+                    "x" + std::to_string(m.cols()) + ", expected " + std::to_string(rows) + "x1");
+      for (Index r = 0; r < rows; ++r)
+        if (m(r, 0) != Scalar(0) && m(r, 0) != Scalar(1))
+          throw Error(std::string(op) + ": the mask of term " + std::to_string(i) + " has " +
+                      std::to_string(m(r, 0)) + " at row " + std::to_string(r) + ", expected 0 or 1");
+      masks[i].assign(m.data(), m.data() + rows);
+    }
+  }
+  const auto mask_of = [&masks](std::size_t i) -> const Scalar* {
+    return masks.empty() || masks[i].empty() ? nullptr : masks[i].data();
+  };
+  const Index out = t.push_op(rows, cols, ids);
+  {
+    Scalar* y = t.value_mut(out).data();
+    const Index n = rows * cols;
+    parallel::parallel_ranges(n, 1024, n >= parallel::min_parallel_elements, [&](Index k0, Index k1) {
+      for (std::size_t i = 0; i < ids.size(); ++i) {
+        const Scalar* x = t.value(ids[i]).data();
+        const Scalar* m = mask_of(i);
+        if (m == nullptr) {
+          if (i == 0)
+            for (Index k = k0; k < k1; ++k) y[k] = x[k];
+          else
+            for (Index k = k0; k < k1; ++k) y[k] += x[k];
+          continue;
+        }
+        // Row by row: every entry of row r times m[r] (exact for 0 and 1, as mul's product).
+        for (Index k = k0; k < k1;) {
+          const Index row = k / cols, end = std::min(k1, (row + 1) * cols);
+          const Scalar s = m[row];
+          if (i == 0)
+            for (; k < end; ++k) y[k] = x[k] * s;
+          else
+            for (; k < end; ++k) y[k] += x[k] * s;
+        }
+      }
+    });
+  }
+  if (t.requires_grad(out))
+    t.set_backward(out, [ids = std::move(ids), masks = std::move(masks), out, cols](Tape<Scalar>& tp) {
+      for (std::size_t i = 0; i < ids.size(); ++i) {
+        if (!tp.requires_grad(ids[i])) continue;
+        const Scalar* m = masks.empty() || masks[i].empty() ? nullptr : masks[i].data();
+        if (m == nullptr) {
+          tp.grad_acc(ids[i]) += tp.grad(out);
+          continue;
+        }
+        Scalar* ga = tp.grad_acc(ids[i]).data();
+        const RowMatrix<Scalar>& g = tp.grad(out);
+        for (Index r = 0; r < g.rows(); ++r)
+          for (Index j = 0; j < cols; ++j) ga[r * cols + j] += g(r, j) * m[r];
+      }
+    });
+  return t.var(out);
+}
+
+}  // namespace detail
+
 /// terms[0] + terms[1] + ... (left to right, so the same rounding as chained add) as one node: every term
 /// has the same shape (no broadcasting), at least one term. Backward adds the gradient into every term's.
 /// Throws dyngraph::Error on an empty list or a shape that differs from the first term's.
 template <class Scalar>
 Var<Scalar> add_n(std::span<const Var<Scalar>> terms) {
-  if (terms.empty()) throw Error("add_n: no terms");
-  Tape<Scalar>& t = *terms[0].tape;
-  std::vector<Index> ids;
-  for (const Var<Scalar>& v : terms) {
-    t.check_var(v, "add_n");
-    if (v.rows() != terms[0].rows() || v.cols() != terms[0].cols())
-      throw Error("add_n: term " + std::to_string(ids.size()) + " is " + std::to_string(v.rows()) + "x" +
-                  std::to_string(v.cols()) + ", the first is " + std::to_string(terms[0].rows()) + "x" +
-                  std::to_string(terms[0].cols()));
-    ids.push_back(v.id);
-  }
-  const Index out = t.push_op(terms[0].rows(), terms[0].cols(), ids);
-  {
-    Scalar* y = t.value_mut(out).data();
-    const Index n = t.value(out).size();
-    parallel::parallel_ranges(n, 1024, n >= parallel::min_parallel_elements, [&](Index k0, Index k1) {
-      const Scalar* first = t.value(ids[0]).data();
-      for (Index k = k0; k < k1; ++k) y[k] = first[k];
-      for (std::size_t i = 1; i < ids.size(); ++i) {
-        const Scalar* x = t.value(ids[i]).data();
-        for (Index k = k0; k < k1; ++k) y[k] += x[k];
-      }
-    });
-  }
-  if (t.requires_grad(out))
-    t.set_backward(out, [ids = std::move(ids), out](Tape<Scalar>& tp) {
-      for (Index id : ids)
-        if (tp.requires_grad(id)) tp.grad_acc(id) += tp.grad(out);
-    });
-  return t.var(out);
+  return detail::add_n_node<Scalar>(terms, {}, "add_n");
+}
+
+/// terms[0] * row_masks[0] + terms[1] * row_masks[1] + ... as one node, where a mask is rows x 1 with entries 0
+/// and 1, broadcast across the columns, and a null mask leaves its term as it is (e.g. a sum of per-relation
+/// terms where a relation's term counts only on the rows it reaches). The values and gradients of add_n over
+/// mul(terms[i], constant(*row_masks[i])), bit for bit (a product with 0 or 1 is exact; a masked-out row adds
+/// term * 0, i.e. 0, -0 or NaN as mul gives), without the products' passes and nodes. Backward adds the
+/// gradient times the mask into each term's. The masks are read during the call (copied for backward).
+/// Throws dyngraph::Error as add_n (naming masked_add_n), and if the lists differ in length, a mask is not
+/// rows x 1, or it has an entry other than 0 and 1.
+template <class Scalar>
+Var<Scalar> masked_add_n(std::span<const Var<Scalar>> terms, std::span<const RowMatrix<Scalar>* const> row_masks) {
+  if (row_masks.size() != terms.size())
+    throw Error("masked_add_n: " + std::to_string(row_masks.size()) + " masks for " + std::to_string(terms.size()) +
+                " terms");
+  return detail::add_n_node<Scalar>(terms, row_masks, "masked_add_n");
 }
 /// a - b with broadcasting.
 template <class Scalar>
@@ -216,6 +290,7 @@ Var<Scalar> operator*(Var<Scalar> a, Scalar s) {
 #define DYNGRAPH_INSTANTIATIONS_AD_ELEMENTWISE(PREFIX, Scalar) \
   PREFIX template Var<Scalar> add<Scalar>(Var<Scalar>, Var<Scalar>); \
   PREFIX template Var<Scalar> add_n<Scalar>(std::span<const Var<Scalar>>); \
+  PREFIX template Var<Scalar> masked_add_n<Scalar>(std::span<const Var<Scalar>>, std::span<const RowMatrix<Scalar>* const>); \
   PREFIX template Var<Scalar> sub<Scalar>(Var<Scalar>, Var<Scalar>); \
   PREFIX template Var<Scalar> mul<Scalar>(Var<Scalar>, Var<Scalar>); \
   PREFIX template Var<Scalar> div<Scalar>(Var<Scalar>, Var<Scalar>); \

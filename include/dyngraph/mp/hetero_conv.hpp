@@ -22,7 +22,7 @@
 ///           (score a_r . m_r(e), softmax over i's in-edges of r, weighted sum of the messages).
 ///   f_r     a 2-layer MLP message_dim -> hidden -> out_dim; g_T a 2-layer MLP in_T -> hidden -> out_dim.
 ///   mask_r  1 if i has at least one in-edge of r, else 0: a relation without an incoming edge contributes
-///           exactly 0 (f_r(0) would not be 0).
+///           exactly 0 (f_r(0) would not be 0). Applied in the pass that sums a type's terms (ad::masked_add_n).
 ///
 /// Parameter names under `prefix`: self.<type>.*, message.<relation>.* (Mlp: layers.0.weight is
 /// hidden x (in_dst + in_src + 3 + edge_attr_dim), as nn::MLP names it), attention.<relation>.weight,
@@ -32,6 +32,7 @@
 /// only send, and its output Var is its input Var unchanged (in_T columns, not out_dim).
 /// Thread safety: forward only reads the parameters, so one layer may run on several tapes at once.
 
+#include <algorithm>
 #include <array>
 #include <optional>
 #include <span>
@@ -128,8 +129,8 @@ struct MessageNodeTerms {
   Index sender_col = 0;
 };
 
-/// The term of one relation with at least one edge for its destination type: mask_r * f_r(AGG_r of m_r(e)),
-/// num_dst x out_dim. x_src: features of the source type (read by a SourceLinear message); node_terms and
+/// The term of one relation with at least one edge for its destination type before its in-edge mask:
+/// f_r(AGG_r of m_r(e)), num_dst x out_dim (HeteroConv::forward applies mask_r where it sums the terms). x_src: features of the source type (read by a SourceLinear message); node_terms and
 /// geometry (the relation's edge_geometry, E x 3): read by an Mlp message, unused (may be empty) for
 /// SourceLinear.
 template <class Scalar>
@@ -220,12 +221,16 @@ public:
     std::array<ad::Var<Scalar>, Schema::num_node_types> products;
     std::array<std::vector<Index>, Schema::num_node_types> columns;  // first column of each block in products[t]
     std::array<std::vector<ad::Var<Scalar>>, Schema::num_node_types> terms;
+    // masks[t][i]: mask_r of term i of type t (num_dst x 1), or empty when the term covers every row.
+    std::array<std::vector<RowMatrix<Scalar>>, Schema::num_node_types> masks;
     for (std::size_t t = 0; t < Schema::num_node_types; ++t) {
       if (blocks[t].empty()) continue;
       const std::span<const ad::WeightBlock<Scalar>> type_blocks(blocks[t]);
       products[t] = ad::linear_blocks(x.at(t), type_blocks);
       columns[t] = ad::linear_blocks_offsets(type_blocks);
-      if (self_[t]) terms[t].push_back(self_[t]->layer(1).forward(tape, ad::slice_cols(products[t], 0, o_.hidden)));
+      if (!self_[t]) continue;
+      terms[t].push_back(self_[t]->layer(1).forward(tape, ad::slice_cols(products[t], 0, o_.hidden)));
+      masks[t].emplace_back();
     }
     for_each_relation_store(g, [&](auto tag, std::size_t si, std::size_t di, const RelationStore<Scalar>& edges,
                                    std::size_t ri) {
@@ -239,14 +244,23 @@ public:
         node_terms = {products[di], columns[di][message_blocks[ri][0]], products[si], columns[si][message_blocks[ri][1]]};
       }
       terms[di].push_back(detail::hetero_conv_relation_term(tape, edges, ro, rel_[ri], x.at(si), node_terms, geometry));
+      RowMatrix<Scalar> mask = has_in_edges(edges);
+      masks[di].push_back(mask.minCoeff() < Scalar(1) ? std::move(mask) : RowMatrix<Scalar>());
     });
+    // The terms' sum with each relation's in-edge mask applied in the same pass (ad::masked_add_n).
     Features out;
     for (std::size_t t = 0; t < Schema::num_node_types; ++t) {
       if (terms[t].empty()) {
         out.at(t) = x.at(t);
         continue;
       }
-      out.at(t) = terms[t].size() == 1 ? terms[t][0] : ad::add_n(std::span<const ad::Var<Scalar>>(terms[t]));
+      std::vector<const RowMatrix<Scalar>*> row_masks;
+      for (const RowMatrix<Scalar>& m : masks[t]) row_masks.push_back(m.size() > 0 ? &m : nullptr);
+      const bool masked = std::any_of(row_masks.begin(), row_masks.end(), [](const auto* m) { return m != nullptr; });
+      out.at(t) = terms[t].size() == 1 && !masked
+                      ? terms[t][0]
+                      : ad::masked_add_n(std::span<const ad::Var<Scalar>>(terms[t]),
+                                         std::span<const RowMatrix<Scalar>* const>(row_masks));
     }
     return out;
   }
@@ -353,10 +367,7 @@ ad::Var<Scalar> detail::hetero_conv_relation_term(ad::Tape<Scalar>& tape, const 
     const ad::Var<Scalar> alpha = ad::segment_softmax(m.attention->forward(tape, msg), edges.dst(), nd);
     return ad::scatter_add_rows(ad::mul(msg, alpha), edges.dst(), nd);
   }();
-  ad::Var<Scalar> h = m.update->forward(tape, agg);
-  const RowMatrix<Scalar> mask = has_in_edges(edges);
-  if (mask.minCoeff() < Scalar(1)) h = ad::mul(h, tape.constant(mask));
-  return h;
+  return m.update->forward(tape, agg);
 }
 
 // The float and double instantiations of the schema-independent parts: extern with DYNGRAPH_COMPILED, defined
