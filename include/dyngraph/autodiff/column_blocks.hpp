@@ -83,16 +83,18 @@ Var<Scalar> linear_blocks(Var<Scalar> x, std::span<const WeightBlock<Scalar>> bl
     RowMatrix<Scalar>& y = t.value_mut(out);
     const RowMatrix<Scalar>& xv = t.value(x.id);
     // Rows [r0, r1) of blocks [k0, k1): each block starts as its broadcast bias (or 0) and its GEMM adds into it,
-    // reading the weight's columns in place; the ReLU runs on the same rows right after (add_product's steps).
+    // reading the weight's columns in place; the ReLU runs on the same rows right after (add_product's block step,
+    // on the same operand types as every other product).
     const auto run = [&](Index r0, Index r1, Index k0, Index k1) {
       for (Index k = k0; k < k1; ++k) {
         const WeightBlock<Scalar>& b = blocks[static_cast<std::size_t>(k)];
-        auto dst = y.block(r0, offsets[static_cast<std::size_t>(k)], r1 - r0, b.weight.rows());
         const detail::ProductBlockSteps<Scalar> steps{
             .zero = !b.bias.valid(), .bias = b.bias.valid() ? &t.value(b.bias.id) : nullptr, .relu = b.relu};
-        steps.before(dst, Index(0));
-        dst.noalias() += xv.middleRows(r0, r1 - r0) * t.value(b.weight.id).middleCols(b.col0, in).transpose();
-        steps.after(dst);
+        detail::add_block_product(detail::strided_dst(y.block(r0, offsets[static_cast<std::size_t>(k)], r1 - r0,
+                                                              b.weight.rows())),
+                                  detail::strided(xv.middleRows(r0, r1 - r0)),
+                                  detail::strided(t.value(b.weight.id).middleCols(b.col0, in).transpose()), steps,
+                                  Index(0));
       }
     };
     const Index num_blocks = static_cast<Index>(blocks.size());

@@ -7,6 +7,7 @@
 /// values bit for bit as on one thread.
 
 #include <string>
+#include <type_traits>
 
 #include "dyngraph/autodiff/relu_mask.hpp"
 #include "dyngraph/autodiff/tape.hpp"
@@ -44,30 +45,68 @@ struct ProductBlockSteps {
   }
 };
 
+// The operand types every product here runs on: a dense block with unit inner stride as a Map of its storage
+// order with a run-time outer stride (StridedMap), and the destination block as a row-major one
+// (StridedRowBlock). Whole matrices, row or column blocks and transposes all become one of these, so Eigen's
+// product code is instantiated once per pair of storage orders, not once per pair of expression types; the
+// kernels and their summation order depend only on the storage orders, so the values are unchanged.
+template <class Scalar, int Order>
+using StridedMap =
+    Eigen::Map<const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, Order>, 0, Eigen::OuterStride<>>;
+template <class Scalar>
+using StridedRowBlock = Eigen::Map<RowMatrix<Scalar>, 0, Eigen::OuterStride<>>;
+
+template <class Xpr>
+auto strided(const Xpr& x) {
+  static_assert(Xpr::InnerStrideAtCompileTime == 1,
+                "strided: the operand's entries must be contiguous along its rows or columns");
+  return StridedMap<typename Xpr::Scalar, Xpr::IsRowMajor ? Eigen::RowMajor : Eigen::ColMajor>(
+      x.data(), x.rows(), x.cols(), Eigen::OuterStride<>(x.outerStride()));
+}
+template <class Block>
+StridedRowBlock<typename std::decay_t<Block>::Scalar> strided_dst(Block&& block) {
+  static_assert(std::decay_t<Block>::IsRowMajor && std::decay_t<Block>::InnerStrideAtCompileTime == 1,
+                "strided_dst: the destination must be a block of a row-major matrix");
+  return StridedRowBlock<typename std::decay_t<Block>::Scalar>(block.data(), block.rows(), block.cols(),
+                                                              Eigen::OuterStride<>(block.outerStride()));
+}
+
+// One block of add_product: steps.before (first_col: dst's first column in the bias), dst += lhs * rhs,
+// steps.after. Also the block step of linear_blocks (column_blocks.hpp).
+template <class Scalar, int LhsOrder, int RhsOrder>
+void add_block_product(StridedRowBlock<Scalar> dst, const StridedMap<Scalar, LhsOrder>& lhs,
+                       const StridedMap<Scalar, RhsOrder>& rhs, const ProductBlockSteps<Scalar>& steps,
+                       Index first_col) {
+  steps.before(dst, first_col);
+  dst.noalias() += lhs * rhs;
+  steps.after(dst);
+}
+
 // dst += lhs * rhs on the intra-op threads, with `steps` around each block. Each part takes a block of dst's
 // rows (of dst's columns when dst has too few rows to split), runs steps.before on it, adds its product and
 // runs steps.after: the split never crosses the inner dimension, so every element is summed as by one
 // whole-matrix GEMM.
-template <class Scalar, class Lhs, class Rhs>
-void add_product(RowMatrix<Scalar>& dst, const Lhs& lhs, const Rhs& rhs, const ProductBlockSteps<Scalar>& steps) {
+template <class Scalar, int LhsOrder, int RhsOrder>
+void add_strided_product(RowMatrix<Scalar>& dst, const StridedMap<Scalar, LhsOrder>& lhs,
+                         const StridedMap<Scalar, RhsOrder>& rhs, const ProductBlockSteps<Scalar>& steps) {
   const Index m = dst.rows(), n = dst.cols();
   const bool worthwhile = 2.0 * static_cast<double>(m) * static_cast<double>(n) * static_cast<double>(lhs.cols()) >=
                           parallel::min_parallel_flops;
   if (m >= 2 * parallel::split_granule || n < 2 * parallel::split_granule) {
     parallel::parallel_ranges(m, parallel::split_granule, worthwhile, [&](Index r0, Index r1) {
-      auto block = dst.middleRows(r0, r1 - r0);
-      steps.before(block, Index(0));
-      block.noalias() += lhs.middleRows(r0, r1 - r0) * rhs;
-      steps.after(block);
+      add_block_product(strided_dst(dst.middleRows(r0, r1 - r0)), strided(lhs.middleRows(r0, r1 - r0)), rhs, steps,
+                        Index(0));
     });
   } else {
     parallel::parallel_ranges(n, parallel::split_granule, worthwhile, [&](Index c0, Index c1) {
-      auto block = dst.middleCols(c0, c1 - c0);
-      steps.before(block, c0);
-      block.noalias() += lhs * rhs.middleCols(c0, c1 - c0);
-      steps.after(block);
+      add_block_product(strided_dst(dst.middleCols(c0, c1 - c0)), lhs, strided(rhs.middleCols(c0, c1 - c0)), steps,
+                        c0);
     });
   }
+}
+template <class Scalar, class Lhs, class Rhs>
+void add_product(RowMatrix<Scalar>& dst, const Lhs& lhs, const Rhs& rhs, const ProductBlockSteps<Scalar>& steps) {
+  add_strided_product(dst, strided(lhs), strided(rhs), steps);
 }
 
 // dst += lhs * rhs (accumulate) or dst = lhs * rhs (assign; Eigen's own assignment also zero-fills, then adds).
