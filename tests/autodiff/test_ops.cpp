@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -145,6 +146,68 @@ TEST_CASE("masked_add_n: hand values, add_n over mul by the masks bit for bit, g
   std::vector<Var<double>> mismatched = {t.input(a), t.input(M::Zero(2, 2))};
   CHECK_THROWS_WITH_AS(masked_add_n(std::span<const Var<double>>(mismatched), std::span<const M* const>(none)),
                        doctest::Contains("masked_add_n: term 1 is 2x2, the first is 3x2"), Error);
+}
+
+TEST_CASE("masked_add_n: the same bits without a gradient, the masks read only during the call, the check") {
+  const auto same_bits = [](const M& x, const M& z) {
+    return x.rows() == z.rows() && x.cols() == z.cols() &&
+           std::memcmp(x.data(), z.data(), sizeof(double) * static_cast<std::size_t>(x.size())) == 0;
+  };
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  // Masked-out rows hold -0, a NaN and an infinity: the products with 0 are -0 or 0, NaN, NaN.
+  const M a = mat(4, 2, {-0.0, 1, nan, 2, 3, -4, 5, 6});
+  const M b = mat(4, 2, {7, -8, 9, std::numeric_limits<double>::infinity(), -0.0, 0.5, 1.5, -2.5});
+  const M c = rnd(4, 2, 41), d = rnd(4, 2, 42);
+  const M ma = mat(4, 1, {0, 0, 1, 1}), mb = mat(4, 1, {1, 0, 0, 1}), md = mat(4, 1, {0, 1, 1, 0});
+  const M cot = rnd(4, 2, 43);
+  // Term 0 is a constant (no gradient), so only the masks of terms 1 and 3 are kept for backward.
+  M grad_path;
+  std::vector<M> grads;
+  {
+    Tape<double> t;
+    std::vector<Var<double>> v = {t.constant(a), t.input(b), t.input(c), t.input(d)};
+    std::vector<M> masks = {ma, mb, md};
+    const std::vector<const M*> row_masks = {&masks[0], &masks[1], nullptr, &masks[2]};
+    auto y = masked_add_n(std::span<const Var<double>>(v), std::span<const M* const>(row_masks));
+    grad_path = y.value();
+    // The caller's masks need not outlive the call: overwritten before backward, which reads its copies.
+    for (M& m : masks) m.setConstant(7);
+    t.backward(y, cot);
+    for (std::size_t i = 1; i < v.size(); ++i) grads.push_back(v[i].grad());
+  }
+  // A gradient starts at +0 and adds cot * mask, so a masked-out row is +0 whatever the sign of cot.
+  M expected_b = M::Zero(4, 2), expected_d = M::Zero(4, 2);
+  for (Index r = 0; r < 4; ++r)
+    for (Index j = 0; j < 2; ++j) expected_b(r, j) += cot(r, j) * mb(r, 0), expected_d(r, j) += cot(r, j) * md(r, 0);
+  CHECK(same_bits(grads[0], expected_b));
+  CHECK(same_bits(grads[1], cot));
+  CHECK(same_bits(grads[2], expected_d));
+  {
+    Tape<double> t;
+    NoGradGuard<double> no_grad(t);
+    std::vector<Var<double>> v = {t.constant(a), t.input(b), t.input(c), t.input(d)};
+    const std::vector<const M*> row_masks = {&ma, &mb, nullptr, &md};
+    auto y = masked_add_n(std::span<const Var<double>>(v), std::span<const M* const>(row_masks));
+    CHECK_FALSE(y.requires_grad());
+    CHECK(same_bits(y.value(), grad_path));
+  }
+  // The check: the first entry other than 0 and 1 in term and row order, named with its row and value, with
+  // or without a gradient recorded; the tape is left as it was.
+  for (bool record : {true, false}) {
+    CAPTURE(record);
+    Tape<double> t;
+    std::optional<NoGradGuard<double>> no_grad;
+    if (!record) no_grad.emplace(t);
+    std::vector<Var<double>> v = {t.input(b), t.input(c)};
+    const M two_bad = mat(4, 1, {1, 0, 2, 0.5}), nan_mask = mat(4, 1, {0, nan, 1, 1});
+    const std::vector<const M*> bad = {&mb, &two_bad}, with_nan = {&nan_mask, &two_bad};
+    const Index nodes = t.size();
+    CHECK_THROWS_WITH_AS(masked_add_n(std::span<const Var<double>>(v), std::span<const M* const>(bad)),
+                         "masked_add_n: the mask of term 1 has 2.000000 at row 2, expected 0 or 1", Error);
+    CHECK_THROWS_WITH_AS(masked_add_n(std::span<const Var<double>>(v), std::span<const M* const>(with_nan)),
+                         "masked_add_n: the mask of term 0 has nan at row 1, expected 0 or 1", Error);
+    CHECK(t.size() == nodes);
+  }
 }
 
 TEST_CASE("elementwise ops broadcast rows, columns and scalars") {

@@ -125,6 +125,10 @@ namespace detail {
 
 // add_n and masked_add_n: terms[0] + terms[1] + ... as one node, term i's rows times row_masks[i] where it is
 // given (row_masks: empty, or one entry per term). `op` names the caller in errors.
+//
+// One representation of the masks in both passes: a pointer per term to its `rows` entries, null for a term
+// without one. The forward pass points into the caller's masks; the backward closure, recorded only when the
+// node takes a gradient, points into its own copy of the masks of the terms that take one.
 template <class Scalar>
 Var<Scalar> add_n_node(std::span<const Var<Scalar>> terms, std::span<const RowMatrix<Scalar>* const> row_masks,
                        const char* op) {
@@ -140,26 +144,21 @@ Var<Scalar> add_n_node(std::span<const Var<Scalar>> terms, std::span<const RowMa
     ids.push_back(v.id);
   }
   const Index rows = terms[0].rows(), cols = terms[0].cols();
-  // masks[i]: term i's mask entry per row, or empty (no mask); masks is empty when no term has one.
-  std::vector<std::vector<Scalar>> masks;
-  if (!row_masks.empty()) {
-    masks.resize(terms.size());
-    for (std::size_t i = 0; i < terms.size(); ++i) {
-      if (row_masks[i] == nullptr) continue;
-      const RowMatrix<Scalar>& m = *row_masks[i];
-      if (m.rows() != rows || m.cols() != 1)
-        throw Error(std::string(op) + ": the mask of term " + std::to_string(i) + " is " + std::to_string(m.rows()) +
-                    "x" + std::to_string(m.cols()) + ", expected " + std::to_string(rows) + "x1");
-      for (Index r = 0; r < rows; ++r)
-        if (m(r, 0) != Scalar(0) && m(r, 0) != Scalar(1))
-          throw Error(std::string(op) + ": the mask of term " + std::to_string(i) + " has " +
-                      std::to_string(m(r, 0)) + " at row " + std::to_string(r) + ", expected 0 or 1");
-      masks[i].assign(m.data(), m.data() + rows);
-    }
+  std::vector<const Scalar*> masks(terms.size(), nullptr);
+  // Checked before the node is pushed, in term and row order, so that a bad mask leaves the tape as it was and
+  // the error names the first bad entry whatever the number of threads.
+  for (std::size_t i = 0; i < row_masks.size(); ++i) {
+    if (row_masks[i] == nullptr) continue;
+    const RowMatrix<Scalar>& m = *row_masks[i];
+    if (m.rows() != rows || m.cols() != 1)
+      throw Error(std::string(op) + ": the mask of term " + std::to_string(i) + " is " + std::to_string(m.rows()) +
+                  "x" + std::to_string(m.cols()) + ", expected " + std::to_string(rows) + "x1");
+    for (Index r = 0; r < rows; ++r)
+      if (m(r, 0) != Scalar(0) && m(r, 0) != Scalar(1))
+        throw Error(std::string(op) + ": the mask of term " + std::to_string(i) + " has " + std::to_string(m(r, 0)) +
+                    " at row " + std::to_string(r) + ", expected 0 or 1");
+    masks[i] = m.data();
   }
-  const auto mask_of = [&masks](std::size_t i) -> const Scalar* {
-    return masks.empty() || masks[i].empty() ? nullptr : masks[i].data();
-  };
   const Index out = t.push_op(rows, cols, ids);
   {
     Scalar* y = t.value_mut(out).data();
@@ -167,7 +166,7 @@ Var<Scalar> add_n_node(std::span<const Var<Scalar>> terms, std::span<const RowMa
     parallel::parallel_ranges(n, 1024, n >= parallel::min_parallel_elements, [&](Index k0, Index k1) {
       for (std::size_t i = 0; i < ids.size(); ++i) {
         const Scalar* x = t.value(ids[i]).data();
-        const Scalar* m = mask_of(i);
+        const Scalar* m = masks[i];
         if (m == nullptr) {
           if (i == 0)
             for (Index k = k0; k < k1; ++k) y[k] = x[k];
@@ -187,21 +186,39 @@ Var<Scalar> add_n_node(std::span<const Var<Scalar>> terms, std::span<const RowMa
       }
     });
   }
-  if (t.requires_grad(out))
-    t.set_backward(out, [ids = std::move(ids), masks = std::move(masks), out, cols](Tape<Scalar>& tp) {
-      for (std::size_t i = 0; i < ids.size(); ++i) {
-        if (!tp.requires_grad(ids[i])) continue;
-        const Scalar* m = masks.empty() || masks[i].empty() ? nullptr : masks[i].data();
-        if (m == nullptr) {
-          tp.grad_acc(ids[i]) += tp.grad(out);
-          continue;
-        }
-        Scalar* ga = tp.grad_acc(ids[i]).data();
-        const RowMatrix<Scalar>& g = tp.grad(out);
-        for (Index r = 0; r < g.rows(); ++r)
-          for (Index j = 0; j < cols; ++j) ga[r * cols + j] += g(r, j) * m[r];
+  if (!t.requires_grad(out)) return t.var(out);
+  // The masks the backward reads: those of the terms that take a gradient, copied into `kept` (reserved
+  // whole, so the pointers into it stay valid; moving a vector keeps its buffer, so they stay valid in the
+  // closure too).
+  const auto backward_reads = [&](std::size_t i) { return masks[i] != nullptr && t.requires_grad(ids[i]); };
+  std::size_t copies = 0;
+  for (std::size_t i = 0; i < ids.size(); ++i) copies += backward_reads(i) ? 1 : 0;
+  std::vector<Scalar> kept;
+  kept.reserve(copies * static_cast<std::size_t>(rows));
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    if (!backward_reads(i)) {
+      masks[i] = nullptr;
+      continue;
+    }
+    const Scalar* m = masks[i];
+    masks[i] = kept.data() + kept.size();
+    kept.insert(kept.end(), m, m + rows);
+  }
+  t.set_backward(out, [ids = std::move(ids), kept = std::move(kept), masks = std::move(masks), out,
+                       cols](Tape<Scalar>& tp) {
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      if (!tp.requires_grad(ids[i])) continue;
+      const Scalar* m = masks[i];
+      if (m == nullptr) {
+        tp.grad_acc(ids[i]) += tp.grad(out);
+        continue;
       }
-    });
+      Scalar* ga = tp.grad_acc(ids[i]).data();
+      const RowMatrix<Scalar>& g = tp.grad(out);
+      for (Index r = 0; r < g.rows(); ++r)
+        for (Index j = 0; j < cols; ++j) ga[r * cols + j] += g(r, j) * m[r];
+    }
+  });
   return t.var(out);
 }
 
@@ -220,9 +237,13 @@ Var<Scalar> add_n(std::span<const Var<Scalar>> terms) {
 /// terms where a relation's term counts only on the rows it reaches). The values and gradients of add_n over
 /// mul(terms[i], constant(*row_masks[i])), bit for bit (a product with 0 or 1 is exact; a masked-out row adds
 /// term * 0, i.e. 0, -0 or NaN as mul gives), without the products' passes and nodes. Backward adds the
-/// gradient times the mask into each term's. The masks are read during the call (copied for backward).
+/// gradient times the mask into each term's.
+/// Lifetime: the caller's masks are read during the call only, so they must outlive the call and no more (and
+/// must not be values held by the tape, which recording the node may move); when a gradient is recorded, the
+/// node keeps a copy of the masks of the terms that take one (no copy under a NoGradGuard).
 /// Throws dyngraph::Error as add_n (naming masked_add_n), and if the lists differ in length, a mask is not
-/// rows x 1, or it has an entry other than 0 and 1.
+/// rows x 1, or it has an entry other than 0 and 1 (the message names the term, the value and its row: the
+/// first such entry in term and row order), with or without a gradient recorded; the tape is then unchanged.
 template <class Scalar>
 Var<Scalar> masked_add_n(std::span<const Var<Scalar>> terms, std::span<const RowMatrix<Scalar>* const> row_masks) {
   if (row_masks.size() != terms.size())

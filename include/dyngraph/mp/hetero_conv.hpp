@@ -32,7 +32,6 @@
 /// only send, and its output Var is its input Var unchanged (in_T columns, not out_dim).
 /// Thread safety: forward only reads the parameters, so one layer may run on several tapes at once.
 
-#include <algorithm>
 #include <array>
 #include <optional>
 #include <span>
@@ -221,8 +220,10 @@ public:
     std::array<ad::Var<Scalar>, Schema::num_node_types> products;
     std::array<std::vector<Index>, Schema::num_node_types> columns;  // first column of each block in products[t]
     std::array<std::vector<ad::Var<Scalar>>, Schema::num_node_types> terms;
-    // masks[t][i]: mask_r of term i of type t (num_dst x 1), or empty when the term covers every row.
-    std::array<std::vector<RowMatrix<Scalar>>, Schema::num_node_types> masks;
+    // row_masks[t][i]: mask_r of term i of type t (num_dst x 1, held in in_edge_masks[r]), or null when the
+    // term covers every row (g_T's term, a relation whose every destination has an in-edge).
+    std::array<std::vector<const RowMatrix<Scalar>*>, Schema::num_node_types> row_masks;
+    std::array<RowMatrix<Scalar>, Schema::num_relations> in_edge_masks;
     for (std::size_t t = 0; t < Schema::num_node_types; ++t) {
       if (blocks[t].empty()) continue;
       const std::span<const ad::WeightBlock<Scalar>> type_blocks(blocks[t]);
@@ -230,7 +231,7 @@ public:
       columns[t] = ad::linear_blocks_offsets(type_blocks);
       if (!self_[t]) continue;
       terms[t].push_back(self_[t]->layer(1).forward(tape, ad::slice_cols(products[t], 0, o_.hidden)));
-      masks[t].emplace_back();
+      row_masks[t].push_back(nullptr);
     }
     for_each_relation_store(g, [&](auto tag, std::size_t si, std::size_t di, const RelationStore<Scalar>& edges,
                                    std::size_t ri) {
@@ -244,8 +245,8 @@ public:
         node_terms = {products[di], columns[di][message_blocks[ri][0]], products[si], columns[si][message_blocks[ri][1]]};
       }
       terms[di].push_back(detail::hetero_conv_relation_term(tape, edges, ro, rel_[ri], x.at(si), node_terms, geometry));
-      RowMatrix<Scalar> mask = has_in_edges(edges);
-      masks[di].push_back(mask.minCoeff() < Scalar(1) ? std::move(mask) : RowMatrix<Scalar>());
+      in_edge_masks[ri] = has_in_edges(edges);
+      row_masks[di].push_back(in_edge_masks[ri].minCoeff() < Scalar(1) ? &in_edge_masks[ri] : nullptr);
     });
     // The terms' sum with each relation's in-edge mask applied in the same pass (ad::masked_add_n).
     Features out;
@@ -254,13 +255,10 @@ public:
         out.at(t) = x.at(t);
         continue;
       }
-      std::vector<const RowMatrix<Scalar>*> row_masks;
-      for (const RowMatrix<Scalar>& m : masks[t]) row_masks.push_back(m.size() > 0 ? &m : nullptr);
-      const bool masked = std::any_of(row_masks.begin(), row_masks.end(), [](const auto* m) { return m != nullptr; });
-      out.at(t) = terms[t].size() == 1 && !masked
+      out.at(t) = terms[t].size() == 1 && row_masks[t][0] == nullptr
                       ? terms[t][0]
                       : ad::masked_add_n(std::span<const ad::Var<Scalar>>(terms[t]),
-                                         std::span<const RowMatrix<Scalar>* const>(row_masks));
+                                         std::span<const RowMatrix<Scalar>* const>(row_masks[t]));
     }
     return out;
   }
