@@ -120,6 +120,22 @@ TEST_CASE("edge_geometry reads the receiver's heading attribute and names the no
                        doctest::Contains("node type agent has no attribute 'heading'"), Error);
   // The map frame needs no heading.
   CHECK(mp::edge_geometry<AgentNear>(bare, mp::RelativeFrame::map, 1.0).rows() == bare.edges<AgentNear>().num_edges());
+  // The same over the relation's stores (as HeteroConv calls it): the same values, the error naming the given
+  // relation and node type.
+  CHECK(max_abs_difference(mp::edge_geometry(g.edges<LaneToAgent>(), lanes, agents, mp::RelativeFrame::map, 2.0,
+                                             "lane->on->agent", "agent"),
+                           mp::relative_positions(g.edges<LaneToAgent>(), lanes.coordinates(), agents.coordinates(),
+                                                  static_cast<const RowMatrix<double>*>(nullptr), 2.0)) == 0.0);
+  const auto oriented = oriented_scene_graph<double>(4, 3, 2, 2, 5, 7);
+  CHECK(max_abs_difference(mp::edge_geometry(oriented.edges<LaneToAgent>(), oriented.nodes<Lane>(),
+                                             oriented.nodes<Agent>(), mp::RelativeFrame::receiver, 3.0,
+                                             "lane->on->agent", "agent"),
+                           want) == 0.0);
+  CHECK_THROWS_WITH_AS(mp::edge_geometry(bare.edges<AgentNear>(), bare.nodes<Agent>(), bare.nodes<Agent>(),
+                                         mp::RelativeFrame::receiver, 1.0, "agent->near->agent", "agent"),
+                       "edge geometry of agent->near->agent in the receiver frame: node type agent has no attribute "
+                       "'heading' (N x 2: cos, sin)",
+                       Error);
 }
 
 TEST_CASE("receiver frame: both layers are invariant to rotating the scene with its headings, the map frame is not") {

@@ -31,11 +31,17 @@
 /// without incoming relations get g_T(x) only); a type that is not updated has no self.<type> parameters, may
 /// only send, and its output Var is its input Var unchanged (in_T columns, not out_dim).
 /// Thread safety: forward only reads the parameters, so one layer may run on several tapes at once.
+/// Compile cost: the class template on the schema only lists the schema's node types and relations (names and
+/// endpoints, kept by the layer) and, in forward, the graph's stores per relation. The constructor's checks and
+/// parameters (detail::build_hetero_conv) and the whole forward pass (detail::hetero_conv_forward) are Scalar
+/// templates: compiled once in dyngraph::compiled with DYNGRAPH_COMPILED, else once per translation unit and
+/// Scalar however many schemas it uses.
 
 #include <array>
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "dyngraph/autodiff/column_blocks.hpp"
@@ -138,6 +144,134 @@ ad::Var<Scalar> hetero_conv_relation_term(ad::Tape<Scalar>& tape, const Relation
                                           ad::Var<Scalar> x_src, const MessageNodeTerms<Scalar>& node_terms,
                                           const RowMatrix<Scalar>& geometry);
 
+/// A relation of the schema as HeteroConv sees it: its name (R::name()) and the indices of its source and
+/// destination node types (schema order).
+struct HeteroConvRelationType {
+  std::string name;
+  std::size_t src_type = 0;
+  std::size_t dst_type = 0;
+};
+
+/// HeteroConv's constructor for any schema (see there): checks the options `o` against the schema (its node
+/// types `type_names` and relations `relation_types`, schema order), resolves their defaults in place
+/// (message_dim, hidden, relations, updated_types) and registers the parameters of the layer `prefix`: g_T per
+/// updated type into `self` (one entry per node type), the modules of every relation into `modules`. Throws
+/// dyngraph::Error as the constructor. A Scalar template, so that dyngraph::compiled compiles it once for every
+/// schema.
+template <class Scalar>
+void build_hetero_conv(ad::ParameterStore<Scalar>& store, const std::string& prefix, HeteroConvOptions& o,
+                       std::span<const std::string_view> type_names,
+                       std::span<const HeteroConvRelationType> relation_types, nn::Rng& rng,
+                       std::vector<std::optional<nn::MLP<Scalar>>>& self,
+                       std::vector<HeteroConvRelation<Scalar>>& modules);
+
+/// What the forward pass reads of one relation of the graph: its edges and its source and destination node
+/// stores (coordinates, the destination's heading).
+template <class Scalar>
+struct HeteroConvRelationInput {
+  const RelationStore<Scalar>* edges = nullptr;
+  const NodeStore<Scalar>* src_nodes = nullptr;
+  const NodeStore<Scalar>* dst_nodes = nullptr;
+};
+
+/// HeteroConv::forward for any schema (see there): the layer `prefix` with resolved options `o`, its g_T per
+/// node type (`self`, empty for types not updated) and its modules per relation (`modules`), on the relations
+/// of the graph (`relations`, of types `relation_types`, schema order) and the features `x` (one Var per node
+/// type, named `type_names` in errors). Returns one Var per node type. A Scalar template, so that
+/// dyngraph::compiled compiles it once for every schema.
+template <class Scalar>
+std::vector<ad::Var<Scalar>> hetero_conv_forward(ad::Tape<Scalar>& tape, const std::string& prefix,
+                                                 const HeteroConvOptions& o,
+                                                 std::span<const std::optional<nn::MLP<Scalar>>> self,
+                                                 std::span<const HeteroConvRelation<Scalar>> modules,
+                                                 std::span<const HeteroConvRelationType> relation_types,
+                                                 std::span<const HeteroConvRelationInput<Scalar>> relations,
+                                                 std::span<const ad::Var<Scalar>> x,
+                                                 std::span<const std::string_view> type_names) {
+  // What the pass builds per node type. Every first layer that reads the features of one node type runs as ONE
+  // product per type (ad::linear_blocks): g_T's first layer (bias and ReLU fused) and, for each Mlp relation
+  // with edges, the receiver block x_dst W_i^T and the sender block x_src W_j^T of its first message layer. The
+  // relation terms and g_T's second layer read the blocks of that product.
+  struct TypePass {
+    std::vector<ad::WeightBlock<Scalar>> blocks;
+    ad::Var<Scalar> product;     // x_T times every block's weight
+    std::vector<Index> columns;  // first column of each block in product
+    std::vector<ad::Var<Scalar>> terms;
+    // row_masks[i]: mask_r of term i (num_dst x 1, held in rels[r].in_edge_mask), or null when the term covers
+    // every row (g_T's term, a relation whose every destination has an in-edge).
+    std::vector<const RowMatrix<Scalar>*> row_masks;
+  };
+  // Per relation: the index of its receiver and sender blocks in its destination's and source's blocks.
+  struct RelationPass {
+    std::size_t receiver_block = 0;
+    std::size_t sender_block = 0;
+    RowMatrix<Scalar> in_edge_mask;
+  };
+  std::vector<TypePass> types(x.size());
+  std::vector<RelationPass> rels(relations.size());  // sized once: row_masks point into it
+  for (std::size_t t = 0; t < types.size(); ++t) {
+    if (x[t].cols() != o.in_dims[t])
+      dyngraph::detail::throw_message<Error>({"HeteroConv '", prefix, "': features of node type ", type_names[t],
+                                              " have ", x[t].cols(), " columns, expected ", o.in_dims[t]});
+    if (!self[t]) continue;
+    const nn::Linear<Scalar>& first = self[t]->layer(0);
+    types[t].blocks.push_back({tape.param(first.weight()), 0, tape.param(*first.bias()), true});
+  }
+  for (std::size_t ri = 0; ri < relations.size(); ++ri) {
+    const HeteroConvRelationType& rt = relation_types[ri];
+    const RelationStore<Scalar>& edges = *relations[ri].edges;
+    check_hetero_conv_edge_attributes(edges, o.relations[ri], prefix, rt.name);
+    if (edges.num_edges() == 0 || o.relations[ri].message != MessageKind::Mlp) continue;
+    const ad::Var<Scalar> w = tape.param(modules[ri].message_first->weight());
+    rels[ri].receiver_block = types[rt.dst_type].blocks.size();
+    types[rt.dst_type].blocks.push_back({w, 0});
+    rels[ri].sender_block = types[rt.src_type].blocks.size();
+    types[rt.src_type].blocks.push_back({w, o.in_dims[rt.dst_type]});
+  }
+  for (std::size_t t = 0; t < types.size(); ++t) {
+    TypePass& p = types[t];
+    if (p.blocks.empty()) continue;
+    const std::span<const ad::WeightBlock<Scalar>> type_blocks(p.blocks);
+    p.product = ad::linear_blocks(x[t], type_blocks);
+    p.columns = ad::linear_blocks_offsets(type_blocks);
+    if (!self[t]) continue;
+    p.terms.push_back(self[t]->layer(1).forward(tape, ad::slice_cols(p.product, 0, o.hidden)));
+    p.row_masks.push_back(nullptr);
+  }
+  for (std::size_t ri = 0; ri < relations.size(); ++ri) {
+    const HeteroConvRelationType& rt = relation_types[ri];
+    const HeteroConvRelationInput<Scalar>& r = relations[ri];
+    const RelationOptions& ro = o.relations[ri];
+    if (r.edges->num_edges() == 0) continue;  // every destination is isolated: the term is exactly 0
+    const TypePass& src = types[rt.src_type];
+    TypePass& dst = types[rt.dst_type];
+    RowMatrix<Scalar> geometry;
+    MessageNodeTerms<Scalar> node_terms;
+    if (ro.message == MessageKind::Mlp) {
+      geometry = edge_geometry(*r.edges, *r.src_nodes, *r.dst_nodes, o.relative_frame, o.position_scale, rt.name,
+                               type_names[rt.dst_type]);
+      node_terms = {dst.product, dst.columns[rels[ri].receiver_block], src.product, src.columns[rels[ri].sender_block]};
+    }
+    dst.terms.push_back(hetero_conv_relation_term(tape, *r.edges, ro, modules[ri], x[rt.src_type], node_terms, geometry));
+    RowMatrix<Scalar>& mask = rels[ri].in_edge_mask;
+    mask = has_in_edges(*r.edges);
+    dst.row_masks.push_back(mask.minCoeff() < Scalar(1) ? &mask : nullptr);
+  }
+  // The terms' sum with each relation's in-edge mask applied in the same pass (ad::masked_add_n).
+  std::vector<ad::Var<Scalar>> out(types.size());
+  for (std::size_t t = 0; t < types.size(); ++t) {
+    const TypePass& p = types[t];
+    if (p.terms.empty())
+      out[t] = x[t];
+    else if (p.terms.size() == 1 && p.row_masks[0] == nullptr)
+      out[t] = p.terms[0];
+    else
+      out[t] = ad::masked_add_n(std::span<const ad::Var<Scalar>>(p.terms),
+                                std::span<const RowMatrix<Scalar>* const>(p.row_masks));
+  }
+  return out;
+}
+
 }  // namespace detail
 
 template <class Schema, class Scalar = float>
@@ -150,38 +284,15 @@ public:
   /// type that is not updated.
   HeteroConv(ad::ParameterStore<Scalar>& store, std::string prefix, HeteroConvOptions options, nn::Rng& rng)
       : nn::Module<Scalar>(store, std::move(prefix)), o_(std::move(options)) {
-    if (o_.in_dims.size() != Schema::num_node_types)
-      dyngraph::detail::throw_message<Error>({"HeteroConv '", this->prefix(), "': in_dims has ", o_.in_dims.size(),
-                                              " entries, the schema has ", Schema::num_node_types, " node types"});
-    if (o_.out_dim <= 0)
-      dyngraph::detail::throw_message<Error>({"HeteroConv '", this->prefix(), "': out_dim must be > 0"});
-    check_position_scale(o_.position_scale, "HeteroConv '" + this->prefix() + "'");
-    if (o_.message_dim == 0) o_.message_dim = o_.out_dim;
-    if (o_.hidden == 0) o_.hidden = o_.out_dim;
-    if (o_.relations.empty()) o_.relations.assign(Schema::num_relations, o_.relation);
-    if (o_.relations.size() != Schema::num_relations)
-      dyngraph::detail::throw_message<Error>({"HeteroConv '", this->prefix(), "': relations has ", o_.relations.size(),
-                                              " entries, the schema has ", Schema::num_relations, " relations"});
-    if (o_.updated_types.empty()) o_.updated_types.assign(Schema::num_node_types, true);
-    if (o_.updated_types.size() != Schema::num_node_types)
-      dyngraph::detail::throw_message<Error>({"HeteroConv '", this->prefix(), "': updated_types has ",
-                                              o_.updated_types.size(), " entries, the schema has ",
-                                              Schema::num_node_types, " node types"});
-    const auto meta = Schema::metadata();
-    self_.resize(Schema::num_node_types);
-    for (std::size_t t = 0; t < Schema::num_node_types; ++t)
-      if (o_.updated_types[t])
-        self_[t].emplace(store, this->child_name("self." + meta.node_types[t]),
-                         detail::hetero_conv_mlp_options(o_, o_.in_dims[t], o_.out_dim), rng);
-    std::size_t r = 0;
-    Schema::for_each_relation([&](auto tag) {
-      using R = typename decltype(tag)::type;
-      const std::size_t di = Schema::template node_index<typename R::Dst>();
-      rel_.push_back(detail::make_hetero_conv_relation<Scalar>(
-          store, this->prefix(), R::name(), o_.relations[r], o_, meta.node_types[di], o_.updated_types[di],
-          o_.in_dims[di], o_.in_dims[Schema::template node_index<typename R::Src>()], rng));
-      ++r;
+    Schema::for_each_node_type([&, t = std::size_t(0)](auto tag) mutable {
+      type_names_[t++] = decltype(tag)::type::name;
     });
+    Schema::for_each_relation([&, r = std::size_t(0)](auto tag) mutable {
+      using R = typename decltype(tag)::type;
+      relation_types_[r++] = {R::name(), Schema::template node_index<typename R::Src>(),
+                              Schema::template node_index<typename R::Dst>()};
+    });
+    detail::build_hetero_conv<Scalar>(store, this->prefix(), o_, type_names_, relation_types_, rng, self_, rel_);
   }
 
   /// One layer on graph `g` with input features `x` (x.get<T>() is N_T x in_T) -> N_T x out_dim per updated
@@ -191,97 +302,66 @@ public:
   /// (the attribute width is checked whenever the relation has edges or attribute columns), or if the
   /// receiver frame is asked for and a destination type lacks a valid `heading` attribute.
   Features forward(ad::Tape<Scalar>& tape, const HeteroGraph<Schema, Scalar>& g, const Features& x) const {
-    constexpr std::size_t npos = static_cast<std::size_t>(-1);
-    // Every first layer that reads the features of one node type runs as ONE product per type
-    // (ad::linear_blocks): g_T's first layer (bias and ReLU fused) and, for each Mlp relation with edges, the
-    // receiver block x_dst W_i^T and the sender block x_src W_j^T of its first message layer. The relation
-    // terms and g_T's second layer read the blocks of that product.
-    std::array<std::vector<ad::WeightBlock<Scalar>>, Schema::num_node_types> blocks;
-    for (std::size_t t = 0; t < Schema::num_node_types; ++t) {
-      if (x.at(t).cols() != o_.in_dims[t])
-        dyngraph::detail::throw_message<Error>({"HeteroConv '", this->prefix(), "': features of node type ",
-                                                Schema::metadata().node_types[t], " have ", x.at(t).cols(),
-                                                " columns, expected ", o_.in_dims[t]});
-      if (!self_[t]) continue;
-      const nn::Linear<Scalar>& first = self_[t]->layer(0);
-      blocks[t].push_back({tape.param(first.weight()), 0, tape.param(*first.bias()), true});
-    }
-    std::vector<std::array<std::size_t, 2>> message_blocks(Schema::num_relations, {npos, npos});  // receiver, sender
-    for_each_relation_store(g, [&](auto tag, std::size_t si, std::size_t di, const RelationStore<Scalar>& edges,
-                                   std::size_t ri) {
-      detail::check_hetero_conv_edge_attributes(edges, o_.relations[ri], this->prefix(), decltype(tag)::type::name());
-      if (edges.num_edges() == 0 || o_.relations[ri].message != MessageKind::Mlp) return;
-      const ad::Var<Scalar> w = tape.param(rel_[ri].message_first->weight());
-      message_blocks[ri][0] = blocks[di].size();
-      blocks[di].push_back({w, 0});
-      message_blocks[ri][1] = blocks[si].size();
-      blocks[si].push_back({w, o_.in_dims[di]});
-    });
-    std::array<ad::Var<Scalar>, Schema::num_node_types> products;
-    std::array<std::vector<Index>, Schema::num_node_types> columns;  // first column of each block in products[t]
-    std::array<std::vector<ad::Var<Scalar>>, Schema::num_node_types> terms;
-    // row_masks[t][i]: mask_r of term i of type t (num_dst x 1, held in in_edge_masks[r]), or null when the
-    // term covers every row (g_T's term, a relation whose every destination has an in-edge).
-    std::array<std::vector<const RowMatrix<Scalar>*>, Schema::num_node_types> row_masks;
-    std::array<RowMatrix<Scalar>, Schema::num_relations> in_edge_masks;
-    for (std::size_t t = 0; t < Schema::num_node_types; ++t) {
-      if (blocks[t].empty()) continue;
-      const std::span<const ad::WeightBlock<Scalar>> type_blocks(blocks[t]);
-      products[t] = ad::linear_blocks(x.at(t), type_blocks);
-      columns[t] = ad::linear_blocks_offsets(type_blocks);
-      if (!self_[t]) continue;
-      terms[t].push_back(self_[t]->layer(1).forward(tape, ad::slice_cols(products[t], 0, o_.hidden)));
-      row_masks[t].push_back(nullptr);
-    }
-    for_each_relation_store(g, [&](auto tag, std::size_t si, std::size_t di, const RelationStore<Scalar>& edges,
-                                   std::size_t ri) {
+    std::array<detail::HeteroConvRelationInput<Scalar>, Schema::num_relations> relations;
+    Schema::for_each_relation([&, r = std::size_t(0)](auto tag) mutable {
       using R = typename decltype(tag)::type;
-      const RelationOptions& ro = o_.relations[ri];
-      if (edges.num_edges() == 0) return;  // every destination is isolated: the term is exactly 0
-      RowMatrix<Scalar> geometry;
-      detail::MessageNodeTerms<Scalar> node_terms;
-      if (ro.message == MessageKind::Mlp) {
-        geometry = edge_geometry<R>(g, o_.relative_frame, o_.position_scale);
-        node_terms = {products[di], columns[di][message_blocks[ri][0]], products[si], columns[si][message_blocks[ri][1]]};
-      }
-      terms[di].push_back(detail::hetero_conv_relation_term(tape, edges, ro, rel_[ri], x.at(si), node_terms, geometry));
-      in_edge_masks[ri] = has_in_edges(edges);
-      row_masks[di].push_back(in_edge_masks[ri].minCoeff() < Scalar(1) ? &in_edge_masks[ri] : nullptr);
+      relations[r++] = {&g.template edges<R>(), &g.template nodes<typename R::Src>(),
+                        &g.template nodes<typename R::Dst>()};
     });
-    // The terms' sum with each relation's in-edge mask applied in the same pass (ad::masked_add_n).
+    std::array<ad::Var<Scalar>, Schema::num_node_types> inputs;
+    for (std::size_t t = 0; t < Schema::num_node_types; ++t) inputs[t] = x.at(t);
+    const std::vector<ad::Var<Scalar>> z = detail::hetero_conv_forward<Scalar>(
+        tape, this->prefix(), o_, self_, rel_, relation_types_, relations, inputs, type_names_);
     Features out;
-    for (std::size_t t = 0; t < Schema::num_node_types; ++t) {
-      if (terms[t].empty()) {
-        out.at(t) = x.at(t);
-        continue;
-      }
-      out.at(t) = terms[t].size() == 1 && row_masks[t][0] == nullptr
-                      ? terms[t][0]
-                      : ad::masked_add_n(std::span<const ad::Var<Scalar>>(terms[t]),
-                                         std::span<const RowMatrix<Scalar>* const>(row_masks[t]));
-    }
+    for (std::size_t t = 0; t < Schema::num_node_types; ++t) out.at(t) = z[t];
     return out;
   }
 
   const HeteroConvOptions& options() const noexcept { return o_; }
 
 private:
-  // f(tag, source type, destination type, the relation's edges in g, relation index) for every relation, schema
-  // order (decltype(tag)::type is the relation).
-  template <class F>
-  static void for_each_relation_store(const HeteroGraph<Schema, Scalar>& g, const F& f) {
-    std::size_t ri = 0;
-    Schema::for_each_relation([&](auto tag) {
-      using R = typename decltype(tag)::type;
-      f(tag, Schema::template node_index<typename R::Src>(), Schema::template node_index<typename R::Dst>(),
-        g.template edges<R>(), ri++);
-    });
-  }
-
   HeteroConvOptions o_;
+  std::array<std::string_view, Schema::num_node_types> type_names_;
+  std::array<detail::HeteroConvRelationType, Schema::num_relations> relation_types_;
   std::vector<std::optional<nn::MLP<Scalar>>> self_;  // per node type; empty for types not updated
   std::vector<detail::HeteroConvRelation<Scalar>> rel_;  // per relation, schema order
 };
+
+template <class Scalar>
+void detail::build_hetero_conv(ad::ParameterStore<Scalar>& store, const std::string& prefix, HeteroConvOptions& o,
+                               std::span<const std::string_view> type_names,
+                               std::span<const HeteroConvRelationType> relation_types, nn::Rng& rng,
+                               std::vector<std::optional<nn::MLP<Scalar>>>& self,
+                               std::vector<HeteroConvRelation<Scalar>>& modules) {
+  const std::size_t num_types = type_names.size(), num_relations = relation_types.size();
+  if (o.in_dims.size() != num_types)
+    dyngraph::detail::throw_message<Error>({"HeteroConv '", prefix, "': in_dims has ", o.in_dims.size(),
+                                            " entries, the schema has ", num_types, " node types"});
+  if (o.out_dim <= 0) dyngraph::detail::throw_message<Error>({"HeteroConv '", prefix, "': out_dim must be > 0"});
+  check_position_scale(o.position_scale, "HeteroConv '" + prefix + "'");
+  if (o.message_dim == 0) o.message_dim = o.out_dim;
+  if (o.hidden == 0) o.hidden = o.out_dim;
+  if (o.relations.empty()) o.relations.assign(num_relations, o.relation);
+  if (o.relations.size() != num_relations)
+    dyngraph::detail::throw_message<Error>({"HeteroConv '", prefix, "': relations has ", o.relations.size(),
+                                            " entries, the schema has ", num_relations, " relations"});
+  if (o.updated_types.empty()) o.updated_types.assign(num_types, true);
+  if (o.updated_types.size() != num_types)
+    dyngraph::detail::throw_message<Error>({"HeteroConv '", prefix, "': updated_types has ", o.updated_types.size(),
+                                            " entries, the schema has ", num_types, " node types"});
+  self.resize(num_types);
+  for (std::size_t t = 0; t < num_types; ++t)
+    if (o.updated_types[t])
+      self[t].emplace(store, ad::join_name(prefix, "self." + std::string(type_names[t])),
+                      hetero_conv_mlp_options(o, o.in_dims[t], o.out_dim), rng);
+  for (std::size_t r = 0; r < num_relations; ++r) {
+    const HeteroConvRelationType& rt = relation_types[r];
+    modules.push_back(make_hetero_conv_relation<Scalar>(store, prefix, rt.name, o.relations[r], o,
+                                                        std::string(type_names[rt.dst_type]),
+                                                        o.updated_types[rt.dst_type], o.in_dims[rt.dst_type],
+                                                        o.in_dims[rt.src_type], rng));
+  }
+}
 
 template <class Scalar>
 detail::HeteroConvRelation<Scalar> detail::make_hetero_conv_relation(
@@ -368,6 +448,7 @@ ad::Var<Scalar> detail::hetero_conv_relation_term(ad::Tape<Scalar>& tape, const 
   return m.update->forward(tape, agg);
 }
 
+
 // The float and double instantiations of the schema-independent parts: extern with DYNGRAPH_COMPILED, defined
 // once in the dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
 #define DYNGRAPH_INSTANTIATIONS_MP_HETERO_CONV(PREFIX, Scalar)                                                      \
@@ -379,7 +460,16 @@ ad::Var<Scalar> detail::hetero_conv_relation_term(ad::Tape<Scalar>& tape, const 
   PREFIX template ad::Var<Scalar> detail::hetero_conv_relation_term<Scalar>(                                       \
       ad::Tape<Scalar>&, const RelationStore<Scalar>&, const RelationOptions&,                                     \
       const detail::HeteroConvRelation<Scalar>&, ad::Var<Scalar>, const detail::MessageNodeTerms<Scalar>&,         \
-      const RowMatrix<Scalar>&);
+      const RowMatrix<Scalar>&);                                                                              \
+  PREFIX template void detail::build_hetero_conv<Scalar>(                                                        \
+      ad::ParameterStore<Scalar>&, const std::string&, HeteroConvOptions&, std::span<const std::string_view>,     \
+      std::span<const detail::HeteroConvRelationType>, nn::Rng&, std::vector<std::optional<nn::MLP<Scalar>>>&,    \
+      std::vector<detail::HeteroConvRelation<Scalar>>&);                                                          \
+  PREFIX template std::vector<ad::Var<Scalar>> detail::hetero_conv_forward<Scalar>(                               \
+      ad::Tape<Scalar>&, const std::string&, const HeteroConvOptions&,                                           \
+      std::span<const std::optional<nn::MLP<Scalar>>>, std::span<const detail::HeteroConvRelation<Scalar>>,       \
+      std::span<const detail::HeteroConvRelationType>, std::span<const detail::HeteroConvRelationInput<Scalar>>,  \
+      std::span<const ad::Var<Scalar>>, std::span<const std::string_view>);
 DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_MP_HETERO_CONV)
 
 }  // namespace dyngraph::mp

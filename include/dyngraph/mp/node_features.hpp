@@ -122,20 +122,27 @@ const RowMatrix<Scalar>& receiver_heading(const NodeStore<Scalar>& dst, const st
   return heading;
 }
 
-/// The edge geometry of relation R of g as the layers use it: relative_positions of R in `frame`, divided by
-/// `position_scale`. For RelativeFrame::receiver it reads the `heading` attribute of R's destination store;
-/// throws dyngraph::Error naming the node type and the attribute if it is missing, not N x 2 or not of unit
-/// length.
-template <class R, class Schema, class Scalar>
-RowMatrix<Scalar> edge_geometry(const HeteroGraph<Schema, Scalar>& g, RelativeFrame frame, double position_scale) {
-  const NodeStore<Scalar>& dst = g.template nodes<typename R::Dst>();
+/// The edge geometry of one relation as the layers use it: relative_positions of `edges` (from the nodes of
+/// `src` to those of `dst`) in `frame`, divided by `position_scale`. For RelativeFrame::receiver it reads the
+/// `heading` attribute of `dst`; throws dyngraph::Error naming the relation `relation`, the node type `dst_type`
+/// and the attribute if it is missing, not N x 2 or not of unit length.
+template <class Scalar>
+RowMatrix<Scalar> edge_geometry(const RelationStore<Scalar>& edges, const NodeStore<Scalar>& src,
+                                const NodeStore<Scalar>& dst, RelativeFrame frame, double position_scale,
+                                const std::string& relation, std::string_view dst_type) {
   const RowMatrix<Scalar>* heading =
       frame == RelativeFrame::receiver
-          ? &receiver_heading(dst, "edge geometry of " + R::name() + " in the receiver frame: node type " +
-                                       std::string(R::Dst::name) + " ")
+          ? &receiver_heading(dst, "edge geometry of " + relation + " in the receiver frame: node type " +
+                                       std::string(dst_type) + " ")
           : nullptr;
-  return relative_positions(g.template edges<R>(), g.template nodes<typename R::Src>().coordinates(),
-                            dst.coordinates(), heading, position_scale);
+  return relative_positions(edges, src.coordinates(), dst.coordinates(), heading, position_scale);
+}
+
+/// The same for relation R of g.
+template <class R, class Schema, class Scalar>
+RowMatrix<Scalar> edge_geometry(const HeteroGraph<Schema, Scalar>& g, RelativeFrame frame, double position_scale) {
+  return edge_geometry(g.template edges<R>(), g.template nodes<typename R::Src>(), g.template nodes<typename R::Dst>(),
+                       frame, position_scale, R::name(), R::Dst::name);
 }
 
 /// Throws dyngraph::Error unless position_scale (metres per unit of the geometry columns) is finite and > 0.
@@ -177,7 +184,8 @@ inline std::string parameter_safe_name(std::string name) {
 #define DYNGRAPH_INSTANTIATIONS_MP_NODE_FEATURES(PREFIX, Scalar) \
   PREFIX template RowMatrix<Scalar> relative_positions<Scalar>(const RelationStore<Scalar>&, const Coordinates&, const Coordinates&, const RowMatrix<Scalar>*, double); \
   PREFIX template RowMatrix<Scalar> has_in_edges<Scalar>(const RelationStore<Scalar>&); \
-  PREFIX template const RowMatrix<Scalar>& receiver_heading<Scalar>(const NodeStore<Scalar>&, const std::string&);
+  PREFIX template const RowMatrix<Scalar>& receiver_heading<Scalar>(const NodeStore<Scalar>&, const std::string&); \
+  PREFIX template RowMatrix<Scalar> edge_geometry<Scalar>(const RelationStore<Scalar>&, const NodeStore<Scalar>&, const NodeStore<Scalar>&, RelativeFrame, double, const std::string&, std::string_view);
 DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_MP_NODE_FEATURES)
 
 }  // namespace dyngraph::mp
