@@ -2,14 +2,19 @@
 /// \file
 /// Row gathers and segment reductions for message passing: gather_rows, gather_add_rows (and
 /// relu_gather_add_rows, the fused hidden layer of a split edge MLP), scatter_add_rows,
-/// scatter_mean_rows, scatter_max_rows and segment_softmax. A "segment index" gives, for each row of the
+/// scatter_mean_rows, scatter_max_rows, segment_softmax and edge_attention (a graph Transformer's attention
+/// over in-edges, with keys and values formed edge by edge from per-node, per-type and geometry terms). A "segment index" gives, for each row of the
 /// source (an edge), the destination row (a node) in [0, num_segments). Indices are validated (dyngraph::Error
 /// on an out-of-range index) and copied into the backward closure, so the caller's vector may die.
 /// Empty segments give 0 rows of output values (and receive no gradient). Backward accumulates (+=).
 
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <limits>
 #include <span>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "dyngraph/autodiff/relu_mask.hpp"
@@ -365,6 +370,309 @@ Var<Scalar> segment_softmax(Var<Scalar> scores, std::span<const Index> segment, 
   return t.var(out);
 }
 
+/// One side (keys or values) of edge_attention: edge e's d-vector is
+///     node(sender[e], :) + type(type[e], :) + geometry(e, :) position^T
+/// with node S x d (one row per sender), type T x d (one row per edge type) and position d x p (the weight of a
+/// bias-free nn::Linear from the p geometry features to d, out x in).
+template <class Scalar>
+struct AttentionTerms {
+  Var<Scalar> node;
+  Var<Scalar> type;
+  Var<Scalar> position;
+};
+
+/// The E edges of edge_attention: for each edge its destination (a row of the queries), its sender (a row of
+/// both sides' node terms), its type (a row of both sides' type terms) and its geometry row (geometry is E x p).
+template <class Scalar>
+struct AttentionEdges {
+  std::span<const Index> dst;
+  std::span<const Index> sender;
+  std::span<const Index> type;
+  Var<Scalar> geometry;
+};
+
+namespace detail {
+
+// The arithmetic of edge_attention: double for float inputs (each edge's key and value, the scores, the softmax
+// and the weighted sums are formed in double and rounded once, into the float result), Scalar otherwise.
+template <class Scalar>
+using AttentionWide = std::conditional_t<std::is_same_v<Scalar, float>, double, Scalar>;
+
+// Edge e's vector of one side of edge_attention into out (d entries): (node row + type row) + the geometry
+// term, whose d entries are built in `position` (scratch, d entries) from position_t (p x d, the transpose).
+template <class Scalar, class Wide>
+void attention_term(const Scalar* node_row, const Scalar* type_row, const Scalar* geometry_row,
+                    const Scalar* position_t, Index p, Index d, Wide* position, Wide* out) {
+  for (Index c = 0; c < d; ++c) position[c] = Wide(0);
+  for (Index q = 0; q < p; ++q) {
+    const Wide g = geometry_row[q];
+    const Scalar* w = position_t + q * d;
+    for (Index c = 0; c < d; ++c) position[c] += g * static_cast<Wide>(w[c]);
+  }
+  for (Index c = 0; c < d; ++c)
+    out[c] = (static_cast<Wide>(node_row[c]) + static_cast<Wide>(type_row[c])) + position[c];
+}
+
+// sum_j a[j] b[j] over n entries (in the wider of the two types), in 16 independent lanes added pairwise at the
+// end (so the compiler vectorises it without reassociating anything itself: the same order at any thread count).
+template <class A, class B>
+auto lane_dot(const A* a, const B* b, Index n) {
+  using Wide = decltype(A() * B());
+  constexpr Index lanes = 16;
+  Wide acc[lanes] = {};
+  Index j = 0;
+  for (; j + lanes <= n; j += lanes)
+    for (Index l = 0; l < lanes; ++l) acc[l] += static_cast<Wide>(a[j + l]) * static_cast<Wide>(b[j + l]);
+  Wide tail = Wide(0);
+  for (; j < n; ++j) tail += static_cast<Wide>(a[j]) * static_cast<Wide>(b[j]);
+  for (Index width = lanes / 2; width > 0; width /= 2)
+    for (Index l = 0; l < width; ++l) acc[l] += acc[l + width];
+  return acc[0] + tail;
+}
+
+// The edges of each destination, grouped (a stable counting sort): the edges into destination i are
+// order[offset[i]] .. order[offset[i + 1] - 1], in their original order.
+struct DestinationEdges {
+  std::vector<Index> offset;
+  std::vector<Index> order;
+};
+
+inline DestinationEdges group_by_destination(std::span<const Index> dst, Index num_dst) {
+  DestinationEdges g;
+  g.offset.assign(static_cast<std::size_t>(num_dst + 1), 0);
+  for (Index i : dst) ++g.offset[static_cast<std::size_t>(i + 1)];
+  for (Index i = 0; i < num_dst; ++i) g.offset[static_cast<std::size_t>(i + 1)] += g.offset[static_cast<std::size_t>(i)];
+  g.order.resize(dst.size());
+  std::vector<Index> next(g.offset.begin(), g.offset.end() - 1);
+  for (std::size_t e = 0; e < dst.size(); ++e) g.order[static_cast<std::size_t>(next[static_cast<std::size_t>(dst[e])]++)] = static_cast<Index>(e);
+  return g;
+}
+
+template <class Scalar>
+void check_attention_args(Var<Scalar> queries, const AttentionTerms<Scalar>& key, const AttentionTerms<Scalar>& value,
+                          const AttentionEdges<Scalar>& edges, Index heads) {
+  const char* op = "edge_attention";
+  Tape<Scalar>& t = *queries.tape;
+  for (const Var<Scalar>& v : {queries, key.node, key.type, key.position, value.node, value.type, value.position,
+                               edges.geometry})
+    t.check_var(v, op);
+  const Index d = queries.cols(), e = static_cast<Index>(edges.dst.size()), p = edges.geometry.cols();
+  const auto fail = [&](const std::string& what) { throw Error(std::string(op) + ": " + what); };
+  if (heads <= 0 || d % heads != 0)
+    fail("heads = " + std::to_string(heads) + " must be positive and divide the " + std::to_string(d) +
+         " query columns");
+  if (static_cast<Index>(edges.sender.size()) != e || static_cast<Index>(edges.type.size()) != e ||
+      edges.geometry.rows() != e)
+    fail("dst has " + std::to_string(e) + " entries, sender " + std::to_string(edges.sender.size()) + ", type " +
+         std::to_string(edges.type.size()) + ", geometry " + std::to_string(edges.geometry.rows()) +
+         " rows (one per edge each)");
+  for (const auto* side : {&key, &value}) {
+    const char* name = side == &key ? "key" : "value";
+    if (side->node.cols() != d || side->type.cols() != d || side->position.rows() != d || side->position.cols() != p)
+      fail(std::string(name) + " terms are node " + std::to_string(side->node.rows()) + "x" +
+           std::to_string(side->node.cols()) + ", type " + std::to_string(side->type.rows()) + "x" +
+           std::to_string(side->type.cols()) + ", position " + std::to_string(side->position.rows()) + "x" +
+           std::to_string(side->position.cols()) + "; expected S x " + std::to_string(d) + ", T x " +
+           std::to_string(d) + ", " + std::to_string(d) + " x " + std::to_string(p));
+  }
+  check_indices(edges.dst, queries.rows(), op, "dst");
+  check_indices(edges.sender, std::min(key.node.rows(), value.node.rows()), op, "sender");
+  check_indices(edges.type, std::min(key.type.rows(), value.type.rows()), op, "type");
+}
+
+}  // namespace detail
+
+/// Multi-head attention of every destination over its in-edges, as one tape node:
+///     k_e = key's vector of edge e, v_e = value's vector of edge e (AttentionTerms),
+///     alpha_e,h = softmax over the edges e' with dst[e'] = i of  scale * q_i,h . k_e',h
+///     out(i, :) = sum over those e of alpha_e,h v_e,h
+/// where x_h is head h's block of d / heads columns and queries is N x d -> N x d. It is the composition
+/// scatter_add_rows(mul(v, spread(segment_softmax(scale * head_sums(mul(gather_rows(queries, dst), k)), dst, N))),
+/// dst, N) with k = add(gather_add_rows(key.node, sender, key.type, type), linear(geometry, key.position)) (and v
+/// alike), without any E x d matrix: each edge's key and value are formed in a d-sized buffer when they are
+/// used (twice each with a gradient: forward and backward), and only the E x heads attention weights are kept.
+/// A destination's softmax runs over its own edges (their scores in a buffer of its in-degree x heads): max,
+/// exponentials, their sum, as segment_softmax; the weighted values are summed in edge order from 0, as
+/// scatter_add_rows. For float inputs all of it is computed in double and each result entry rounded once to
+/// float (so it is more exact than the float composition, whose every step rounds); for double the rounding
+/// differs from the composition's only in the order of the dot products' and geometry terms' sums. A
+/// destination without edges gets a zero row (and passes no gradient). Every input may require a gradient;
+/// backward accumulates (+=), in double for float inputs as well (each gradient row rounded once per edge).
+/// Threads: the forward pass splits the destinations over the intra-op threads (each writes its own rows), so
+/// its values are the same at any thread count, bit for bit; backward runs on the calling thread (it
+/// scatter-adds into shared sender and type rows).
+/// Throws dyngraph::Error unless every variable is on one tape, heads divides d, the node and type terms have d
+/// columns, the position weights are d x p for a geometry of E x p, every index list has E entries, and every
+/// index lies inside its matrix (dst in the queries' rows, sender in both node terms', type in both type terms').
+template <class Scalar>
+Var<Scalar> edge_attention(Var<Scalar> queries, const AttentionTerms<Scalar>& key, const AttentionTerms<Scalar>& value,
+                           const AttentionEdges<Scalar>& edges, Index heads, Scalar scale) {
+  detail::check_attention_args(queries, key, value, edges, heads);
+  Tape<Scalar>& t = *queries.tape;
+  const Index n = queries.rows(), d = queries.cols(), e = static_cast<Index>(edges.dst.size());
+  const Index p = edges.geometry.cols(), dh = d / heads;
+  const Index out = t.push_op(n, d, std::vector<Index>{queries.id, key.node.id, key.type.id, key.position.id,
+                                                       value.node.id, value.type.id, value.position.id,
+                                                       edges.geometry.id});
+  detail::DestinationEdges groups = detail::group_by_destination(edges.dst, n);
+  using Wide = detail::AttentionWide<Scalar>;
+  std::vector<Wide> alpha(static_cast<std::size_t>(e * heads));  // edge order[k]'s weights at row k
+  {
+    const RowMatrix<Scalar> key_position_t = t.value(key.position.id).transpose();
+    const RowMatrix<Scalar> value_position_t = t.value(value.position.id).transpose();
+    const Scalar* q = t.value(queries.id).data();
+    const Scalar* geometry = t.value(edges.geometry.id).data();
+    const Scalar *key_node = t.value(key.node.id).data(), *key_type = t.value(key.type.id).data();
+    const Scalar *value_node = t.value(value.node.id).data(), *value_type = t.value(value.type.id).data();
+    Scalar* y = t.value_mut(out).data();
+    parallel::parallel_ranges(n, 1, e * d >= parallel::min_parallel_elements, [&](Index i0, Index i1) {
+      std::vector<Wide> scratch(static_cast<std::size_t>(3 * d));
+      Wide *term = scratch.data(), *position = scratch.data() + d, *sum = scratch.data() + 2 * d;
+      for (Index i = i0; i < i1; ++i) {
+        const Index begin = groups.offset[static_cast<std::size_t>(i)], end = groups.offset[static_cast<std::size_t>(i + 1)];
+        Scalar* yi = y + i * d;
+        for (Index c = 0; c < d; ++c) yi[c] = Scalar(0);
+        if (begin == end) continue;
+        for (Index c = 0; c < d; ++c) sum[c] = Wide(0);
+        const Scalar* qi = q + i * d;
+        for (Index k = begin; k < end; ++k) {
+          const Index edge = groups.order[static_cast<std::size_t>(k)];
+          const std::size_t ue = static_cast<std::size_t>(edge);
+          detail::attention_term(key_node + edges.sender[ue] * d, key_type + edges.type[ue] * d, geometry + edge * p,
+                                 key_position_t.data(), p, d, position, term);
+          for (Index h = 0; h < heads; ++h)
+            alpha[static_cast<std::size_t>(k * heads + h)] =
+                static_cast<Wide>(scale) * detail::lane_dot(qi + h * dh, term + h * dh, dh);
+        }
+        for (Index h = 0; h < heads; ++h) {
+          Wide mx = -std::numeric_limits<Wide>::infinity();
+          for (Index k = begin; k < end; ++k) mx = std::max(mx, alpha[static_cast<std::size_t>(k * heads + h)]);
+          Wide den = Wide(0);
+          for (Index k = begin; k < end; ++k) {
+            Wide& a = alpha[static_cast<std::size_t>(k * heads + h)];
+            a = std::exp(a - mx);
+            den += a;
+          }
+          for (Index k = begin; k < end; ++k) alpha[static_cast<std::size_t>(k * heads + h)] /= den;
+        }
+        for (Index k = begin; k < end; ++k) {
+          const Index edge = groups.order[static_cast<std::size_t>(k)];
+          const std::size_t ue = static_cast<std::size_t>(edge);
+          detail::attention_term(value_node + edges.sender[ue] * d, value_type + edges.type[ue] * d,
+                                 geometry + edge * p, value_position_t.data(), p, d, position, term);
+          for (Index h = 0; h < heads; ++h) {
+            const Wide a = alpha[static_cast<std::size_t>(k * heads + h)];
+            for (Index c = h * dh; c < (h + 1) * dh; ++c) sum[c] += term[c] * a;
+          }
+        }
+        for (Index c = 0; c < d; ++c) yi[c] = static_cast<Scalar>(sum[c]);
+      }
+    });
+  }
+  if (t.requires_grad(out)) {
+    // The sender and type of edge order[k] at k (the caller's spans may die).
+    std::vector<Index> sender(static_cast<std::size_t>(e)), type(static_cast<std::size_t>(e));
+    for (Index k = 0; k < e; ++k) {
+      const std::size_t ue = static_cast<std::size_t>(groups.order[static_cast<std::size_t>(k)]);
+      sender[static_cast<std::size_t>(k)] = edges.sender[ue];
+      type[static_cast<std::size_t>(k)] = edges.type[ue];
+    }
+    t.set_backward(out, [ids = std::array<Index, 8>{queries.id, key.node.id, key.type.id, key.position.id,
+                                                    value.node.id, value.type.id, value.position.id, edges.geometry.id},
+                         out, n, d, dh, p, heads, scale, groups = std::move(groups), alpha = std::move(alpha),
+                         sender = std::move(sender), type = std::move(type)](Tape<Scalar>& tp) {
+      const auto [iq, ikn, ikt, ikp, ivn, ivt, ivp, ig] = ids;
+      const RowMatrix<Scalar> key_position_t = tp.value(ikp).transpose();
+      const RowMatrix<Scalar> value_position_t = tp.value(ivp).transpose();
+      const Scalar* g = tp.grad(out).data();
+      const Scalar* q = tp.value(iq).data();
+      const Scalar* geometry = tp.value(ig).data();
+      // A gradient pointer per input, null where none is needed (grad_acc allocates on first use).
+      const auto acc = [&](Index id) { return tp.requires_grad(id) ? tp.grad_acc(id).data() : nullptr; };
+      Scalar *dq = acc(iq), *dkn = acc(ikn), *dkt = acc(ikt), *dvn = acc(ivn), *dvt = acc(ivt), *dg = acc(ig);
+      const bool want_dkp = tp.requires_grad(ikp), want_dvp = tp.requires_grad(ivp);
+      const bool keys_side = dq || dkn || dkt || want_dkp || dg;
+      RowMatrix<Wide> dkp_t = RowMatrix<Wide>::Zero(want_dkp ? p : 0, d);
+      RowMatrix<Wide> dvp_t = RowMatrix<Wide>::Zero(want_dvp ? p : 0, d);
+      std::vector<Wide> scratch(static_cast<std::size_t>(4 * d));
+      Wide *term = scratch.data(), *position = scratch.data() + d, *dterm = scratch.data() + 2 * d;
+      Wide* dqi = scratch.data() + 3 * d;
+      std::vector<Wide> dalpha;
+      // Adds dterm (edge order[k]'s gradient of one side) into that side's inputs.
+      const auto scatter = [&](Index k, Scalar* dnode, Scalar* dtype, RowMatrix<Wide>& dpos_t, bool want_dpos,
+                               const RowMatrix<Scalar>& position_t) {
+        const std::size_t uk = static_cast<std::size_t>(k);
+        const Index edge = groups.order[uk];
+        if (dnode != nullptr)
+          for (Index c = 0; c < d; ++c) dnode[sender[uk] * d + c] += static_cast<Scalar>(dterm[c]);
+        if (dtype != nullptr)
+          for (Index c = 0; c < d; ++c) dtype[type[uk] * d + c] += static_cast<Scalar>(dterm[c]);
+        for (Index r = 0; r < p; ++r) {
+          if (want_dpos) {
+            const Wide gr = geometry[edge * p + r];
+            Wide* row = dpos_t.data() + r * d;
+            for (Index c = 0; c < d; ++c) row[c] += gr * dterm[c];
+          }
+          if (dg != nullptr)
+            dg[edge * p + r] += static_cast<Scalar>(detail::lane_dot(dterm, position_t.data() + r * d, d));
+        }
+      };
+      for (Index i = 0; i < n; ++i) {
+        const Index begin = groups.offset[static_cast<std::size_t>(i)], end = groups.offset[static_cast<std::size_t>(i + 1)];
+        if (begin == end) continue;
+        const Scalar* gi = g + i * d;
+        const Scalar* qi = q + i * d;
+        dalpha.assign(static_cast<std::size_t>((end - begin) * heads), Scalar(0));
+        // Values: d alpha_e,h = g_i,h . v_e,h, and d v_e = alpha_e,h g_i,h.
+        for (Index k = begin; k < end; ++k) {
+          const std::size_t ue = static_cast<std::size_t>(groups.order[static_cast<std::size_t>(k)]);
+          detail::attention_term(tp.value(ivn).data() + sender[static_cast<std::size_t>(k)] * d,
+                                 tp.value(ivt).data() + type[static_cast<std::size_t>(k)] * d,
+                                 geometry + static_cast<Index>(ue) * p, value_position_t.data(), p, d, position, term);
+          for (Index h = 0; h < heads; ++h) {
+            const Wide a = alpha[static_cast<std::size_t>(k * heads + h)];
+            dalpha[static_cast<std::size_t>((k - begin) * heads + h)] = detail::lane_dot(gi + h * dh, term + h * dh, dh);
+            for (Index c = h * dh; c < (h + 1) * dh; ++c) dterm[c] = a * gi[c];
+          }
+          scatter(k, dvn, dvt, dvp_t, want_dvp, value_position_t);
+        }
+        if (!keys_side) continue;
+        // Scores: d s_e,h = alpha_e,h (d alpha_e,h - sum_e' alpha_e',h d alpha_e',h), times scale for q . k.
+        for (Index h = 0; h < heads; ++h) {
+          Wide dot = Wide(0);
+          for (Index k = begin; k < end; ++k)
+            dot += alpha[static_cast<std::size_t>(k * heads + h)] * dalpha[static_cast<std::size_t>((k - begin) * heads + h)];
+          for (Index k = begin; k < end; ++k) {
+            Wide& da = dalpha[static_cast<std::size_t>((k - begin) * heads + h)];
+            da = static_cast<Wide>(scale) * alpha[static_cast<std::size_t>(k * heads + h)] * (da - dot);
+          }
+        }
+        for (Index c = 0; c < d; ++c) dqi[c] = Wide(0);
+        for (Index k = begin; k < end; ++k) {
+          const std::size_t ue = static_cast<std::size_t>(groups.order[static_cast<std::size_t>(k)]);
+          if (dq != nullptr)
+            detail::attention_term(tp.value(ikn).data() + sender[static_cast<std::size_t>(k)] * d,
+                                   tp.value(ikt).data() + type[static_cast<std::size_t>(k)] * d,
+                                   geometry + static_cast<Index>(ue) * p, key_position_t.data(), p, d, position, term);
+          for (Index h = 0; h < heads; ++h) {
+            const Wide ds = dalpha[static_cast<std::size_t>((k - begin) * heads + h)];
+            for (Index c = h * dh; c < (h + 1) * dh; ++c) {
+              dqi[c] += ds * term[c];
+              dterm[c] = ds * static_cast<Wide>(qi[c]);
+            }
+          }
+          scatter(k, dkn, dkt, dkp_t, want_dkp, key_position_t);
+        }
+        if (dq != nullptr)
+          for (Index c = 0; c < d; ++c) dq[i * d + c] += static_cast<Scalar>(dqi[c]);
+      }
+      if (want_dkp) tp.grad_acc(ikp) += dkp_t.transpose().template cast<Scalar>();
+      if (want_dvp) tp.grad_acc(ivp) += dvp_t.transpose().template cast<Scalar>();
+    });
+  }
+  return t.var(out);
+}
+
 // The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
 // dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
 #define DYNGRAPH_INSTANTIATIONS_AD_SEGMENT(PREFIX, Scalar) \
@@ -374,7 +682,10 @@ Var<Scalar> segment_softmax(Var<Scalar> scores, std::span<const Index> segment, 
   PREFIX template Var<Scalar> scatter_add_rows<Scalar>(Var<Scalar>, std::span<const Index>, Index); \
   PREFIX template Var<Scalar> scatter_mean_rows<Scalar>(Var<Scalar>, std::span<const Index>, Index); \
   PREFIX template Var<Scalar> scatter_max_rows<Scalar>(Var<Scalar>, std::span<const Index>, Index); \
-  PREFIX template Var<Scalar> segment_softmax<Scalar>(Var<Scalar>, std::span<const Index>, Index);
+  PREFIX template Var<Scalar> segment_softmax<Scalar>(Var<Scalar>, std::span<const Index>, Index); \
+  PREFIX template Var<Scalar> edge_attention<Scalar>(Var<Scalar>, const AttentionTerms<Scalar>&, \
+                                                     const AttentionTerms<Scalar>&, const AttentionEdges<Scalar>&, \
+                                                     Index, Scalar);
 DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_AD_SEGMENT)
 
 }  // namespace dyngraph::ad

@@ -13,13 +13,14 @@
 /// (dx, dy) = c_j - c_i (map frame) or R_i (c_j - c_i) (RelativeFrame::receiver: rotated into the `heading`
 /// attribute of the Dst store), dist = |c_j - c_i|, all three divided by `position_scale` (metres per unit; the
 /// graph stays in metres); t_k, t_v are learned per-relation (edge-type) embeddings, the self-loop being one
-/// more type with zero relative position. W_k x and W_v x are computed once per sender node and gathered per
-/// edge (ad::gather_add_rows with the type embedding), so the d x d projections cost O(N d^2), not O(E d^2). All node types that send into Dst must have d_model
+/// more type with zero relative position. W_k x and W_v x are computed once per sender node, so the d x d
+/// projections cost O(N d^2), not O(E d^2); ad::edge_attention forms each edge's key and value from them, the
+/// type embedding and the position term as it uses them (no E x d matrix is recorded). All node types that send into Dst must have d_model
 /// features (W_k, W_v are shared). A destination without in-edges (and no self-loop) attends to nothing: its
 /// attention output is b_o. Parameters under `prefix`: query, key, value, key_position, value_position,
 /// key_type, value_type, out, norm1, norm2, ff.
-/// Lifetimes: the store must outlive the layer, and the layer the tapes it records on (the tape reads two
-/// constant head-mixing matrices of the layer in place). Thread safety: forward only reads the parameters.
+/// Lifetimes: the store must outlive the layer and the tapes it records on. Thread safety: forward only reads the
+/// parameters.
 
 #include <array>
 #include <cmath>
@@ -27,7 +28,6 @@
 #include <vector>
 
 #include "dyngraph/autodiff/elementwise.hpp"
-#include "dyngraph/autodiff/linalg.hpp"
 #include "dyngraph/autodiff/segment.hpp"
 #include "dyngraph/autodiff/shape.hpp"
 #include "dyngraph/mp/node_features.hpp"
@@ -66,12 +66,7 @@ public:
         out_(store, this->child_name("out"), o_.d_model, o_.d_model, rng),
         norm1_(store, this->child_name("norm1"), o_.d_model),
         norm2_(store, this->child_name("norm2"), o_.d_model),
-        ff_(store, this->child_name("ff"), nn::MLPOptions{o_.d_model, o_.ff_dim, o_.d_model, 2}, rng) {
-    const Index dh = o_.d_model / o_.heads;
-    head_sum_ = RowMatrix<Scalar>::Zero(o_.d_model, o_.heads);
-    for (Index c = 0; c < o_.d_model; ++c) head_sum_(c, c / dh) = Scalar(1);
-    head_spread_ = head_sum_.transpose();
-  }
+        ff_(store, this->child_name("ff"), nn::MLPOptions{o_.d_model, o_.ff_dim, o_.d_model, 2}, rng) {}
 
   /// Updates the Dst features of x on graph g: N_Dst x d_model -> N_Dst x d_model (other types unchanged).
   /// Throws dyngraph::Error if a feature width differs from d_model, or if the receiver frame is asked for and
@@ -136,18 +131,12 @@ public:
         row += p.rows();
       }
       const ad::Var<Scalar> pos = tape.constant(std::move(positions));
-      const ad::Var<Scalar> k =
-          ad::add(ad::gather_add_rows(stack_rows(sender_keys), sender_row, tape.param(*key_type_), type_of_edge),
-                  key_pos_.forward(tape, pos));
-      const ad::Var<Scalar> v =
-          ad::add(ad::gather_add_rows(stack_rows(sender_values), sender_row, tape.param(*value_type_), type_of_edge),
-                  value_pos_.forward(tape, pos));
-      const ad::Var<Scalar> q = ad::gather_rows(query_.forward(tape, xd), dst);
       const Scalar scale = Scalar(1) / std::sqrt(static_cast<Scalar>(d / o_.heads));
-      const ad::Var<Scalar> scores = ad::scale(ad::matmul(ad::mul(q, k), tape.constant_ref(head_sum_)), scale);
-      const ad::Var<Scalar> alpha = ad::segment_softmax(scores, dst, n);
-      const ad::Var<Scalar> weighted = ad::mul(v, ad::matmul(alpha, tape.constant_ref(head_spread_)));
-      attended = ad::scatter_add_rows(weighted, dst, n);
+      attended = ad::edge_attention<Scalar>(
+          query_.forward(tape, xd),
+          {stack_rows(sender_keys), tape.param(*key_type_), tape.param(key_pos_.weight())},
+          {stack_rows(sender_values), tape.param(*value_type_), tape.param(value_pos_.weight())},
+          {dst, sender_row, type_of_edge, pos}, o_.heads, scale);
     }
     const ad::Var<Scalar> u = norm1_.forward(tape, ad::add(xd, out_.forward(tape, attended)));
     Features y = x;
@@ -178,8 +167,6 @@ private:
   nn::Linear<Scalar> out_;
   nn::LayerNorm<Scalar> norm1_, norm2_;
   nn::MLP<Scalar> ff_;
-  RowMatrix<Scalar> head_sum_;     // d x heads: column h sums the d / heads features of head h
-  RowMatrix<Scalar> head_spread_;  // heads x d: copies a head's weight to its features
 };
 
 }  // namespace dyngraph::mp
