@@ -683,6 +683,8 @@ Var<Scalar> edge_attention(Var<Scalar> queries, const AttentionTerms<Scalar>& ke
   PREFIX template Var<Scalar> scatter_mean_rows<Scalar>(Var<Scalar>, std::span<const Index>, Index); \
   PREFIX template Var<Scalar> scatter_max_rows<Scalar>(Var<Scalar>, std::span<const Index>, Index); \
   PREFIX template Var<Scalar> segment_softmax<Scalar>(Var<Scalar>, std::span<const Index>, Index); \
+  PREFIX template struct AttentionTerms<Scalar>; \
+  PREFIX template struct AttentionEdges<Scalar>; \
   PREFIX template Var<Scalar> edge_attention<Scalar>(Var<Scalar>, const AttentionTerms<Scalar>&, \
                                                      const AttentionTerms<Scalar>&, const AttentionEdges<Scalar>&, \
                                                      Index, Scalar);
