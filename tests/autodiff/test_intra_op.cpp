@@ -181,7 +181,8 @@ TEST_CASE("threaded products equal one thread bit for bit, forward and backward,
   products_match<double>(401, 130, 257);
 }
 
-TEST_CASE("threaded row loops (gather_add_rows, relu_gather_add_rows, add_n, masked_add_n, layer_norm) equal one thread") {
+TEST_CASE("threaded row loops (gather_add_rows, relu_gather_add_rows, add_n, masked_add_n, layer_norm, gather_rows, "
+          "scatter_max_rows) equal one thread") {
   const Index nodes = 400, edges = 1340, d = 256;
   using M = RowMatrix<float>;
   using Vs = std::vector<Var<float>>;
@@ -201,6 +202,23 @@ TEST_CASE("threaded row loops (gather_add_rows, relu_gather_add_rows, add_n, mas
   same_at_every_thread_count<float>({c, g, beta}, [](const Vs& v) { return layer_norm(v[0], v[1], v[2]); });
   same_at_every_thread_count<float>(
       {a, b, c}, [&](const Vs& v) { return relu_gather_add_blocks(v[0], 0, ia, v[1], 0, ib, v[2]); });
+  same_at_every_thread_count<float>({a}, [&](const Vs& v) { return gather_rows(v[0], ia); });
+  // scatter_max_rows splits by columns; ia leaves some of the 400 segments empty. Ties: rows 0 and 1 of c equal.
+  M tied = c;
+  tied.row(1) = tied.row(0);
+  std::vector<Index> seg = ia;
+  seg[1] = seg[0];
+  same_at_every_thread_count<float>({tied}, [&](const Vs& v) { return scatter_max_rows(v[0], seg, nodes); });
+  // Without a gradient (no arg-max kept) too.
+  const auto no_grad_max = [&](int threads) {
+    parallel::IntraOpThreadsScope scope(threads);
+    Tape<float> tape;
+    NoGradGuard<float> guard(tape);
+    return M(scatter_max_rows(tape.input(tied), seg, nodes).value());
+  };
+  const M one = no_grad_max(1);
+  CHECK((no_grad_max(2).array() == one.array()).all());
+  CHECK((no_grad_max(3).array() == one.array()).all());
 }
 
 TEST_CASE("threaded linear_blocks equals one thread: split by rows (400 lane nodes) and by blocks (15 agents)") {

@@ -74,10 +74,12 @@ Var<Scalar> gather_rows(Var<Scalar> a, std::span<const Index> index) {
   {
     const Scalar* x = t.value(a.id).data();
     Scalar* y = t.value_mut(out).data();
-    for (Index k = 0; k < m; ++k) {
-      const Scalar* src = x + index[static_cast<std::size_t>(k)] * c;
-      for (Index j = 0; j < c; ++j) y[k * c + j] = src[j];
-    }
+    parallel::parallel_ranges(m, 1, m * c >= parallel::min_parallel_elements, [&](Index k0, Index k1) {
+      for (Index k = k0; k < k1; ++k) {
+        const Scalar* src = x + index[static_cast<std::size_t>(k)] * c;
+        for (Index j = 0; j < c; ++j) y[k * c + j] = src[j];
+      }
+    });
   }
   if (t.requires_grad(out))
     t.set_backward(out, [ia = a.id, out, idx = std::vector<Index>(index.begin(), index.end()), c](Tape<Scalar>& tp) {
@@ -277,33 +279,37 @@ Var<Scalar> scatter_max_rows(Var<Scalar> src, std::span<const Index> segment, In
   {
     const Scalar* x = t.value(src.id).data();
     Scalar* y = t.value_mut(out).data();
-    std::vector<unsigned char> started(static_cast<std::size_t>(num_segments), 0);
-    for (Index k = 0; k < e; ++k) {
-      const Index s = segment[static_cast<std::size_t>(k)];
-      const Scalar* from = x + k * c;
-      Scalar* to = y + s * c;
-      Index* a = with_grad ? arg.data() + s * c : nullptr;
-      if (!started[static_cast<std::size_t>(s)]) {
-        started[static_cast<std::size_t>(s)] = 1;
-        for (Index j = 0; j < c; ++j) to[j] = from[j];
-        if (a != nullptr)
-          for (Index j = 0; j < c; ++j) a[j] = k;
-      } else if (a != nullptr) {
-        for (Index j = 0; j < c; ++j)
-          if (from[j] > to[j]) {
-            to[j] = from[j];
-            a[j] = k;
-          }
-      } else {
-        for (Index j = 0; j < c; ++j) to[j] = from[j] > to[j] ? from[j] : to[j];
+    std::vector<Index> first(static_cast<std::size_t>(num_segments), -1);  // each segment's first row, -1: empty
+    for (Index k = e - 1; k >= 0; --k) first[static_cast<std::size_t>(segment[static_cast<std::size_t>(k)])] = k;
+    // Columns [j0, j1) of every row: the parts of a split own disjoint columns, and each entry sees the same
+    // comparisons in the same order at any thread count.
+    parallel::parallel_ranges(c, 16, e * c >= parallel::min_parallel_elements, [&](Index j0, Index j1) {
+      for (Index k = 0; k < e; ++k) {
+        const Index s = segment[static_cast<std::size_t>(k)];
+        const Scalar* from = x + k * c;
+        Scalar* to = y + s * c;
+        Index* a = with_grad ? arg.data() + s * c : nullptr;
+        if (first[static_cast<std::size_t>(s)] == k) {
+          for (Index j = j0; j < j1; ++j) to[j] = from[j];
+          if (a != nullptr)
+            for (Index j = j0; j < j1; ++j) a[j] = k;
+        } else if (a != nullptr) {
+          for (Index j = j0; j < j1; ++j)
+            if (from[j] > to[j]) {
+              to[j] = from[j];
+              a[j] = k;
+            }
+        } else {
+          for (Index j = j0; j < j1; ++j) to[j] = from[j] > to[j] ? from[j] : to[j];
+        }
       }
-    }
-    for (Index s = 0; s < num_segments; ++s)
-      if (!started[static_cast<std::size_t>(s)]) {
-        for (Index j = 0; j < c; ++j) y[s * c + j] = Scalar(0);
-        if (with_grad)
-          for (Index j = 0; j < c; ++j) arg[static_cast<std::size_t>(s * c + j)] = -1;
-      }
+      for (Index s = 0; s < num_segments; ++s)
+        if (first[static_cast<std::size_t>(s)] < 0) {
+          for (Index j = j0; j < j1; ++j) y[s * c + j] = Scalar(0);
+          if (with_grad)
+            for (Index j = j0; j < j1; ++j) arg[static_cast<std::size_t>(s * c + j)] = -1;
+        }
+    });
   }
   if (with_grad)
     t.set_backward(out, [ia = src.id, out, arg = std::move(arg), c](Tape<Scalar>& tp) {

@@ -7,7 +7,8 @@
 /// set_intra_op_threads(T) sets the thread count for the whole process; the default is 1 (no pool thread is
 /// started and every operation runs on the calling thread, as before). What uses it: the products of
 /// ad::matmul, ad::matmul_nt, ad::linear and ad::linear_relu (forward and backward) and the per-row loops of
-/// ad::relu_gather_add_rows / ad::gather_add_rows, ad::add_n and ad::layer_norm (forward), when they are large
+/// ad::relu_gather_add_rows / ad::gather_add_rows, ad::gather_rows, ad::add_n, ad::layer_norm and
+/// ad::edge_attention (per destination), and ad::scatter_max_rows by columns (forward), when they are large
 /// enough to gain (see min_parallel_flops and min_parallel_elements). Every other operation runs on the
 /// calling thread.
 ///
