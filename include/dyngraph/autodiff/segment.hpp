@@ -656,10 +656,9 @@ Var<Scalar> edge_attention(Var<Scalar> queries, const AttentionTerms<Scalar>& ke
         for (Index c = 0; c < d; ++c) dqi[c] = Wide(0);
         for (Index k = begin; k < end; ++k) {
           const std::size_t ue = static_cast<std::size_t>(groups.order[static_cast<std::size_t>(k)]);
-          if (dq != nullptr)
-            detail::attention_term(tp.value(ikn).data() + sender[static_cast<std::size_t>(k)] * d,
-                                   tp.value(ikt).data() + type[static_cast<std::size_t>(k)] * d,
-                                   geometry + static_cast<Index>(ue) * p, key_position_t.data(), p, d, position, term);
+          detail::attention_term(tp.value(ikn).data() + sender[static_cast<std::size_t>(k)] * d,
+                                 tp.value(ikt).data() + type[static_cast<std::size_t>(k)] * d,
+                                 geometry + static_cast<Index>(ue) * p, key_position_t.data(), p, d, position, term);
           for (Index h = 0; h < heads; ++h) {
             const Wide ds = dalpha[static_cast<std::size_t>((k - begin) * heads + h)];
             for (Index c = h * dh; c < (h + 1) * dh; ++c) {
