@@ -604,6 +604,12 @@ Var<Scalar> edge_attention(Var<Scalar> queries, const AttentionTerms<Scalar>& ke
       Wide *term = scratch.data(), *position = scratch.data() + d, *dterm = scratch.data() + 2 * d;
       Wide* dqi = scratch.data() + 3 * d;
       std::vector<Wide> dalpha;
+      // Edge order[k]'s vector of one side (its node and type terms' nodes, its position weight transposed) into term.
+      const auto form = [&](Index k, Index node_id, Index type_id, const RowMatrix<Scalar>& position_t) {
+        const std::size_t uk = static_cast<std::size_t>(k);
+        detail::attention_term(tp.value(node_id).data() + sender[uk] * d, tp.value(type_id).data() + type[uk] * d,
+                               geometry + groups.order[uk] * p, position_t.data(), p, d, position, term);
+      };
       // Adds dterm (edge order[k]'s gradient of one side) into that side's inputs.
       const auto scatter = [&](Index k, Scalar* dnode, Scalar* dtype, RowMatrix<Wide>& dpos_t, bool want_dpos,
                                const RowMatrix<Scalar>& position_t) {
@@ -631,10 +637,7 @@ Var<Scalar> edge_attention(Var<Scalar> queries, const AttentionTerms<Scalar>& ke
         dalpha.assign(static_cast<std::size_t>((end - begin) * heads), Scalar(0));
         // Values: d alpha_e,h = g_i,h . v_e,h, and d v_e = alpha_e,h g_i,h.
         for (Index k = begin; k < end; ++k) {
-          const std::size_t ue = static_cast<std::size_t>(groups.order[static_cast<std::size_t>(k)]);
-          detail::attention_term(tp.value(ivn).data() + sender[static_cast<std::size_t>(k)] * d,
-                                 tp.value(ivt).data() + type[static_cast<std::size_t>(k)] * d,
-                                 geometry + static_cast<Index>(ue) * p, value_position_t.data(), p, d, position, term);
+          form(k, ivn, ivt, value_position_t);
           for (Index h = 0; h < heads; ++h) {
             const Wide a = alpha[static_cast<std::size_t>(k * heads + h)];
             dalpha[static_cast<std::size_t>((k - begin) * heads + h)] = detail::lane_dot(gi + h * dh, term + h * dh, dh);
@@ -655,10 +658,7 @@ Var<Scalar> edge_attention(Var<Scalar> queries, const AttentionTerms<Scalar>& ke
         }
         for (Index c = 0; c < d; ++c) dqi[c] = Wide(0);
         for (Index k = begin; k < end; ++k) {
-          const std::size_t ue = static_cast<std::size_t>(groups.order[static_cast<std::size_t>(k)]);
-          detail::attention_term(tp.value(ikn).data() + sender[static_cast<std::size_t>(k)] * d,
-                                 tp.value(ikt).data() + type[static_cast<std::size_t>(k)] * d,
-                                 geometry + static_cast<Index>(ue) * p, key_position_t.data(), p, d, position, term);
+          form(k, ikn, ikt, key_position_t);
           for (Index h = 0; h < heads; ++h) {
             const Wide ds = dalpha[static_cast<std::size_t>((k - begin) * heads + h)];
             for (Index c = h * dh; c < (h + 1) * dh; ++c) {
