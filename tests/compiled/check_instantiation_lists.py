@@ -64,7 +64,7 @@ def check(headers, prefix, extern, define, sources_of, where_defined):
 
 covered = ["autodiff", "nn", "optim", "parallel", "io/checkpoint.hpp", "mp/aggregation.hpp", "mp/pooling.hpp",
            "mp/node_features.hpp", "mp/hetero_conv.hpp",
-           "core/batch.hpp", "core/node_store.hpp", "core/relation_store.hpp"]
+           "core/batch.hpp", "core/node_store.hpp", "core/relation_store.hpp", "train/fit.hpp"]
 headers = []
 for entry in covered:
     path = root / "include/dyngraph" / entry

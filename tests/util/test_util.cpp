@@ -4,9 +4,11 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <memory>
 #include <new>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <sys/stat.h>
@@ -51,6 +53,48 @@ TEST_CASE("error messages from pieces read as std::to_string and operator+ would
     CHECK(e.field() == "way 10 nd");
     CHECK(e.problem() == "references node 7, which does not exist");
   }
+}
+
+namespace {
+// Tells which overload of the call operator FunctionRef reached.
+struct ConstOrNot {
+  std::string operator()() { return "non-const"; }
+  std::string operator()() const { return "const"; }
+};
+int twice(int x) { return 2 * x; }
+int call_with_three(FunctionRef<int(int)> f) { return f(3); }
+}  // namespace
+
+TEST_CASE("FunctionRef calls the referenced callable itself, with its arguments and result forwarded") {
+  int calls = 0;
+  auto counting = [&calls](int x) mutable { return x + ++calls; };
+  CHECK(call_with_three(counting) == 4);
+  CHECK(call_with_three(counting) == 5);  // the same object: its state persists across references
+  CHECK(calls == 2);
+  int offset = 10;
+  auto mutable_state = [offset](int x) mutable { return x + offset++; };
+  FunctionRef<int(int)> ref(mutable_state);
+  CHECK(ref(1) == 11);
+  CHECK(ref(1) == 12);
+  CHECK(mutable_state(1) == 13);  // no copy was taken
+  CHECK(call_with_three([](int x) { return x * x; }) == 9);  // a temporary lives through the call
+  int (*pointer)(int) = &twice;
+  CHECK(call_with_three(pointer) == 6);
+
+  std::string text = "a";
+  FunctionRef<void(std::string&, std::string&&)> append = [](std::string& out, std::string&& more) { out += more; };
+  append(text, std::string("bc"));
+  CHECK(text == "abc");
+
+  ConstOrNot mutable_object;
+  const ConstOrNot const_object;
+  CHECK(FunctionRef<std::string()>(mutable_object)() == "non-const");
+  CHECK(FunctionRef<std::string()>(const_object)() == "const");
+
+  auto move_only = [owned = std::make_unique<int>(7)](int x) { return x + *owned; };  // std::function refuses it
+  CHECK(call_with_three(move_only) == 10);
+  FunctionRef<int(int)> copy = ref;  // copying the reference refers to the same callable
+  CHECK(copy(0) == 13);
 }
 
 TEST_CASE("write_file_atomically replaces the file and leaves no temporary behind") {

@@ -48,6 +48,7 @@
 #include <span>
 #include <sstream>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -66,6 +67,8 @@
 #include "dyngraph/train/options.hpp"
 #include "dyngraph/train/progress.hpp"
 #include "dyngraph/train/trainer_state.hpp"
+#include "dyngraph/util/explicit_instantiation.hpp"
+#include "dyngraph/util/function_ref.hpp"
 #include "dyngraph/util/input_file.hpp"
 
 namespace dyngraph::train {
@@ -226,11 +229,18 @@ inline std::string describe(double v) {
 
 }  // namespace detail
 
+/// The loss callback of fit: any callable `Loss<Scalar>(ad::Tape<Scalar>&, const Sample&)` (a lambda), referred to
+/// for the duration of the call (util/function_ref.hpp), so fit is compiled once per Scalar whatever the callable.
+template <class Scalar>
+using LossFunction = FunctionRef<Loss<Scalar>(ad::Tape<Scalar>&, const Sample&)>;
+
 /// Trains the parameters of `store` (see the file comment). `loss(ad::Tape<Scalar>&, const Sample&)` returns a
 /// Loss<Scalar>; `validate()` returns Metrics (an empty std::function: no validation, no best checkpoint).
 /// Throws NonFiniteLossError, InputError for an unusable checkpoint (named), dyngraph::Error for bad options.
-template <class Scalar, class LossFn>
-TrainResult fit(ad::ParameterStore<Scalar>& store, Index num_samples, LossFn&& loss,
+/// Scalar is deduced from `store` alone (the callback converts to LossFunction<Scalar>); with DYNGRAPH_COMPILED
+/// fit<float> and fit<double> are compiled once, in dyngraph::compiled (the list at the end of this header).
+template <class Scalar>
+TrainResult fit(ad::ParameterStore<Scalar>& store, Index num_samples, std::type_identity_t<LossFunction<Scalar>> loss,
                 const std::function<Metrics()>& validate, const TrainOptions& o) {
   using Clock = std::chrono::steady_clock;
   detail::check_options(o, num_samples);
@@ -438,5 +448,12 @@ TrainResult fit(ad::ParameterStore<Scalar>& store, Index num_samples, LossFn&& l
   st.elapsed_seconds = elapsed();
   return result;
 }
+
+// The float and double instantiations of this header: extern with DYNGRAPH_COMPILED, defined once in the
+// dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
+#define DYNGRAPH_INSTANTIATIONS_TRAIN_FIT(PREFIX, Scalar)                                                  \
+  PREFIX template TrainResult fit<Scalar>(ad::ParameterStore<Scalar>&, Index, LossFunction<Scalar>, \
+                                          const std::function<Metrics()>&, const TrainOptions&);
+DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_TRAIN_FIT)
 
 }  // namespace dyngraph::train
