@@ -63,7 +63,7 @@ target_link_libraries(dyngraph_progd INTERFACE dyngraph_forecast)
 # include/dyngraph/util/compiled_functions.hpp); without it the headers work header-only as before. The project's
 # own programs link it (the header-only test suites are listed in tests/CMakeLists.txt).
 file(GLOB dyngraph_compiled_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/include/dyngraph/compiled/*.cpp)
-add_library(dyngraph_compiled STATIC ${dyngraph_compiled_sources})
+add_library(dyngraph_compiled STATIC)
 add_library(dyngraph::compiled ALIAS dyngraph_compiled)
 set_target_properties(dyngraph_compiled PROPERTIES EXPORT_NAME compiled POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(dyngraph_compiled PUBLIC dyngraph_forecast)
@@ -79,7 +79,7 @@ endif()
 # project's own ProgD programs link it (the progd command, the ProgD tests, the benchmarks); dyngraph::progd alone
 # stays header-only (the install test's ProgD consumer).
 file(GLOB dyngraph_progd_compiled_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/progd_reference/compiled/*.cpp)
-add_library(dyngraph_progd_compiled STATIC ${dyngraph_progd_compiled_sources})
+add_library(dyngraph_progd_compiled STATIC)
 add_library(dyngraph::progd_compiled ALIAS dyngraph_progd_compiled)
 set_target_properties(dyngraph_progd_compiled PROPERTIES EXPORT_NAME progd_compiled POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(dyngraph_progd_compiled PUBLIC dyngraph_progd dyngraph_compiled)
@@ -90,6 +90,24 @@ endif()
 
 include(dyngraphMpi)  # dyngraph::mpi, optional (DYNGRAPH_MPI)
 include(dyngraphUnityBuild)  # DYNGRAPH_UNITY_BUILD, dyngraph_target_sources()
+
+# The compiled libraries' sources. With DYNGRAPH_UNITY_BUILD the small ones are one translation unit per library,
+# so Eigen, the standard library and the common headers are parsed once instead of once per module
+# (docs/performance.md, "Build cost"); the two large objects of dyngraph::compiled (the tape operations, the
+# forecast functions) stay separate, so -j2 compiles them beside the rest. progd/compiled/functions.cpp comes first
+# in its batch: it defines PROGD_COMPILED_FUNCTION_BODIES before any progd header is read.
+set(dyngraph_compiled_large ${PROJECT_SOURCE_DIR}/include/dyngraph/compiled/autodiff.cpp
+  ${PROJECT_SOURCE_DIR}/include/dyngraph/compiled/forecast.cpp)
+list(REMOVE_ITEM dyngraph_compiled_sources ${dyngraph_compiled_large})
+target_sources(dyngraph_compiled PRIVATE ${dyngraph_compiled_large})
+dyngraph_target_sources(dyngraph_compiled ${PROJECT_SOURCE_DIR}/include ${dyngraph_compiled_sources})
+set(progd_function_bodies ${PROJECT_SOURCE_DIR}/progd_reference/compiled/functions.cpp)
+list(REMOVE_ITEM dyngraph_progd_compiled_sources ${progd_function_bodies})
+dyngraph_target_sources(dyngraph_progd_compiled ${PROJECT_SOURCE_DIR}/progd_reference
+  ${progd_function_bodies} ${dyngraph_progd_compiled_sources})
+if(DYNGRAPH_UNITY_BUILD)
+  target_include_directories(dyngraph_progd_compiled PRIVATE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/progd_reference>)
+endif()
 
 # Warnings for project-owned code (tests, examples, benchmarks, progd); never pushed onto consumers.
 add_library(dyngraph_warnings INTERFACE)

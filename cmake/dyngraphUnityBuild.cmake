@@ -2,15 +2,15 @@
 # headers and optimising the same inline code again in every translation unit, so compiling several source files
 # as one translation unit saves most of it (docs/performance.md, "Build cost"). ./dev turns it on for the main and
 # the sanitized build. The progd command is a unity build too (every cli/cmd_<name>.cpp keeps its names in its own
-# namespace, see cli/command.hpp). The installed targets and their consumers and the compiled libraries (each
-# source decides what it instantiates) are compiled as before.
+# namespace, see cli/command.hpp), and so are the small sources of the compiled libraries (each only instantiates
+# what its module lists; CMakeLists.txt). The installed header-only targets' consumers are compiled as before.
 #
 # Not CMake's UNITY_BUILD: its generated sources include each file by its absolute path, which ends up in the
 # object's hash and in doctest's file names, so a clone in another folder would get no ccache hit
 # (docs/testing.md). The sources written here include each file relative to a folder on the target's include
 # path instead.
 option(DYNGRAPH_UNITY_BUILD
-  "Compile the project's multi-file test programs as unity translation units (./dev turns it on)" OFF)
+  "Compile the project's multi-file programs and libraries as unity translation units (./dev turns it on)" OFF)
 set(DYNGRAPH_UNITY_BATCH_SIZE 0 CACHE STRING
   "Source files per unity translation unit (DYNGRAPH_UNITY_BUILD); 0: all of a program's files in one")
 
