@@ -94,8 +94,8 @@ include(dyngraphUnityBuild)  # DYNGRAPH_UNITY_BUILD, dyngraph_target_sources()
 # The compiled libraries' sources. With DYNGRAPH_UNITY_BUILD the small ones are one translation unit per library,
 # so Eigen, the standard library and the common headers are parsed once instead of once per module
 # (docs/performance.md, "Build cost"); the two large objects of dyngraph::compiled (the tape operations, the
-# forecast functions) stay separate, so -j2 compiles them beside the rest. progd/compiled/functions.cpp comes first
-# in its batch: it defines PROGD_COMPILED_FUNCTION_BODIES before any progd header is read.
+# forecast functions) stay separate, so -j2 compiles them beside the rest. progd_reference/compiled/functions.cpp
+# comes first in its batch: it defines PROGD_COMPILED_FUNCTION_BODIES before any progd header is read.
 set(dyngraph_compiled_large ${PROJECT_SOURCE_DIR}/include/dyngraph/compiled/autodiff.cpp
   ${PROJECT_SOURCE_DIR}/include/dyngraph/compiled/forecast.cpp)
 list(REMOVE_ITEM dyngraph_compiled_sources ${dyngraph_compiled_large})
