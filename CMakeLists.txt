@@ -100,8 +100,9 @@ target_compile_options(dyngraph_warnings INTERFACE -Wall -Wextra -Wpedantic
 # Every project program links dyngraph_warnings, so each of its translation units gets the same ISA flags (Eigen's
 # kernels differ per ISA; mixing them in one program breaks the one-definition rule). Never exported: a consumer
 # picks its own ISA (docs/performance.md).
+include(dyngraphNativeArch)  # DYNGRAPH_NATIVE_ARCH_FLAGS: -march=native, and a work-around if the compiler needs one
 if(DYNGRAPH_NATIVE_ARCH)
-  target_compile_options(dyngraph_warnings INTERFACE -march=native
+  target_compile_options(dyngraph_warnings INTERFACE ${DYNGRAPH_NATIVE_ARCH_FLAGS}
     # GCC 12 reports -Wmaybe-uninitialized inside its own AVX-512 intrinsics (_mm256_undefined_pd, GCC bug 105593).
     $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-maybe-uninitialized>)
 endif()

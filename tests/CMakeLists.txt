@@ -117,3 +117,9 @@ foreach(module IN LISTS module_dirs)
     endif()
   endif()
 endforeach()
+
+# The compiler check of cmake/dyngraphNativeArch.cmake, built with the project's flags like every program: it fails
+# when they would miscompile copies of constant blocks (GCC 12.2 with AVX-512 and no work-around flag).
+add_executable(toolchain_constant_block_copies ${PROJECT_SOURCE_DIR}/cmake/probes/constant_block_copies.cpp)
+target_link_libraries(toolchain_constant_block_copies PRIVATE dyngraph_warnings)
+add_test(NAME toolchain_constant_block_copies COMMAND toolchain_constant_block_copies)
