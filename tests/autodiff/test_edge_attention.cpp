@@ -6,8 +6,6 @@
 
 #include <cmath>
 #include <random>
-#include <sstream>
-#include <string>
 #include <span>
 #include <vector>
 
@@ -29,16 +27,6 @@ struct Problem {
   std::vector<Index> dst, sender, type;
   std::vector<RowMatrix<double>> inputs;
 };
-
-// The indices written in `list` (separated by spaces). Index vectors are read from text because GCC 12's SLP
-// vectorizer at -O3 -march=native miscompiles braced lists of them here ({1, 1, 1, 0} came out as four ones;
-// test_ops.cpp saw the same).
-std::vector<Index> indices(const std::string& list) {
-  std::istringstream in(list);
-  std::vector<Index> out;
-  for (Index i; in >> i;) out.push_back(i);
-  return out;
-}
 
 Problem make_problem(Index n, Index d, Index heads, Index senders, Index types, std::vector<Index> dst, unsigned seed) {
   Problem pr{n, d, heads, senders, types, 3, std::move(dst), {}, {}, {}};
@@ -116,7 +104,7 @@ void finite_differences_agree(const Problem& pr) {
 }
 
 // Destinations 1 and 4 without edges, the others with 1 to 4 edges, edges not grouped by destination.
-Problem small_problem(unsigned seed) { return make_problem(5, 8, 2, 4, 3, indices("0 2 3 0 2 2 3 0 0"), seed); }
+Problem small_problem(unsigned seed) { return make_problem(5, 8, 2, 4, 3, {0, 2, 3, 0, 2, 2, 3, 0, 0}, seed); }
 
 }  // namespace
 
@@ -145,7 +133,7 @@ TEST_CASE("edge_attention equals the unfused composition (float and double), emp
 
 TEST_CASE("edge_attention: a single edge gets weight 1, ties share it equally") {
   // One edge: out(i) = v_e (softmax of one score is 1); the other destinations get 0.
-  const Problem one = make_problem(3, 4, 2, 2, 1, indices("1"), 50);
+  const Problem one = make_problem(3, 4, 2, 2, 1, {1}, 50);
   matches_composition<double>(one, 1e-13);
   Tape<double> t;
   std::vector<Var<double>> v;
@@ -157,9 +145,9 @@ TEST_CASE("edge_attention: a single edge gets weight 1, ties share it equally") 
   CHECK(y.row(0).isZero(0.0));
   // Ties: three edges with the same sender, type and geometry into one destination have equal scores; the
   // output is their common value, and the composition agrees on the gradients.
-  Problem ties = make_problem(2, 6, 3, 3, 2, indices("1 1 1 0"), 60);
-  ties.sender = indices("2 2 2 0");
-  ties.type = indices("1 1 1 0");
+  Problem ties = make_problem(2, 6, 3, 3, 2, {1, 1, 1, 0}, 60);
+  ties.sender = {2, 2, 2, 0};
+  ties.type = {1, 1, 1, 0};
   for (Index k = 1; k < 3; ++k) ties.inputs[7].row(k) = ties.inputs[7].row(0);
   matches_composition<double>(ties, 1e-13);
   matches_composition<float>(ties, 2e-6);
@@ -174,7 +162,7 @@ TEST_CASE("edge_attention: a single edge gets weight 1, ties share it equally") 
 
 TEST_CASE("edge_attention gradients: central finite differences in double") {
   finite_differences_agree(small_problem(70));
-  finite_differences_agree(make_problem(3, 4, 1, 2, 2, indices("2"), 80));  // a single edge
+  finite_differences_agree(make_problem(3, 4, 1, 2, 2, {2}, 80));  // a single edge
   finite_differences_agree(make_problem(4, 6, 3, 5, 2, {}, 90));   // no edge at all
 }
 

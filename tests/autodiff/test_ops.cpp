@@ -418,10 +418,7 @@ TEST_CASE("scatter_max_rows without a gradient: the gradient path's values, empt
     return std::array<M, 3>{with_grad, without, constant};
   };
   // Hand values: segments 0, 2 and 4 are empty; ties in segment 1 (7 twice in column 0, -2 twice in column 1).
-  // (Built entry by entry: with a braced list here, GCC 12's SLP vectorizer at -O3 -march=native filled another
-  // test's index vector in this file, ib = {1, 1, 0, 0}, with ones; -fno-tree-slp-vectorize cured it.)
-  std::vector<Index> seg(4, 1);
-  seg[1] = 3;  // {1, 3, 1, 1}
+  const std::vector<Index> seg = {1, 3, 1, 1};
   const M src = mat(4, 2, {7, -2, 4, 8, 7, -2, 1, -5});
   for (const M& y : both(src, seg, 5)) CHECK(y == mat(5, 2, {0, 0, 7, -2, 0, 0, 4, 8, 0, 0}));
   // Ties are won by the first row: -0 before +0 gives -0, +0 before -0 gives +0, on both paths.
