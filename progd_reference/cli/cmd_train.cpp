@@ -47,6 +47,14 @@ fc::DatasetFormat format_from(const std::string& name) {
 
 int train(const progd::cli::Args& args, const std::shared_ptr<dyngraph::train::Communicator>& comm);
 
+#ifdef PROGD_WITH_MPI
+// One write per message: every rank writes to the same stream, and a message written piece by piece interleaved
+// with another rank's ("progd train: rank 0progd train: rank : error: 1: error: ...").
+void print_rank_error(int rank, const std::string& message) {
+  std::cerr << ("progd train: rank " + std::to_string(rank) + ": " + message + "\n") << std::flush;
+}
+#endif
+
 int run(const std::vector<std::string>& argv_in) {
   progd::cli::Args args(
       "progd train --data DIR --config PRESET|FILE --out RUN_DIR [--resume [RUN_DIR]] [--threads N] [--epochs E]\n"
@@ -90,10 +98,10 @@ int run(const std::vector<std::string>& argv_in) {
         return train(args, std::make_shared<dyngraph::distributed::MpiCommunicator>(
                                MPI_COMM_WORLD, dyngraph::distributed::MpiOptions{.timeout_seconds = timeout}));
       } catch (const UsageError& e) {
-        std::cerr << "progd train: rank " << session.rank() << ": " << e.what() << " (see progd train --help)\n";
+        print_rank_error(session.rank(), std::string(e.what()) + " (see progd train --help)");
         session.abort(2);
       } catch (const std::exception& e) {
-        std::cerr << "progd train: rank " << session.rank() << ": error: " << e.what() << "\n";
+        print_rank_error(session.rank(), std::string("error: ") + e.what());
         session.abort(1);
       }
     }
