@@ -1,7 +1,7 @@
 // ad::edge_attention against the composition of the unfused operations it replaces (gather_add_rows, linear,
 // gather_rows, mul, matmul with head-sum matrices, segment_softmax, scatter_add_rows): values and every gradient
-// at tolerance in float and double, central finite differences in double, destinations without edges, a single
-// edge, ties, bit-identical results at 1 and 2 intra-op threads, and the argument errors.
+// at tolerance in float and double, central finite differences in double, destinations without edges (also in a
+// reused tape buffer), a single edge, ties, bit-identical results at 1 and 2 intra-op threads, and the argument errors.
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -129,6 +129,28 @@ TEST_CASE("edge_attention equals the unfused composition (float and double), emp
   matches_composition<double>(make_problem(80, 256, 8, 120, 5, dst, 31), 1e-13);
   matches_composition<float>(make_problem(80, 256, 8, 120, 5, dst, 31), 2e-6);
   matches_composition<float>(make_problem(80, 38, 2, 50, 2, dst, 41), 2e-6);
+}
+
+TEST_CASE("edge_attention: an empty destination's row is 0 in a reused tape buffer that held non-zero values") {
+  // Tape::reset keeps node buffers, so the second recording's output lands in the first one's matrix, which
+  // held a non-zero row for every destination.
+  const Problem empty_rows = small_problem(120);
+  Problem full = empty_rows;
+  full.dst = {0, 1, 2, 3, 4, 2, 3, 0, 1};
+  Tape<double> t;
+  const auto record = [&](const Problem& pr) {
+    std::vector<Var<double>> v;
+    for (const auto& m : pr.inputs) v.push_back(t.input(m));
+    return fused<double>(pr, v);
+  };
+  const Var<double> first = record(full);
+  for (Index i = 0; i < full.n; ++i) REQUIRE_FALSE(first.value().row(i).isZero(0.0));
+  const double* buffer = first.value().data();
+  t.reset();
+  const Var<double> second = record(empty_rows);
+  REQUIRE(second.value().data() == buffer);
+  CHECK(second.value().row(1).isZero(0.0));
+  CHECK(second.value().row(4).isZero(0.0));
 }
 
 TEST_CASE("edge_attention: a single edge gets weight 1, ties share it equally") {

@@ -537,8 +537,10 @@ Var<Scalar> edge_attention(Var<Scalar> queries, const AttentionTerms<Scalar>& ke
       for (Index i = i0; i < i1; ++i) {
         const Index begin = groups.offset[static_cast<std::size_t>(i)], end = groups.offset[static_cast<std::size_t>(i + 1)];
         Scalar* yi = y + i * d;
-        for (Index c = 0; c < d; ++c) yi[c] = Scalar(0);
-        if (begin == end) continue;
+        if (begin == end) {  // a row with edges is assigned below, so only an empty one is filled
+          for (Index c = 0; c < d; ++c) yi[c] = Scalar(0);
+          continue;
+        }
         for (Index c = 0; c < d; ++c) sum[c] = Wide(0);
         const Scalar* qi = q + i * d;
         for (Index k = begin; k < end; ++k) {
