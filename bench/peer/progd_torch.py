@@ -18,6 +18,7 @@ Usage:
     --train: a training step with the config's gradient-norm clip and AdamW, and the median of its phases)
 """
 import argparse
+import ctypes
 import json
 import math
 import struct
@@ -564,7 +565,7 @@ def main(argv):
                     help="bench: time a training step (forward, loss, backward, gradient-norm clip, AdamW step)")
     ap.add_argument("--json", help="bench: write {median_ms, min_ms, max_ms, median_cpu_ms, threads, phases} here")
     a = ap.parse_args(argv)
-    torch.set_num_threads(a.threads)
+    set_threads(a.threads)
     batch, P = load(a.inputs, a.weights)
     if a.command == "forward":
         with torch.no_grad():
@@ -615,6 +616,18 @@ def main(argv):
         with open(a.json, "w") as f:
             json.dump(result, f)
     return 0
+
+
+def set_threads(threads):
+    """torch on `threads` cores. torch.set_num_threads sizes only its OpenMP pool (torch 1.13 does not pass it on to
+    OpenBLAS), and OpenBLAS's pthread build starts a worker per core of its own when it is loaded and splits every
+    large GEMM over them: at 1 thread the process would run on both cores. So OpenBLAS's own count is set too, through
+    its API (the environment variable OPENBLAS_NUM_THREADS, read when torch is imported, does it as well)."""
+    torch.set_num_threads(threads)
+    with open("/proc/self/maps") as f:
+        openblas = next((line.split()[-1] for line in f if "libopenblas" in line), None)
+    if openblas is not None:
+        ctypes.CDLL(openblas).openblas_set_num_threads(threads)
 
 
 def blas_backend():

@@ -24,6 +24,14 @@ torch runs as a CPU user would run it: Debian's python3-torch on OpenBLAS, with 
 OPENBLAS_L2_SIZE removed from its environment, intra-op threads = T, OMP_WAIT_POLICY PASSIVE (--wait-policies
 PASSIVE,ACTIVE also tries ACTIVE at T > 1 and keeps the faster per round). Both run ONE scene on T threads
 (latency): C++ with `progd bench --threads T` (dyngraph/parallel/intra_op.hpp), torch with its intra-op threads.
+
+Why the threads are pinned twice: torch.set_num_threads(T) sizes only torch's OpenMP pool. OpenBLAS's pthread
+build (libopenblas0-pthread) starts one worker per core of its own when torch loads it and splits each large GEMM
+over them, so "torch at 1 thread" ran on both cores (309 ms of CPU in 155 ms of wall on the quiet machine). torch's
+environment therefore sets OPENBLAS_NUM_THREADS = OMP_NUM_THREADS = T, and progd_torch.py sets OpenBLAS's count
+through its API as well. Each run is checked: the table shows each side's cores (CPU / wall over the timed passes)
+and busy threads (those with 5 % or more of the process's CPU, sampled from /proc), and the script stops if a run
+used clearly more than T cores, or more than one busy thread at T = 1.
 "% of GEMM" divides the C++ model's GFLOP/s (wall) by T times the single-thread GEMM ceiling that progd bench
 measures in the same run.
 
@@ -38,6 +46,8 @@ import os
 import statistics
 import subprocess
 import sys
+import tempfile
+import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 PAPER = ("paper", 15, 6, 400)
@@ -46,20 +56,65 @@ LANE_SERIES = [(f"lanes x{m}", 15, 6, 400 * m) for m in (1, 2, 4, 8)]
 AGENT_SERIES = [(f"agents {a}", a, 6, 400) for a in (15, 30, 60)]
 
 
+def thread_cpu(pid):
+    """CPU seconds (user + system) of each thread of process pid so far, by thread id (empty once it has ended)."""
+    ticks = os.sysconf("SC_CLK_TCK")
+    cpu = {}
+    try:
+        tids = os.listdir(f"/proc/{pid}/task")
+    except FileNotFoundError:
+        return cpu
+    for tid in tids:
+        try:
+            with open(f"/proc/{pid}/task/{tid}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+        except (FileNotFoundError, ProcessLookupError):
+            continue
+        cpu[tid] = (int(fields[11]) + int(fields[12])) / ticks
+    return cpu
+
+
 def run(cmd, env=None):
-    """(parsed JSON of the last stdout line, peak RSS in MB, 1-minute load average before the run)."""
+    """(parsed JSON of the last stdout line, peak RSS in MB, 1-minute load average before the run). The JSON gains
+    "busy_threads": how many of the process's threads used 5 % or more of its CPU time (sampled every 50 ms)."""
     load = os.getloadavg()[0]
-    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, env=env, text=True)
-    out = p.stdout.read()
-    _, status, usage = os.wait4(p.pid, 0)
-    if os.waitstatus_to_exitcode(status) != 0:
-        raise RuntimeError(f"{' '.join(cmd)} failed")
-    return json.loads(out.strip().splitlines()[-1]), usage.ru_maxrss / 1024.0, load
+    cpu = {}
+    with tempfile.TemporaryFile("w+") as out:
+        p = subprocess.Popen(cmd, stdout=out, env=env, text=True)
+        while True:
+            pid, status, usage = os.wait4(p.pid, os.WNOHANG)
+            if pid:
+                break
+            cpu.update(thread_cpu(p.pid))
+            time.sleep(0.05)
+        p.returncode = os.waitstatus_to_exitcode(status)
+        if p.returncode != 0:
+            raise RuntimeError(f"{' '.join(cmd)} failed")
+        out.seek(0)
+        result = json.loads(out.read().strip().splitlines()[-1])
+    total = sum(cpu.values())
+    result["busy_threads"] = sum(1 for c in cpu.values() if c >= 0.05 * total)
+    return result, usage.ru_maxrss / 1024.0, load
 
 
-def torch_env(wait_policy):
+def cores_used(result):
+    """A run's CPU time per wall time over its timed passes (medians): about the number of cores it kept busy."""
+    return result["median_cpu_ms"] / result["median_ms"]
+
+
+def check_threads(side, result, threads):
+    """Fails loudly if a run on `threads` threads clearly used more cores than that (or, at 1 thread, more than one
+    thread did work): the comparison would no longer be like for like."""
+    if cores_used(result) > threads + 0.1 or (threads == 1 and result["busy_threads"] > 1):
+        raise RuntimeError(f"{side} at --threads {threads} used {cores_used(result):.2f} cores (CPU / wall) with "
+                           f"{result['busy_threads']} busy threads")
+
+
+def torch_env(wait_policy, threads):
+    """torch's environment: OpenBLAS's own pthread pool and the OpenMP pool sized to `threads` before torch loads
+    them (progd_torch.py sets both again through their APIs), OPENBLAS_CORETYPE and OPENBLAS_L2_SIZE removed."""
     env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE")}
-    env["OMP_WAIT_POLICY"] = wait_policy
+    env.update(OMP_WAIT_POLICY=wait_policy, OPENBLAS_NUM_THREADS=str(threads), OMP_NUM_THREADS=str(threads))
     return env
 
 
@@ -72,6 +127,8 @@ def summary(runs):
     medians = [r["median_ms"] for r, _, _ in runs]
     return {"median_ms": statistics.median(medians), "spread_ms": [min(medians), max(medians)],
             "median_cpu_ms": statistics.median(r["median_cpu_ms"] for r, _, _ in runs),
+            "cores": statistics.median(cores_used(r) for r, _, _ in runs),
+            "busy_threads": max(r["busy_threads"] for r, _, _ in runs),
             "peak_rss_mb": max(rss for _, rss, _ in runs), "load": [min(l for *_, l in runs), max(l for *_, l in runs)],
             "wait_policy": runs[0][0].get("wait_policy"), "blas": runs[0][0].get("blas"),
             "phases": {k: statistics.median(r["phases"][k] for r, _, _ in runs) for k in runs[0][0]["phases"]}
@@ -114,9 +171,10 @@ def load_range(*summaries):
 def print_step_table(rows, train):
     step = "Training step (forward, loss, backward, gradient-norm clip, AdamW step)" if train else "Inference"
     print(f"\n{step}, one scene on T threads; ms per scenario, median over rounds (spread of the rounds' medians)\n")
+    print("cores = CPU / wall of the timed passes, (busy threads) = the process's threads with 5 % or more of its CPU\n")
     print("| scene | threads | C++ ms | C++ CPU ms | torch ms | torch CPU ms | torch / C++ | CPU torch / C++ | "
-          "C++ GFLOP/s | % of GEMM | C++ MB | torch MB | load |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+          "C++ cores | torch cores | C++ GFLOP/s | % of GEMM | C++ MB | torch MB | load |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
         if r["train"] != train or r["scene"] not in (PAPER[0], SYNTHETIC[0]):
             continue
@@ -124,7 +182,8 @@ def print_step_table(rows, train):
         rate = r["gflop"] / (c["median_ms"] * 1e-3)
         print(f"| {r['scene']} ({r['agents']}/{r['targets']}/{r['lanes']}) | {r['threads']} | {ms(c)} | "
               f"{c['median_cpu_ms']:.1f} | {ms(t)} | {t['median_cpu_ms']:.1f} | {t['median_ms'] / c['median_ms']:.2f} | "
-              f"{t['median_cpu_ms'] / c['median_cpu_ms']:.2f} | {rate:.1f} | "
+              f"{t['median_cpu_ms'] / c['median_cpu_ms']:.2f} | {c['cores']:.2f} ({c['busy_threads']}) | "
+              f"{t['cores']:.2f} ({t['busy_threads']}) | {rate:.1f} | "
               f"{100 * rate / (r['gemm_gflops'] * r['threads']):.0f} | {c['peak_rss_mb']:.0f} | {t['peak_rss_mb']:.0f} | "
               f"{load_range(c, t)} |")
 
@@ -213,10 +272,12 @@ def main():
             passes = str(max(3, round(repeat * paper_gflop / gflop)))
             flag = ["--train"] if train else []
             ours = run([a.progd, "bench", *size_args(*key), "--threads", str(t), "--repeat", passes, "--weights", weights, *flag])
+            check_threads("C++", ours[0], t)
             best = None
             for policy in (policies if t > 1 else ["PASSIVE"]):
                 peer = run([a.python, os.path.join(HERE, "progd_torch.py"), "bench", "--inputs", s["inputs"],
-                            "--weights", weights, "--threads", str(t), "--repeat", passes, *flag], env=torch_env(policy))
+                            "--weights", weights, "--threads", str(t), "--repeat", passes, *flag], env=torch_env(policy, t))
+                check_threads("torch", peer[0], t)
                 peer[0]["wait_policy"] = policy
                 if best is None or peer[0]["median_ms"] < best[0]["median_ms"]:
                     best = peer
