@@ -29,6 +29,7 @@
 #include "dyngraph/autodiff/segment.hpp"
 #include "dyngraph/autodiff/tape.hpp"
 #include "dyngraph/parallel/intra_op.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::ad {
@@ -66,15 +67,14 @@ Var<Scalar> linear_blocks(Var<Scalar> x, std::span<const WeightBlock<Scalar>> bl
     const WeightBlock<Scalar>& b = blocks[k];
     t.check_var(b.weight, "linear_blocks");
     if (b.col0 < 0 || b.col0 + in > b.weight.cols())
-      throw Error("linear_blocks: block " + std::to_string(k) + " reads weight columns [" + std::to_string(b.col0) +
-                  ", " + std::to_string(b.col0 + in) + "), the weight has " + std::to_string(b.weight.cols()));
+      dyngraph::detail::throw_message<Error>({"linear_blocks: block ", k, " reads weight columns [", b.col0, ", ",
+                                              b.col0 + in, "), the weight has ", b.weight.cols()});
     parents.push_back(b.weight.id);
     if (!b.bias.valid()) continue;
     t.check_var(b.bias, "linear_blocks");
     if (b.bias.rows() != 1 || b.bias.cols() != b.weight.rows())
-      throw Error("linear_blocks: the bias of block " + std::to_string(k) + " must be 1x" +
-                  std::to_string(b.weight.rows()) + ", got " + std::to_string(b.bias.rows()) + "x" +
-                  std::to_string(b.bias.cols()));
+      dyngraph::detail::throw_message<Error>({"linear_blocks: the bias of block ", k, " must be 1x", b.weight.rows(),
+                                              ", got ", b.bias.rows(), "x", b.bias.cols()});
     parents.push_back(b.bias.id);
   }
   const Index total = offsets.back(), n = x.rows();
@@ -156,12 +156,11 @@ Var<Scalar> relu_gather_add_blocks(Var<Scalar> a, Index a_col, std::span<const I
   t.check_var(c, op);
   const Index m = c.rows(), w = c.cols();
   if (static_cast<Index>(ia.size()) != m || static_cast<Index>(ib.size()) != m)
-    throw Error(std::string(op) + ": ia has " + std::to_string(ia.size()) + " entries, ib " +
-                std::to_string(ib.size()) + ", c has " + std::to_string(m) + " rows (one per entry)");
+    dyngraph::detail::throw_message<Error>(
+        {op, ": ia has ", ia.size(), " entries, ib ", ib.size(), ", c has ", m, " rows (one per entry)"});
   if (a_col < 0 || a_col + w > a.cols() || b_col < 0 || b_col + w > b.cols())
-    throw Error(std::string(op) + ": the blocks of " + std::to_string(w) + " columns at a column " +
-                std::to_string(a_col) + " and b column " + std::to_string(b_col) + " do not fit in a (" +
-                std::to_string(a.cols()) + " columns) and b (" + std::to_string(b.cols()) + ")");
+    dyngraph::detail::throw_message<Error>({op, ": the blocks of ", w, " columns at a column ", a_col, " and b column ",
+                                            b_col, " do not fit in a (", a.cols(), " columns) and b (", b.cols(), ")"});
   detail::check_indices(ia, a.rows(), op, "ia");
   detail::check_indices(ib, b.rows(), op, "ib");
   return detail::gather_add_node<Scalar>({a, a_col, ia}, {b, b_col, ib}, w, &c, true);

@@ -16,6 +16,7 @@
 
 #include "dyngraph/autodiff/tape.hpp"
 #include "dyngraph/parallel/intra_op.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::ad {
@@ -30,8 +31,7 @@ struct BroadcastView {
 inline Index broadcast_dim(Index a, Index b, const char* op, const char* dim) {
   if (a == b || b == 1) return a;
   if (a == 1) return b;
-  throw Error(std::string(op) + ": cannot broadcast " + dim + " " + std::to_string(a) + " with " +
-              std::to_string(b));
+  dyngraph::detail::throw_message<Error>({op, ": cannot broadcast ", dim, " ", a, " with ", b});
 }
 
 inline BroadcastView broadcast_view(Index rows, Index cols, Index out_rows, Index out_cols) {
@@ -132,15 +132,14 @@ namespace detail {
 template <class Scalar>
 Var<Scalar> add_n_node(std::span<const Var<Scalar>> terms, std::span<const RowMatrix<Scalar>* const> row_masks,
                        const char* op) {
-  if (terms.empty()) throw Error(std::string(op) + ": no terms");
+  if (terms.empty()) dyngraph::detail::throw_message<Error>({op, ": no terms"});
   Tape<Scalar>& t = *terms[0].tape;
   std::vector<Index> ids;
   for (const Var<Scalar>& v : terms) {
     t.check_var(v, op);
     if (v.rows() != terms[0].rows() || v.cols() != terms[0].cols())
-      throw Error(std::string(op) + ": term " + std::to_string(ids.size()) + " is " + std::to_string(v.rows()) + "x" +
-                  std::to_string(v.cols()) + ", the first is " + std::to_string(terms[0].rows()) + "x" +
-                  std::to_string(terms[0].cols()));
+      dyngraph::detail::throw_message<Error>({op, ": term ", ids.size(), " is ", v.rows(), "x", v.cols(),
+                                              ", the first is ", terms[0].rows(), "x", terms[0].cols()});
     ids.push_back(v.id);
   }
   const Index rows = terms[0].rows(), cols = terms[0].cols();
@@ -151,12 +150,12 @@ Var<Scalar> add_n_node(std::span<const Var<Scalar>> terms, std::span<const RowMa
     if (row_masks[i] == nullptr) continue;
     const RowMatrix<Scalar>& m = *row_masks[i];
     if (m.rows() != rows || m.cols() != 1)
-      throw Error(std::string(op) + ": the mask of term " + std::to_string(i) + " is " + std::to_string(m.rows()) +
-                  "x" + std::to_string(m.cols()) + ", expected " + std::to_string(rows) + "x1");
+      dyngraph::detail::throw_message<Error>(
+          {op, ": the mask of term ", i, " is ", m.rows(), "x", m.cols(), ", expected ", rows, "x1"});
     for (Index r = 0; r < rows; ++r)
       if (m(r, 0) != Scalar(0) && m(r, 0) != Scalar(1))
-        throw Error(std::string(op) + ": the mask of term " + std::to_string(i) + " has " + std::to_string(m(r, 0)) +
-                    " at row " + std::to_string(r) + ", expected 0 or 1");
+        dyngraph::detail::throw_message<Error>(
+            {op, ": the mask of term ", i, " has ", m(r, 0), " at row ", r, ", expected 0 or 1"});
     masks[i] = m.data();
   }
   const Index out = t.push_op(rows, cols, ids);
@@ -247,8 +246,7 @@ Var<Scalar> add_n(std::span<const Var<Scalar>> terms) {
 template <class Scalar>
 Var<Scalar> masked_add_n(std::span<const Var<Scalar>> terms, std::span<const RowMatrix<Scalar>* const> row_masks) {
   if (row_masks.size() != terms.size())
-    throw Error("masked_add_n: " + std::to_string(row_masks.size()) + " masks for " + std::to_string(terms.size()) +
-                " terms");
+    dyngraph::detail::throw_message<Error>({"masked_add_n: ", row_masks.size(), " masks for ", terms.size(), " terms"});
   return detail::add_n_node<Scalar>(terms, row_masks, "masked_add_n");
 }
 /// a - b with broadcasting.

@@ -9,6 +9,7 @@
 
 #include "dyngraph/autodiff/tape.hpp"
 #include "dyngraph/parallel/intra_op.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::ad {
@@ -23,7 +24,7 @@ Var<Scalar> layer_norm(Var<Scalar> x, Var<Scalar> gamma, Var<Scalar> beta, Scala
   const Index rows = x.rows(), cols = x.cols();
   if (cols == 0) throw Error("layer_norm: rows must have at least one column");
   if (gamma.rows() != 1 || gamma.cols() != cols || beta.rows() != 1 || beta.cols() != cols)
-    throw Error("layer_norm: gamma and beta must be 1x" + std::to_string(cols));
+    dyngraph::detail::throw_message<Error>({"layer_norm: gamma and beta must be 1x", cols});
   const Index out = t.push_op(rows, cols, {x.id, gamma.id, beta.id});
   // Mean and 1/std of row i of xs (cols entries).
   auto stats = [cols, eps](const Scalar* xi, Scalar& mu, Scalar& rstd) {

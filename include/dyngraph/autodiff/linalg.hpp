@@ -12,6 +12,7 @@
 #include "dyngraph/autodiff/relu_mask.hpp"
 #include "dyngraph/autodiff/tape.hpp"
 #include "dyngraph/parallel/intra_op.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::ad {
@@ -19,8 +20,8 @@ namespace detail {
 
 inline void check_inner(const char* op, Index left_cols, Index right_rows, const char* left, const char* right) {
   if (left_cols != right_rows)
-    throw Error(std::string(op) + ": inner dimensions differ (" + left + " has " + std::to_string(left_cols) +
-                ", " + right + " has " + std::to_string(right_rows) + ")");
+    dyngraph::detail::throw_message<Error>(
+        {op, ": inner dimensions differ (", left, " has ", left_cols, ", ", right, " has ", right_rows, ")"});
 }
 
 // What add_product does to each block of dst around adding its product: before, keep the block (accumulate),
@@ -173,8 +174,8 @@ Var<Scalar> linear_node(Var<Scalar> x, Var<Scalar> weight, Var<Scalar> bias, boo
   t.check_var(bias, op);
   detail::check_inner(op, x.cols(), weight.cols(), "x cols", "weight cols (in features)");
   if (bias.rows() != 1 || bias.cols() != weight.rows())
-    throw Error(std::string(op) + ": bias must be 1x" + std::to_string(weight.rows()) + ", got " +
-                std::to_string(bias.rows()) + "x" + std::to_string(bias.cols()));
+    dyngraph::detail::throw_message<Error>(
+        {op, ": bias must be 1x", weight.rows(), ", got ", bias.rows(), "x", bias.cols()});
   const Index out = t.push_op(x.rows(), weight.rows(), {x.id, weight.id, bias.id});
   detail::add_product(t.value_mut(out), t.value(x.id), t.value(weight.id).transpose(),
                       detail::ProductBlockSteps<Scalar>{.bias = &t.value(bias.id), .relu = relu});

@@ -11,6 +11,7 @@
 
 #include "dyngraph/autodiff/elementwise.hpp"
 #include "dyngraph/autodiff/segment.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::ad {
@@ -43,8 +44,7 @@ Var<Scalar> cross_entropy(Var<Scalar> logits, std::span<const Index> target) {
   t.check_var(logits, "cross_entropy");
   const Index n = logits.rows(), c = logits.cols();
   if (static_cast<Index>(target.size()) != n)
-    throw Error("cross_entropy: " + std::to_string(target.size()) + " targets for " + std::to_string(n) +
-                " rows of logits");
+    dyngraph::detail::throw_message<Error>({"cross_entropy: ", target.size(), " targets for ", n, " rows of logits"});
   detail::check_indices(target, c, "cross_entropy", "target");
   const Index out = t.push_op(n, 1, {logits.id});
   {

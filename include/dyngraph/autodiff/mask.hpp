@@ -7,6 +7,7 @@
 #include <string>
 
 #include "dyngraph/autodiff/elementwise.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::ad {
@@ -21,8 +22,8 @@ Var<Scalar> masked_fill(Var<Scalar> a, const Mask& mask, Scalar value) {
   t.check_var(a, "masked_fill");
   const Index rows = a.rows(), cols = a.cols();
   if ((mask.rows() != rows && mask.rows() != 1) || (mask.cols() != cols && mask.cols() != 1))
-    throw Error("masked_fill: a " + std::to_string(mask.rows()) + "x" + std::to_string(mask.cols()) +
-                " mask does not broadcast to " + std::to_string(rows) + "x" + std::to_string(cols));
+    dyngraph::detail::throw_message<Error>(
+        {"masked_fill: a ", mask.rows(), "x", mask.cols(), " mask does not broadcast to ", rows, "x", cols});
   const detail::BroadcastView vm = detail::broadcast_view(mask.rows(), mask.cols(), rows, cols);
   const Index out = t.push_op(rows, cols, {a.id});
   {

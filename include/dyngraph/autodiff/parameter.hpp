@@ -23,6 +23,7 @@
 
 #include "dyngraph/parallel/intra_op.hpp"
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
 #include "dyngraph/util/types.hpp"
 
@@ -96,7 +97,8 @@ public:
   /// Registers a new parameter holding `init` (moved in). Throws dyngraph::Error on a duplicate or invalid name.
   ParameterType& add(std::string name, RowMatrix<Scalar> init) {
     validate_parameter_name(name);
-    if (by_name_.count(name) != 0) throw Error("parameter '" + name + "' is already registered");
+    if (by_name_.count(name) != 0)
+      dyngraph::detail::throw_message<Error>({"parameter '", name, "' is already registered"});
     auto p = std::make_unique<ParameterType>();
     p->name = std::move(name);
     p->index = static_cast<Index>(params_.size());
@@ -121,7 +123,7 @@ public:
   /// The parameter called `name`; throws dyngraph::Error if there is none.
   ParameterType& at(std::string_view name) {
     ParameterType* p = find(name);
-    if (p == nullptr) throw Error("no parameter named '" + std::string(name) + "'");
+    if (p == nullptr) dyngraph::detail::throw_message<Error>({"no parameter named '", name, "'"});
     return *p;
   }
   const ParameterType& at(std::string_view name) const { return const_cast<ParameterStore*>(this)->at(name); }

@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "dyngraph/autodiff/tape.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::ad {
@@ -95,15 +96,15 @@ Var<Scalar> masked_mean(Var<Scalar> a, std::type_identity_t<RowMatrix<Scalar>> w
   Tape<Scalar>& t = *a.tape;
   t.check_var(a, "masked_mean");
   if (weights.rows() != a.rows() || weights.cols() != a.cols())
-    throw Error("masked_mean: weights are " + std::to_string(weights.rows()) + "x" + std::to_string(weights.cols()) +
-                " but the values are " + std::to_string(a.rows()) + "x" + std::to_string(a.cols()));
+    dyngraph::detail::throw_message<Error>({"masked_mean: weights are ", weights.rows(), "x", weights.cols(),
+                                            " but the values are ", a.rows(), "x", a.cols()});
   double total = 0.0, weighted_sum = 0.0;
   const Scalar* x = t.value(a.id).data();
   for (Index k = 0; k < weights.size(); ++k) {
     const Scalar w = weights.data()[k];
     if (!(w >= Scalar(0)) || !std::isfinite(w))
-      throw Error("masked_mean: weight " + std::to_string(k) + " (row-major) is " + std::to_string(w) +
-                  ", expected a finite value >= 0");
+      dyngraph::detail::throw_message<Error>(
+          {"masked_mean: weight ", k, " (row-major) is ", w, ", expected a finite value >= 0"});
     if (w == Scalar(0)) continue;
     total += double(w);
     weighted_sum += double(w) * double(x[k]);

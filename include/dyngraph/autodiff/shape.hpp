@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "dyngraph/autodiff/tape.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::ad {
@@ -29,8 +30,7 @@ Var<Scalar> reshape(Var<Scalar> a, Index rows, Index cols) {
   Tape<Scalar>& t = *a.tape;
   t.check_var(a, "reshape");
   if (rows < 0 || cols < 0 || rows * cols != a.rows() * a.cols())
-    throw Error("reshape: cannot view " + std::to_string(a.rows()) + "x" + std::to_string(a.cols()) + " as " +
-                std::to_string(rows) + "x" + std::to_string(cols));
+    dyngraph::detail::throw_message<Error>({"reshape: cannot view ", a.rows(), "x", a.cols(), " as ", rows, "x", cols});
   const Index out = t.push_op(rows, cols, {a.id});
   {
     const auto& x = t.value(a.id);
@@ -58,8 +58,7 @@ Var<Scalar> concat_rows(const std::vector<Var<Scalar>>& parts) {
   for (const auto& p : parts) {
     t.check_var(p, "concat_rows");
     if (p.cols() != cols)
-      throw Error("concat_rows: part has " + std::to_string(p.cols()) + " columns, expected " +
-                  std::to_string(cols));
+      dyngraph::detail::throw_message<Error>({"concat_rows: part has ", p.cols(), " columns, expected ", cols});
     ids.push_back(p.id);
     rows += p.rows();
   }
@@ -98,7 +97,7 @@ Var<Scalar> concat_cols(const std::vector<Var<Scalar>>& parts) {
   for (const auto& p : parts) {
     t.check_var(p, "concat_cols");
     if (p.rows() != rows)
-      throw Error("concat_cols: part has " + std::to_string(p.rows()) + " rows, expected " + std::to_string(rows));
+      dyngraph::detail::throw_message<Error>({"concat_cols: part has ", p.rows(), " rows, expected ", rows});
     ids.push_back(p.id);
     cols += p.cols();
   }
@@ -131,9 +130,8 @@ Var<Scalar> slice(Var<Scalar> a, Index row0, Index rows, Index col0, Index cols)
   Tape<Scalar>& t = *a.tape;
   t.check_var(a, "slice");
   if (row0 < 0 || rows < 0 || col0 < 0 || cols < 0 || row0 + rows > a.rows() || col0 + cols > a.cols())
-    throw Error("slice: block (" + std::to_string(row0) + ", " + std::to_string(col0) + ") of " +
-                std::to_string(rows) + "x" + std::to_string(cols) + " does not fit in " + std::to_string(a.rows()) +
-                "x" + std::to_string(a.cols()));
+    dyngraph::detail::throw_message<Error>(
+        {"slice: block (", row0, ", ", col0, ") of ", rows, "x", cols, " does not fit in ", a.rows(), "x", a.cols()});
   const Index out = t.push_op(rows, cols, {a.id});
   t.value_mut(out) = t.value(a.id).block(row0, col0, rows, cols);
   if (t.requires_grad(out))

@@ -26,6 +26,7 @@
 #include "dyngraph/autodiff/backward_closure.hpp"
 #include "dyngraph/autodiff/parameter.hpp"
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
 #include "dyngraph/util/types.hpp"
 
@@ -196,9 +197,8 @@ public:
     check_var(out, "backward");
     const Matrix& v = value(out.id);
     if (cotangent.rows() != v.rows() || cotangent.cols() != v.cols())
-      throw Error("backward: cotangent is " + std::to_string(cotangent.rows()) + "x" +
-                  std::to_string(cotangent.cols()) + " but the output is " + std::to_string(v.rows()) + "x" +
-                  std::to_string(v.cols()));
+      dyngraph::detail::throw_message<Error>({"backward: cotangent is ", cotangent.rows(), "x", cotangent.cols(),
+                                              " but the output is ", v.rows(), "x", v.cols()});
     if (!requires_grad(out.id)) return;
     grad_acc(out.id).noalias() += cotangent;
     sweep(out.id);
@@ -209,8 +209,8 @@ public:
     check_var(loss, "backward");
     const Matrix& v = value(loss.id);
     if (v.rows() != 1 || v.cols() != 1)
-      throw Error("backward: the loss must be 1x1, got " + std::to_string(v.rows()) + "x" +
-                  std::to_string(v.cols()) + " (pass a cotangent for non-scalar outputs)");
+      dyngraph::detail::throw_message<Error>({"backward: the loss must be 1x1, got ", v.rows(), "x", v.cols(),
+                                              " (pass a cotangent for non-scalar outputs)"});
     backward(loss, Matrix::Ones(1, 1), opt);
   }
 
@@ -237,7 +237,7 @@ public:
   /// Throws dyngraph::Error unless `v` is a live node of this tape. `what` names the caller.
   void check_var(Var<Scalar> v, const char* what) const {
     if (v.tape != this || v.id < 0 || v.id >= used_)
-      throw Error(std::string(what) + ": variable does not belong to this tape (or the tape was reset)");
+      dyngraph::detail::throw_message<Error>({what, ": variable does not belong to this tape (or the tape was reset)"});
   }
 
 private:

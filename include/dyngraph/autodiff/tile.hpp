@@ -8,6 +8,7 @@
 #include <type_traits>
 
 #include "dyngraph/autodiff/tape.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::ad {
@@ -23,8 +24,8 @@ Var<Scalar> add_tiled_rows(Var<Scalar> x, const std::type_identity_t<RowMatrix<S
   t.check_var(x, "add_tiled_rows");
   const Index rows = x.rows(), cols = x.cols(), period = table.rows();
   if (table.cols() != cols || (period == 0 ? rows != 0 : rows % period != 0))
-    throw Error("add_tiled_rows: a " + std::to_string(table.rows()) + "x" + std::to_string(table.cols()) +
-                " table does not tile " + std::to_string(rows) + "x" + std::to_string(cols));
+    dyngraph::detail::throw_message<Error>(
+        {"add_tiled_rows: a ", table.rows(), "x", table.cols(), " table does not tile ", rows, "x", cols});
   const Index out = t.push_op(rows, cols, {x.id});
   {
     const Scalar* px = t.value(x.id).data();

@@ -7,6 +7,7 @@
 
 #include "dyngraph/autodiff/layer_norm.hpp"
 #include "dyngraph/nn/module.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::nn {
@@ -16,15 +17,15 @@ class LayerNorm : public Module<Scalar> {
 public:
   LayerNorm(ParameterStore<Scalar>& store, std::string prefix, Index dim, double eps = 1e-5)
       : Module<Scalar>(store, std::move(prefix)), dim_(dim), eps_(eps) {
-    if (dim < 1) throw Error("LayerNorm '" + this->prefix() + "': dim must be >= 1");
+    if (dim < 1) dyngraph::detail::throw_message<Error>({"LayerNorm '", this->prefix(), "': dim must be >= 1"});
     weight_ = &this->add_parameter("weight", RowMatrix<Scalar>::Ones(1, dim));
     bias_ = &this->add_parameter("bias", RowMatrix<Scalar>::Zero(1, dim));
   }
 
   Var<Scalar> forward(Tape<Scalar>& tape, Var<Scalar> x) const {
     if (x.cols() != dim_)
-      throw Error("LayerNorm '" + this->prefix() + "': input has " + std::to_string(x.cols()) +
-                  " columns, expected " + std::to_string(dim_));
+      dyngraph::detail::throw_message<Error>(
+          {"LayerNorm '", this->prefix(), "': input has ", x.cols(), " columns, expected ", dim_});
     return ad::layer_norm(x, tape.param(*weight_), tape.param(*bias_), static_cast<Scalar>(eps_));
   }
 

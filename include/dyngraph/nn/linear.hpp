@@ -10,6 +10,7 @@
 #include "dyngraph/autodiff/unary.hpp"
 #include "dyngraph/nn/init.hpp"
 #include "dyngraph/nn/module.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::nn {
@@ -47,8 +48,8 @@ public:
 private:
   void check_input(Var<Scalar> x) const {
     if (x.cols() != in_)
-      throw Error("Linear '" + this->prefix() + "': input has " + std::to_string(x.cols()) + " columns, expected " +
-                  std::to_string(in_));
+      dyngraph::detail::throw_message<Error>(
+          {"Linear '", this->prefix(), "': input has ", x.cols(), " columns, expected ", in_});
   }
 
   Index in_, out_;

@@ -8,6 +8,7 @@
 
 #include "dyngraph/nn/layer_norm.hpp"
 #include "dyngraph/nn/linear.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::nn {
@@ -26,7 +27,7 @@ class MLP : public Module<Scalar> {
 public:
   MLP(ParameterStore<Scalar>& store, std::string prefix, const MLPOptions& opt, Rng& rng)
       : Module<Scalar>(store, std::move(prefix)), opt_(opt) {
-    if (opt.depth < 1) throw Error("MLP '" + this->prefix() + "': depth must be >= 1");
+    if (opt.depth < 1) dyngraph::detail::throw_message<Error>({"MLP '", this->prefix(), "': depth must be >= 1"});
     for (Index i = 0; i < opt.depth; ++i) {
       const Index in = i == 0 ? opt.in : opt.hidden;
       const Index out = i + 1 == opt.depth ? opt.out : opt.hidden;

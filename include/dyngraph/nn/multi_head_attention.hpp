@@ -14,6 +14,7 @@
 #include "dyngraph/autodiff/shape.hpp"
 #include "dyngraph/nn/init.hpp"
 #include "dyngraph/nn/linear.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
 
 namespace dyngraph::nn {
@@ -26,7 +27,8 @@ public:
   MultiHeadAttention(ParameterStore<Scalar>& store, std::string prefix, Index embed_dim, Index num_heads, Rng& rng)
       : Module<Scalar>(store, std::move(prefix)), embed_(embed_dim), heads_(num_heads) {
     if (num_heads < 1 || embed_dim % num_heads != 0)
-      throw Error("MultiHeadAttention '" + this->prefix() + "': num_heads must divide embed_dim");
+      dyngraph::detail::throw_message<Error>(
+          {"MultiHeadAttention '", this->prefix(), "': num_heads must divide embed_dim"});
     const double in_bound = xavier_uniform_bound(embed_dim, 3 * embed_dim);
     in_w_ = &this->add_parameter("in_proj_weight", uniform_init<Scalar>(3 * embed_dim, embed_dim, in_bound, rng));
     in_b_ = &this->add_parameter("in_proj_bias", RowMatrix<Scalar>::Zero(1, 3 * embed_dim));
@@ -41,8 +43,8 @@ public:
                       const AttentionMasks& masks = {}) const {
     for (const Var<Scalar>* v : {&query, &key, &value})
       if (v->cols() != embed_)
-        throw Error("MultiHeadAttention '" + this->prefix() + "': inputs must have " + std::to_string(embed_) +
-                    " columns, got " + std::to_string(v->cols()));
+        dyngraph::detail::throw_message<Error>(
+            {"MultiHeadAttention '", this->prefix(), "': inputs must have ", embed_, " columns, got ", v->cols()});
     const Index E = embed_;
     const Var<Scalar> w = tape.param(*in_w_), b = tape.param(*in_b_);
     Var<Scalar> attn;

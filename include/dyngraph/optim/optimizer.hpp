@@ -28,6 +28,7 @@
 
 #include "dyngraph/autodiff/parameter.hpp"
 #include "dyngraph/util/error.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/explicit_instantiation.hpp"
 #include "dyngraph/util/types.hpp"
 
@@ -60,7 +61,7 @@ public:
     for (ad::Parameter<Scalar>& p : store) {
       if (p.grad.size() == 0) continue;
       if (p.grad.rows() != p.value.rows() || p.grad.cols() != p.value.cols())
-        throw Error("optimizer: gradient of '" + p.name + "' has the wrong shape");
+        dyngraph::detail::throw_message<Error>({"optimizer: gradient of '", p.name, "' has the wrong shape"});
     }
     for (ad::Parameter<Scalar>& p : store) {
       if (p.grad.size() == 0) continue;
