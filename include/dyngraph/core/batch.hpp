@@ -20,6 +20,37 @@
 
 namespace dyngraph {
 
+namespace detail {
+
+/// The union of one node type's stores (one per graph, in order) for collate: sets `offsets` (G + 1 row
+/// offsets) and `original_ids`; `type_name` names the type in errors.
+template <class Scalar>
+NodeStore<Scalar> collate_nodes(std::span<const NodeStore<Scalar>* const> stores, std::string_view type_name,
+                                std::vector<Index>& offsets, std::vector<NodeId>& original_ids);
+
+/// The union of one relation's stores (one per graph, in order) for collate, given the node offsets of its
+/// source and destination types: sets `offsets` (G + 1 edge offsets); `relation_name` names it in errors.
+template <class Scalar>
+RelationStore<Scalar> collate_edges(std::span<const RelationStore<Scalar>* const> stores,
+                                    const std::string& relation_name, std::span<const Index> src_offsets,
+                                    std::span<const Index> dst_offsets, std::vector<Index>& offsets);
+
+/// collate for any schema: the union of G graphs' stores, given graph-major (`nodes[g * T + t]` is graph g's
+/// store of node type t, `edges[g * R + r]` its store of relation r; T = type_names.size(), R =
+/// relation_types.size()). Writes the union's stores into `out_nodes` / `out_edges` (T and R entries) and its
+/// offsets and original ids (one entry per type or relation, as Batch keeps them). Throws GraphError as collate,
+/// node types first, in schema order. A Scalar template, so that dyngraph::compiled compiles it once for every
+/// schema.
+template <class Scalar>
+void collate_stores(std::span<const NodeStore<Scalar>* const> nodes,
+                    std::span<const RelationStore<Scalar>* const> edges,
+                    std::span<const std::string_view> type_names, std::span<const SchemaRelation> relation_types,
+                    std::span<NodeStore<Scalar>> out_nodes, std::span<RelationStore<Scalar>> out_edges,
+                    std::span<std::vector<Index>> node_offsets, std::span<std::vector<Index>> edge_offsets,
+                    std::span<std::vector<NodeId>> original_ids);
+
+}  // namespace detail
+
 /// The disjoint union of G graphs. Node rows of graph g of type T are
 /// [node_offsets<T>()[g], node_offsets<T>()[g+1]) in `graph`; likewise edges with edge_offsets<R>() (each graph's
 /// edges stay contiguous because destinations of later graphs have larger indices). Node ids in `graph` are
@@ -98,27 +129,17 @@ public:
   friend auto collate(const Graphs& graphs);
 
 private:
+  // collate's work, for any schema (detail::collate_stores), on the G graphs' stores given graph-major.
+  void collate_from(std::span<const NodeStore<Scalar>* const> nodes,
+                    std::span<const RelationStore<Scalar>* const> edges) {
+    detail::collate_stores<Scalar>(nodes, edges, S::type_names(), S::relation_types(), graph.nodes_, graph.edges_,
+                                   node_offsets_, edge_offsets_, original_ids_);
+  }
+
   std::array<std::vector<Index>, S::num_node_types> node_offsets_;
   std::array<std::vector<Index>, S::num_relations> edge_offsets_;
   std::array<std::vector<NodeId>, S::num_node_types> original_ids_;
 };
-
-namespace detail {
-
-/// The union of one node type's stores (one per graph, in order) for collate: sets `offsets` (G + 1 row
-/// offsets) and `original_ids`; `type_name` names the type in errors.
-template <class Scalar>
-NodeStore<Scalar> collate_nodes(std::span<const NodeStore<Scalar>* const> stores, std::string_view type_name,
-                                std::vector<Index>& offsets, std::vector<NodeId>& original_ids);
-
-/// The union of one relation's stores (one per graph, in order) for collate, given the node offsets of its
-/// source and destination types: sets `offsets` (G + 1 edge offsets); `relation_name` names it in errors.
-template <class Scalar>
-RelationStore<Scalar> collate_edges(std::span<const RelationStore<Scalar>* const> stores,
-                                    const std::string& relation_name, std::span<const Index> src_offsets,
-                                    std::span<const Index> dst_offsets, std::vector<Index>& offsets);
-
-}  // namespace detail
 
 /// Collates a range of graphs (HeteroGraph or Snapshot, one schema and scalar) into a Batch. Feature and edge
 /// attribute widths and the attribute names of each node type must agree across graphs (the edge attributes of
@@ -136,26 +157,40 @@ auto collate(const Graphs& graphs) {
     using S = typename G::schema;
     using Scalar = typename G::scalar;
     Batch<S, Scalar> batch;
-    // The per-type work is done by the Scalar-only functions above (compiled once with dyngraph::compiled);
-    // what depends on the schema is only which stores they get.
-    S::for_each_node_type([&](auto tag) {
-      using T = typename decltype(tag)::type;
-      constexpr auto ti = S::template node_index<T>();
-      std::vector<const NodeStore<Scalar>*> stores;
-      for (const auto& g : graphs) stores.push_back(&g.template nodes<T>());
-      batch.graph.template set_nodes<T>(
-          detail::collate_nodes<Scalar>(stores, T::name, batch.node_offsets_[ti], batch.original_ids_[ti]));
-    });
-    S::for_each_relation([&](auto tag) {
-      using R = typename decltype(tag)::type;
-      std::vector<const RelationStore<Scalar>*> stores;
-      for (const auto& g : graphs) stores.push_back(&g.template edges<R>());
-      batch.graph.template set_edges<R>(detail::collate_edges<Scalar>(
-          stores, R::name(), batch.node_offsets_[S::template node_index<typename R::Src>()],
-          batch.node_offsets_[S::template node_index<typename R::Dst>()],
-          batch.edge_offsets_[S::template relation_index<R>()]));
-    });
+    // The work is done by the Scalar-only function collate_stores (compiled once with dyngraph::compiled); what
+    // depends on the schema is only which stores it gets.
+    std::vector<const NodeStore<Scalar>*> nodes;
+    std::vector<const RelationStore<Scalar>*> edges;
+    for (const auto& g : graphs) {
+      for (std::size_t t = 0; t < S::num_node_types; ++t) nodes.push_back(&g.nodes_at(t));
+      for (std::size_t r = 0; r < S::num_relations; ++r) edges.push_back(&g.edges_at(r));
+    }
+    batch.collate_from(nodes, edges);
     return batch;
+  }
+}
+
+template <class Scalar>
+void detail::collate_stores(std::span<const NodeStore<Scalar>* const> nodes,
+                            std::span<const RelationStore<Scalar>* const> edges,
+                            std::span<const std::string_view> type_names,
+                            std::span<const SchemaRelation> relation_types, std::span<NodeStore<Scalar>> out_nodes,
+                            std::span<RelationStore<Scalar>> out_edges, std::span<std::vector<Index>> node_offsets,
+                            std::span<std::vector<Index>> edge_offsets,
+                            std::span<std::vector<NodeId>> original_ids) {
+  const std::size_t num_types = type_names.size(), num_relations = relation_types.size();
+  const std::size_t num_graphs = num_types == 0 ? 0 : nodes.size() / num_types;  // no node types, no relations
+  std::vector<const NodeStore<Scalar>*> type_stores(num_graphs);
+  for (std::size_t t = 0; t < num_types; ++t) {
+    for (std::size_t g = 0; g < num_graphs; ++g) type_stores[g] = nodes[g * num_types + t];
+    out_nodes[t] = collate_nodes<Scalar>(type_stores, type_names[t], node_offsets[t], original_ids[t]);
+  }
+  std::vector<const RelationStore<Scalar>*> relation_stores(num_graphs);
+  for (std::size_t r = 0; r < num_relations; ++r) {
+    const SchemaRelation& rt = relation_types[r];
+    for (std::size_t g = 0; g < num_graphs; ++g) relation_stores[g] = edges[g * num_relations + r];
+    out_edges[r] = collate_edges<Scalar>(relation_stores, rt.name, node_offsets[rt.src_type],
+                                         node_offsets[rt.dst_type], edge_offsets[r]);
   }
 }
 
@@ -239,6 +274,11 @@ RelationStore<Scalar> detail::collate_edges(std::span<const RelationStore<Scalar
 // The float and double instantiations of this header's Scalar-only functions: extern with DYNGRAPH_COMPILED,
 // defined once in the dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
 #define DYNGRAPH_INSTANTIATIONS_CORE_BATCH(PREFIX, Scalar)                                                        \
+  PREFIX template void detail::collate_stores<Scalar>(                                                           \
+      std::span<const NodeStore<Scalar>* const>, std::span<const RelationStore<Scalar>* const>,                  \
+      std::span<const std::string_view>, std::span<const SchemaRelation>, std::span<NodeStore<Scalar>>,          \
+      std::span<RelationStore<Scalar>>, std::span<std::vector<Index>>, std::span<std::vector<Index>>,             \
+      std::span<std::vector<NodeId>>);                                                                           \
   PREFIX template NodeStore<Scalar> detail::collate_nodes<Scalar>(std::span<const NodeStore<Scalar>* const>,     \
                                                                   std::string_view, std::vector<Index>&,         \
                                                                   std::vector<NodeId>&);                         \

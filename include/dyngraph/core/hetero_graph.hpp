@@ -91,6 +91,10 @@ public:
   static Metadata metadata() { return S::metadata(); }
 
 private:
+  // collate writes the union's stores directly (each relation's store is built for its node stores' sizes).
+  template <SchemaType, class>
+  friend class Batch;
+
   template <class R>
   void check_sizes(const RelationStore<Scalar>& store) const {
     const Index ns = num_nodes<typename R::Src>(), nd = num_nodes<typename R::Dst>();

@@ -41,6 +41,15 @@ namespace detail {
   return out;
 }
 
+/// A relation of a schema at run time: its name (R::name()) and the schema indices of its source and
+/// destination node types. What the Scalar templates behind the schema templates (collate, HeteroConv) get
+/// instead of the relation's type.
+struct SchemaRelation {
+  std::string name;
+  std::size_t src_type = 0;
+  std::size_t dst_type = 0;
+};
+
 }  // namespace detail
 
 /// A typed relation from node type `SrcT` to node type `DstT`, named by the tag `RelT`.
@@ -146,6 +155,13 @@ struct Schema<NodeTypes<Ns...>, Relations<Rs...>> {
     (f(std::type_identity<Rs>{}), ...);
   }
 
+  /// The node types' names, in schema order.
+  static constexpr std::array<std::string_view, sizeof...(Ns)> type_names() { return {Ns::name...}; }
+  /// The relations at run time (name, source and destination type indices), in schema order.
+  static std::array<detail::SchemaRelation, sizeof...(Rs)> relation_types() {
+    return {detail::SchemaRelation{Rs::name(), node_index<typename Rs::Src>(), node_index<typename Rs::Dst>()}...};
+  }
+
   /// Runtime names, for logging and I/O.
   static Metadata metadata() {
     return Metadata{{std::string(Ns::name)...},
@@ -160,7 +176,7 @@ struct Schema<NodeTypes<Ns...>, Relations<Rs...>> {
   }
   /// Position of the node type with this runtime name, or num_node_types if none.
   static std::size_t node_index_by_name(std::string_view name) {
-    constexpr std::array<std::string_view, sizeof...(Ns)> names = {Ns::name...};
+    constexpr std::array<std::string_view, sizeof...(Ns)> names = type_names();
     for (std::size_t i = 0; i < names.size(); ++i)
       if (names[i] == name) return i;
     return num_node_types;

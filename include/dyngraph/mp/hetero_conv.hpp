@@ -85,6 +85,8 @@ struct HeteroConvOptions {
 
 namespace detail {
 
+using dyngraph::detail::SchemaRelation;
+
 /// The modules of one relation of a HeteroConv (see the file comment).
 template <class Scalar>
 struct HeteroConvRelation {
@@ -144,14 +146,6 @@ ad::Var<Scalar> hetero_conv_relation_term(ad::Tape<Scalar>& tape, const Relation
                                           ad::Var<Scalar> x_src, const MessageNodeTerms<Scalar>& node_terms,
                                           const RowMatrix<Scalar>& geometry);
 
-/// A relation of the schema as HeteroConv sees it: its name (R::name()) and the indices of its source and
-/// destination node types (schema order).
-struct HeteroConvRelationType {
-  std::string name;
-  std::size_t src_type = 0;
-  std::size_t dst_type = 0;
-};
-
 /// HeteroConv's constructor for any schema (see there): checks the options `o` against the schema (its node
 /// types `type_names` and relations `relation_types`, schema order), resolves their defaults in place
 /// (message_dim, hidden, relations, updated_types) and registers the parameters of the layer `prefix`: g_T per
@@ -161,7 +155,7 @@ struct HeteroConvRelationType {
 template <class Scalar>
 void build_hetero_conv(ad::ParameterStore<Scalar>& store, const std::string& prefix, HeteroConvOptions& o,
                        std::span<const std::string_view> type_names,
-                       std::span<const HeteroConvRelationType> relation_types, nn::Rng& rng,
+                       std::span<const SchemaRelation> relation_types, nn::Rng& rng,
                        std::vector<std::optional<nn::MLP<Scalar>>>& self,
                        std::vector<HeteroConvRelation<Scalar>>& modules);
 
@@ -184,7 +178,7 @@ std::vector<ad::Var<Scalar>> hetero_conv_forward(ad::Tape<Scalar>& tape, const s
                                                  const HeteroConvOptions& o,
                                                  std::span<const std::optional<nn::MLP<Scalar>>> self,
                                                  std::span<const HeteroConvRelation<Scalar>> modules,
-                                                 std::span<const HeteroConvRelationType> relation_types,
+                                                 std::span<const SchemaRelation> relation_types,
                                                  std::span<const HeteroConvRelationInput<Scalar>> relations,
                                                  std::span<const ad::Var<Scalar>> x,
                                                  std::span<const std::string_view> type_names) {
@@ -218,7 +212,7 @@ std::vector<ad::Var<Scalar>> hetero_conv_forward(ad::Tape<Scalar>& tape, const s
     types[t].blocks.push_back({tape.param(first.weight()), 0, tape.param(*first.bias()), true});
   }
   for (std::size_t ri = 0; ri < relations.size(); ++ri) {
-    const HeteroConvRelationType& rt = relation_types[ri];
+    const SchemaRelation& rt = relation_types[ri];
     const RelationStore<Scalar>& edges = *relations[ri].edges;
     check_hetero_conv_edge_attributes(edges, o.relations[ri], prefix, rt.name);
     if (edges.num_edges() == 0 || o.relations[ri].message != MessageKind::Mlp) continue;
@@ -239,7 +233,7 @@ std::vector<ad::Var<Scalar>> hetero_conv_forward(ad::Tape<Scalar>& tape, const s
     p.row_masks.push_back(nullptr);
   }
   for (std::size_t ri = 0; ri < relations.size(); ++ri) {
-    const HeteroConvRelationType& rt = relation_types[ri];
+    const SchemaRelation& rt = relation_types[ri];
     const HeteroConvRelationInput<Scalar>& r = relations[ri];
     const RelationOptions& ro = o.relations[ri];
     if (r.edges->num_edges() == 0) continue;  // every destination is isolated: the term is exactly 0
@@ -283,15 +277,10 @@ public:
   /// position_scale not finite and > 0, edge attributes on a SourceLinear relation, a relation into a node
   /// type that is not updated.
   HeteroConv(ad::ParameterStore<Scalar>& store, std::string prefix, HeteroConvOptions options, nn::Rng& rng)
-      : nn::Module<Scalar>(store, std::move(prefix)), o_(std::move(options)) {
-    Schema::for_each_node_type([&, t = std::size_t(0)](auto tag) mutable {
-      type_names_[t++] = decltype(tag)::type::name;
-    });
-    Schema::for_each_relation([&, r = std::size_t(0)](auto tag) mutable {
-      using R = typename decltype(tag)::type;
-      relation_types_[r++] = {R::name(), Schema::template node_index<typename R::Src>(),
-                              Schema::template node_index<typename R::Dst>()};
-    });
+      : nn::Module<Scalar>(store, std::move(prefix)),
+        o_(std::move(options)),
+        type_names_(Schema::type_names()),
+        relation_types_(Schema::relation_types()) {
     detail::build_hetero_conv<Scalar>(store, this->prefix(), o_, type_names_, relation_types_, rng, self_, rel_);
   }
 
@@ -303,11 +292,9 @@ public:
   /// receiver frame is asked for and a destination type lacks a valid `heading` attribute.
   Features forward(ad::Tape<Scalar>& tape, const HeteroGraph<Schema, Scalar>& g, const Features& x) const {
     std::array<detail::HeteroConvRelationInput<Scalar>, Schema::num_relations> relations;
-    Schema::for_each_relation([&, r = std::size_t(0)](auto tag) mutable {
-      using R = typename decltype(tag)::type;
-      relations[r++] = {&g.template edges<R>(), &g.template nodes<typename R::Src>(),
-                        &g.template nodes<typename R::Dst>()};
-    });
+    for (std::size_t r = 0; r < Schema::num_relations; ++r)
+      relations[r] = {&g.edges_at(r), &g.nodes_at(relation_types_[r].src_type),
+                      &g.nodes_at(relation_types_[r].dst_type)};
     std::array<ad::Var<Scalar>, Schema::num_node_types> inputs;
     for (std::size_t t = 0; t < Schema::num_node_types; ++t) inputs[t] = x.at(t);
     const std::vector<ad::Var<Scalar>> z = detail::hetero_conv_forward<Scalar>(
@@ -322,7 +309,7 @@ public:
 private:
   HeteroConvOptions o_;
   std::array<std::string_view, Schema::num_node_types> type_names_;
-  std::array<detail::HeteroConvRelationType, Schema::num_relations> relation_types_;
+  std::array<detail::SchemaRelation, Schema::num_relations> relation_types_;
   std::vector<std::optional<nn::MLP<Scalar>>> self_;  // per node type; empty for types not updated
   std::vector<detail::HeteroConvRelation<Scalar>> rel_;  // per relation, schema order
 };
@@ -330,7 +317,7 @@ private:
 template <class Scalar>
 void detail::build_hetero_conv(ad::ParameterStore<Scalar>& store, const std::string& prefix, HeteroConvOptions& o,
                                std::span<const std::string_view> type_names,
-                               std::span<const HeteroConvRelationType> relation_types, nn::Rng& rng,
+                               std::span<const SchemaRelation> relation_types, nn::Rng& rng,
                                std::vector<std::optional<nn::MLP<Scalar>>>& self,
                                std::vector<HeteroConvRelation<Scalar>>& modules) {
   const std::size_t num_types = type_names.size(), num_relations = relation_types.size();
@@ -355,7 +342,7 @@ void detail::build_hetero_conv(ad::ParameterStore<Scalar>& store, const std::str
       self[t].emplace(store, ad::join_name(prefix, "self." + std::string(type_names[t])),
                       hetero_conv_mlp_options(o, o.in_dims[t], o.out_dim), rng);
   for (std::size_t r = 0; r < num_relations; ++r) {
-    const HeteroConvRelationType& rt = relation_types[r];
+    const SchemaRelation& rt = relation_types[r];
     modules.push_back(make_hetero_conv_relation<Scalar>(store, prefix, rt.name, o.relations[r], o,
                                                         std::string(type_names[rt.dst_type]),
                                                         o.updated_types[rt.dst_type], o.in_dims[rt.dst_type],
@@ -463,12 +450,12 @@ ad::Var<Scalar> detail::hetero_conv_relation_term(ad::Tape<Scalar>& tape, const 
       const RowMatrix<Scalar>&);                                                                              \
   PREFIX template void detail::build_hetero_conv<Scalar>(                                                        \
       ad::ParameterStore<Scalar>&, const std::string&, HeteroConvOptions&, std::span<const std::string_view>,     \
-      std::span<const detail::HeteroConvRelationType>, nn::Rng&, std::vector<std::optional<nn::MLP<Scalar>>>&,    \
+      std::span<const detail::SchemaRelation>, nn::Rng&, std::vector<std::optional<nn::MLP<Scalar>>>&,    \
       std::vector<detail::HeteroConvRelation<Scalar>>&);                                                          \
   PREFIX template std::vector<ad::Var<Scalar>> detail::hetero_conv_forward<Scalar>(                               \
       ad::Tape<Scalar>&, const std::string&, const HeteroConvOptions&,                                           \
       std::span<const std::optional<nn::MLP<Scalar>>>, std::span<const detail::HeteroConvRelation<Scalar>>,       \
-      std::span<const detail::HeteroConvRelationType>, std::span<const detail::HeteroConvRelationInput<Scalar>>,  \
+      std::span<const detail::SchemaRelation>, std::span<const detail::HeteroConvRelationInput<Scalar>>,  \
       std::span<const ad::Var<Scalar>>, std::span<const std::string_view>);
 DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_MP_HETERO_CONV)
 
