@@ -35,6 +35,20 @@ TEST_CASE("schema metadata gives runtime names in schema order") {
   CHECK(Traffic::unused_destinations().empty());
 }
 
+static_assert(Traffic::type_names() == std::array<std::string_view, 2>{"agent", "lane"});
+
+TEST_CASE("relation_types gives each relation's name and its source and destination type indices") {
+  const auto rt = Traffic::relation_types();
+  REQUIRE(rt.size() == 3);
+  CHECK(rt[0].name == "agent->near->agent");
+  CHECK((rt[0].src_type == 0 && rt[0].dst_type == 0));
+  CHECK(rt[1].name == "lane->candidate->agent");
+  CHECK((rt[1].src_type == 1 && rt[1].dst_type == 0));
+  CHECK(rt[2].name == "lane->next->lane");
+  CHECK((rt[2].src_type == 1 && rt[2].dst_type == 1));
+  CHECK(NoRelations::relation_types().empty());
+}
+
 TEST_CASE("for_each visits every type in order") {
   std::vector<std::string> seen;
   Traffic::for_each_relation([&](auto tag) { seen.push_back(decltype(tag)::type::name()); });

@@ -274,11 +274,11 @@ RelationStore<Scalar> detail::collate_edges(std::span<const RelationStore<Scalar
 // The float and double instantiations of this header's Scalar-only functions: extern with DYNGRAPH_COMPILED,
 // defined once in the dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
 #define DYNGRAPH_INSTANTIATIONS_CORE_BATCH(PREFIX, Scalar)                                                        \
-  PREFIX template void detail::collate_stores<Scalar>(                                                           \
-      std::span<const NodeStore<Scalar>* const>, std::span<const RelationStore<Scalar>* const>,                  \
-      std::span<const std::string_view>, std::span<const SchemaRelation>, std::span<NodeStore<Scalar>>,          \
+  PREFIX template void detail::collate_stores<Scalar>(                                                            \
+      std::span<const NodeStore<Scalar>* const>, std::span<const RelationStore<Scalar>* const>,                   \
+      std::span<const std::string_view>, std::span<const SchemaRelation>, std::span<NodeStore<Scalar>>,           \
       std::span<RelationStore<Scalar>>, std::span<std::vector<Index>>, std::span<std::vector<Index>>,             \
-      std::span<std::vector<NodeId>>);                                                                           \
+      std::span<std::vector<NodeId>>);                                                                            \
   PREFIX template NodeStore<Scalar> detail::collate_nodes<Scalar>(std::span<const NodeStore<Scalar>* const>,     \
                                                                   std::string_view, std::vector<Index>&,         \
                                                                   std::vector<NodeId>&);                         \

@@ -41,15 +41,6 @@ namespace detail {
   return out;
 }
 
-/// A relation of a schema at run time: its name (R::name()) and the schema indices of its source and
-/// destination node types. What the Scalar templates behind the schema templates (collate, HeteroConv) get
-/// instead of the relation's type.
-struct SchemaRelation {
-  std::string name;
-  std::size_t src_type = 0;
-  std::size_t dst_type = 0;
-};
-
 }  // namespace detail
 
 /// A typed relation from node type `SrcT` to node type `DstT`, named by the tag `RelT`.
@@ -81,6 +72,15 @@ struct Relations {};
 struct Metadata {
   std::vector<std::string> node_types;
   std::vector<std::array<std::string, 3>> relations;
+};
+
+/// A relation of a schema at run time (Schema::relation_types()): its name (R::name()) and the schema indices of
+/// its source and destination node types. What the Scalar templates behind the schema templates (collate,
+/// HeteroConv) get instead of the relation's type.
+struct SchemaRelation {
+  std::string name;
+  std::size_t src_type = 0;
+  std::size_t dst_type = 0;
 };
 
 template <class Nodes, class Rels>
@@ -158,8 +158,8 @@ struct Schema<NodeTypes<Ns...>, Relations<Rs...>> {
   /// The node types' names, in schema order.
   static constexpr std::array<std::string_view, sizeof...(Ns)> type_names() { return {Ns::name...}; }
   /// The relations at run time (name, source and destination type indices), in schema order.
-  static std::array<detail::SchemaRelation, sizeof...(Rs)> relation_types() {
-    return {detail::SchemaRelation{Rs::name(), node_index<typename Rs::Src>(), node_index<typename Rs::Dst>()}...};
+  static std::array<SchemaRelation, sizeof...(Rs)> relation_types() {
+    return {SchemaRelation{Rs::name(), node_index<typename Rs::Src>(), node_index<typename Rs::Dst>()}...};
   }
 
   /// Runtime names, for logging and I/O.

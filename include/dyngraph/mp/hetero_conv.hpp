@@ -85,8 +85,6 @@ struct HeteroConvOptions {
 
 namespace detail {
 
-using dyngraph::detail::SchemaRelation;
-
 /// The modules of one relation of a HeteroConv (see the file comment).
 template <class Scalar>
 struct HeteroConvRelation {
@@ -309,7 +307,7 @@ public:
 private:
   HeteroConvOptions o_;
   std::array<std::string_view, Schema::num_node_types> type_names_;
-  std::array<detail::SchemaRelation, Schema::num_relations> relation_types_;
+  std::array<SchemaRelation, Schema::num_relations> relation_types_;
   std::vector<std::optional<nn::MLP<Scalar>>> self_;  // per node type; empty for types not updated
   std::vector<detail::HeteroConvRelation<Scalar>> rel_;  // per relation, schema order
 };
@@ -450,12 +448,12 @@ ad::Var<Scalar> detail::hetero_conv_relation_term(ad::Tape<Scalar>& tape, const 
       const RowMatrix<Scalar>&);                                                                              \
   PREFIX template void detail::build_hetero_conv<Scalar>(                                                        \
       ad::ParameterStore<Scalar>&, const std::string&, HeteroConvOptions&, std::span<const std::string_view>,     \
-      std::span<const detail::SchemaRelation>, nn::Rng&, std::vector<std::optional<nn::MLP<Scalar>>>&,    \
+      std::span<const SchemaRelation>, nn::Rng&, std::vector<std::optional<nn::MLP<Scalar>>>&,                      \
       std::vector<detail::HeteroConvRelation<Scalar>>&);                                                          \
   PREFIX template std::vector<ad::Var<Scalar>> detail::hetero_conv_forward<Scalar>(                               \
       ad::Tape<Scalar>&, const std::string&, const HeteroConvOptions&,                                           \
       std::span<const std::optional<nn::MLP<Scalar>>>, std::span<const detail::HeteroConvRelation<Scalar>>,       \
-      std::span<const detail::SchemaRelation>, std::span<const detail::HeteroConvRelationInput<Scalar>>,  \
+      std::span<const SchemaRelation>, std::span<const detail::HeteroConvRelationInput<Scalar>>,                    \
       std::span<const ad::Var<Scalar>>, std::span<const std::string_view>);
 DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_MP_HETERO_CONV)
 
