@@ -44,12 +44,13 @@ public:
   CsvReader(std::string_view text, std::string file) : text_(text), file_(std::move(file)) {
     if (text_.substr(0, 3) == "\xEF\xBB\xBF") pos_ = 3;
     if (!next_record())
-      throw InputError(file_, InputError::Location::at_line(1), "header", "empty file, expected a CSV header");
+      dyngraph::detail::throw_input_error(file_, InputError::Location::at_line(1), {"header"},
+                                          {"empty file, expected a CSV header"});
     for (std::size_t i = 0; i < fields_.size(); ++i) {
       header_names_.emplace_back(fields_[i]);
       if (!column_index_.emplace(header_names_.back(), i).second)
-        throw InputError(file_, InputError::Location::at_line(1), "header",
-                         "column '" + header_names_.back() + "' appears twice");
+        dyngraph::detail::throw_input_error(file_, InputError::Location::at_line(1), {"header"},
+                                            {"column '", header_names_.back(), "' appears twice"});
     }
     num_columns_ = header_names_.size();
   }
@@ -66,10 +67,7 @@ public:
   /// Position of the named column; throws InputError (line 1, field = name) listing the header if it is missing.
   std::size_t require_column(std::string_view name) const {
     if (auto i = find_column(name)) return *i;
-    std::string have;
-    for (const auto& h : header_names_) have += (have.empty() ? "" : ",") + h;
-    throw InputError(file_, InputError::Location::at_line(1), std::string(name),
-                     "missing column; the header has: " + have);
+    throw_missing_column(name);
   }
 
   /// Reads the next record into fields(). Returns false at the end of the input. After the header, throws
@@ -112,7 +110,7 @@ public:
       }
       if (c == '\r') {
         ++pos_;
-        if (pos_ >= text_.size() || text_[pos_] != '\n') throw error_here("carriage return without line feed");
+        if (pos_ >= text_.size() || text_[pos_] != '\n') throw_here({"carriage return without line feed"});
       }
       ++pos_;  // the '\n'
       ++line_;
@@ -147,6 +145,12 @@ private:
   [[noreturn, gnu::cold, gnu::noinline]] void throw_here(
       std::initializer_list<dyngraph::detail::MessagePiece> problem) const {
     throw error_here(dyngraph::detail::message(problem));
+  }
+  [[noreturn, gnu::cold, gnu::noinline]] void throw_missing_column(std::string_view name) const {
+    std::string have;
+    for (const auto& h : header_names_) have += (have.empty() ? "" : ",") + h;
+    throw InputError(file_, InputError::Location::at_line(1), std::string(name),
+                     "missing column; the header has: " + have);
   }
 
   std::string_view quoted_field() {
@@ -199,7 +203,7 @@ DYNGRAPH_DECL double parse_csv_double(const CsvReader& r, std::size_t column)
 #if DYNGRAPH_FUNCTION_BODIES
 {
   const std::string_view s = r.field(column);
-  if (s.empty()) throw r.error(column, "empty, expected a number");
+  if (s.empty()) r.throw_error(column, {"empty, expected a number"});
   double v = 0;
   const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
   if (ec != std::errc() || end != s.data() + s.size()) r.throw_error(column, {"'", s, "' is not a number"});
@@ -214,7 +218,7 @@ DYNGRAPH_DECL double parse_csv_double(const CsvReader& r, std::size_t column)
 /// passes state_value_problem(quantity) (state_limits.hpp).
 inline double parse_csv_state_value(const CsvReader& r, std::size_t column, StateQuantity quantity) {
   const double v = parse_csv_double(r, column);
-  if (auto problem = state_value_problem(quantity, v)) throw r.error(column, *problem);
+  if (auto problem = state_value_problem(quantity, v)) r.throw_error(column, {*problem});
   return v;
 }
 
@@ -224,7 +228,7 @@ DYNGRAPH_DECL std::int64_t parse_csv_int(const CsvReader& r, std::size_t column)
 #if DYNGRAPH_FUNCTION_BODIES
 {
   std::string_view s = r.field(column);
-  if (s.empty()) throw r.error(column, "empty, expected an integer");
+  if (s.empty()) r.throw_error(column, {"empty, expected an integer"});
   if (const auto dot = s.find('.'); dot != std::string_view::npos) {
     const std::string_view frac = s.substr(dot + 1);
     if (frac.empty() || frac.find_first_not_of('0') != std::string_view::npos)

@@ -21,13 +21,19 @@ namespace dyngraph::forecast {
 DYNGRAPH_DECL Polyline remove_zero_length_chords(const Polyline& p)
 #if DYNGRAPH_FUNCTION_BODIES
 {
-  Polyline out(p.rows(), 2);
+  // Coefficient loops rather than Eigen row expressions and conservativeResize: every distinct Eigen expression
+  // is a tree of templates that a header-only user's file instantiates (docs/performance.md, "Build cost").
+  auto repeated = [&](Index i) { return i > 0 && p(i, 0) == p(i - 1, 0) && p(i, 1) == p(i - 1, 1); };
   Index k = 0;
-  for (Index i = 0; i < p.rows(); ++i) {
-    if (k > 0 && p(i, 0) == out(k - 1, 0) && p(i, 1) == out(k - 1, 1)) continue;
-    out.row(k++) = p.row(i);
-  }
-  out.conservativeResize(k, 2);
+  for (Index i = 0; i < p.rows(); ++i) k += repeated(i) ? 0 : 1;
+  Polyline out(k, 2);
+  k = 0;
+  for (Index i = 0; i < p.rows(); ++i)
+    if (!repeated(i)) {
+      out(k, 0) = p(i, 0);
+      out(k, 1) = p(i, 1);
+      ++k;
+    }
   return out;
 }
 #else
@@ -50,8 +56,10 @@ DYNGRAPH_DECL Polyline resample_by_arc_length(const Polyline& p, Index n)
   }
   const double total = cum.back();
   Polyline out(n, 2);
-  out.row(0) = p.row(0);
-  out.row(n - 1) = p.row(m - 1);
+  for (Index j = 0; j < 2; ++j) {
+    out(0, j) = p(0, j);
+    out(n - 1, j) = p(m - 1, j);
+  }
   Index seg = 1;
   for (Index k = 1; k < n - 1; ++k) {
     const double s = total * static_cast<double>(k) / static_cast<double>(n - 1);
@@ -81,10 +89,14 @@ DYNGRAPH_DECL Polyline midpoint_centerline(const Polyline& left, const Polyline&
     const Polyline& single = l.rows() == 1 ? l : r;
     const Polyline& other = l.rows() == 1 ? r : l;
     c.resize(other.rows(), 2);
-    for (Index i = 0; i < other.rows(); ++i) c.row(i) = 0.5 * (single.row(0) + other.row(i));
+    for (Index i = 0; i < other.rows(); ++i)
+      for (Index j = 0; j < 2; ++j) c(i, j) = 0.5 * (single(0, j) + other(i, j));
   } else {
     const Index n = std::min(max_points, std::max(l.rows(), r.rows()));
-    c = 0.5 * (resample_by_arc_length(l, n) + resample_by_arc_length(r, n));
+    const Polyline a = resample_by_arc_length(l, n), b = resample_by_arc_length(r, n);
+    c.resize(n, 2);
+    for (Index i = 0; i < n; ++i)
+      for (Index j = 0; j < 2; ++j) c(i, j) = 0.5 * (a(i, j) + b(i, j));
   }
   c = remove_zero_length_chords(c);
   if (c.rows() < 2) throw Error("midpoint_centerline: the bounds give fewer than 2 distinct centre points");

@@ -106,7 +106,7 @@ DYNGRAPH_DECL ChallengeCsv parse_challenge_csv(std::string_view text, const std:
 
   while (r.next_record()) {
     const std::string_view case_id = r.field(case_col);
-    if (case_id.empty()) throw r.error(case_col, "empty, expected a case id");
+    if (case_id.empty()) r.throw_error(case_col, {"empty, expected a case id"});
     const TrackRow row = parse_track_row(r, cols);
     if (row.frame_id < 1 || row.frame_id > max_frame)
       r.throw_error(cols.frame_id, {"frame ", row.frame_id, " outside 1..", max_frame,
@@ -167,8 +167,9 @@ DYNGRAPH_DECL ChallengeCsv parse_challenge_csv(std::string_view text, const std:
   if (ego_col)
     for (std::size_t i = 0; i < out.cases.size(); ++i)
       if (states[i].egos != 1)
-        throw InputError(file, InputError::Location::at_line(states[i].first_line), "interesting_agent",
-                         "case " + out.cases[i].id + " has no interesting agent, expected exactly one");
+        dyngraph::detail::throw_input_error(file, InputError::Location::at_line(states[i].first_line),
+                                            {"interesting_agent"},
+                                            {"case ", out.cases[i].id, " has no interesting agent, expected exactly one"});
   return out;
 }
 #else

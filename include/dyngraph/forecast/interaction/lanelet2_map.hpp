@@ -176,8 +176,10 @@ DYNGRAPH_DECL LaneMap lane_map_from_osm(const OsmDocument& doc, const geo::Local
   }
 
   // follows: successors start at the nodes where a lane's bounds end.
-  std::map<std::pair<std::int64_t, std::int64_t>, std::vector<std::size_t>> by_start;
-  std::map<std::pair<std::int64_t, bool>, std::vector<std::size_t>> by_right_way;  // (way id, reversed)
+  // One map type for both (a reversed flag as 0/1): each distinct std::map is another set of instantiations.
+  using ByPair = std::map<std::pair<std::int64_t, std::int64_t>, std::vector<std::size_t>>;
+  ByPair by_start;
+  ByPair by_right_way;  // (way id, reversed)
   for (std::size_t i = 0; i < built.size(); ++i) {
     std::vector<std::size_t>& starting_here = by_start[{built[i].left.front_node, built[i].right.front_node}];
     starting_here.push_back(i);
@@ -188,7 +190,7 @@ DYNGRAPH_DECL LaneMap lane_map_from_osm(const OsmDocument& doc, const geo::Local
           doc.file, InputError::Location::at_line(built[i].line), {"relation ", map.lanes[i].id},
           {"more than ", kMaxLaneletsSharingStart, " lanelets start at nodes ", built[i].left.front_node, " and ",
            built[i].right.front_node, " (kMaxLaneletsSharingStart; a road splits into a few lanes, not hundreds)"});
-    by_right_way[{built[i].right.way->id, built[i].right.reversed}].push_back(i);
+    by_right_way[{built[i].right.way->id, built[i].right.reversed ? 1 : 0}].push_back(i);
   }
   for (std::size_t i = 0; i < built.size(); ++i) {
     Lane& a = map.lanes[i];
@@ -203,7 +205,7 @@ DYNGRAPH_DECL LaneMap lane_map_from_osm(const OsmDocument& doc, const geo::Local
   }
   for (std::size_t j = 0; j < built.size(); ++j) {
     Lane& b = map.lanes[j];
-    auto it = by_right_way.find({built[j].left.way->id, built[j].left.reversed});
+    auto it = by_right_way.find({built[j].left.way->id, built[j].left.reversed ? 1 : 0});
     if (it == by_right_way.end()) continue;
     for (std::size_t i : it->second) {
       Lane& a = map.lanes[i];  // a.right == b.left: a is left of b
@@ -274,17 +276,18 @@ DYNGRAPH_DECL OsmDocument osm_from_lane_map(const LaneMap& map, const geo::Local
   // (`must_be_forward` for left bounds). id < 0: a fresh id.
   auto way_for = [&](const Polyline& points, std::int64_t id, const OsmTags& tags, bool must_be_forward,
                      const std::string& what) {
-    if (points.rows() < 2) throw Error("lanelet2 writer: " + what + " has fewer than 2 points");
+    if (points.rows() < 2) dyngraph::detail::throw_message<Error>({"lanelet2 writer: ", what, " has fewer than 2 points"});
     std::vector<std::int64_t> refs = refs_of(points);
     if (auto it = way_of.find(id); id >= 0 && it != way_of.end()) {
       const std::vector<std::int64_t>& stored = doc.ways[it->second].node_refs;
       const bool forward = stored == refs;
       const bool backward = std::equal(stored.begin(), stored.end(), refs.rbegin(), refs.rend());
       if (!forward && !backward)
-        throw Error("lanelet2 writer: " + what + " shares way " + std::to_string(id) +
-                    " with another bound but has different points");
+        dyngraph::detail::throw_message<Error>(
+            {"lanelet2 writer: ", what, " shares way ", id, " with another bound but has different points"});
       if (!forward && must_be_forward)
-        throw Error("lanelet2 writer: " + what + " runs against the direction of its shared way " + std::to_string(id));
+        dyngraph::detail::throw_message<Error>(
+            {"lanelet2 writer: ", what, " runs against the direction of its shared way ", id});
       return id;
     }
     if (id < 0) id = next_id++;
@@ -295,8 +298,8 @@ DYNGRAPH_DECL OsmDocument osm_from_lane_map(const LaneMap& map, const geo::Local
   std::size_t bound_index = 0;
   for (const Lane& l : map.lanes) {
     if (l.type == LaneType::Crosswalk)
-      throw Error("lanelet2 writer: lane " + std::to_string(l.id) +
-                  " has type Crosswalk; lanelet2 crosswalks are written from LaneMap::crosswalks");
+      dyngraph::detail::throw_message<Error>(
+          {"lanelet2 writer: lane ", l.id, " has type Crosswalk; lanelet2 crosswalks are written from LaneMap::crosswalks"});
     const std::string what = "lane " + std::to_string(l.id);
     const std::int64_t left = way_for(l.left.points, bound_way_ids[bound_index++],
                                       tags_for_lane_mark(l.left.mark, l.left.color), true, what + " left bound");

@@ -9,6 +9,8 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <initializer_list>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -124,34 +126,47 @@ private:
 };
 
 #if DYNGRAPH_FUNCTION_BODIES
+/// The element an attribute belongs to, for error messages ("node", "way 10", "way 10 nd", ...; no id while the
+/// id itself is parsed): the checks pass these parts, and the text is built only when a message is.
+struct OsmElement {
+  const char* kind;
+  std::optional<std::int64_t> id;
+  const char* child = nullptr;
+};
+
+[[noreturn, gnu::cold, gnu::noinline]] inline void throw_osm_error(const std::string& file, std::uint64_t line,
+                                                                   const OsmElement& el, const char* attr,
+                                                                   std::initializer_list<dyngraph::detail::MessagePiece> problem) {
+  std::string field = el.kind;
+  if (el.id) field += " " + std::to_string(*el.id);
+  if (el.child) field += std::string(" ") + el.child;
+  if (attr) field += std::string(" ") + attr;
+  throw InputError(file, InputError::Location::at_line(line), std::move(field), dyngraph::detail::message(problem));
+}
+
 template <class T>
-T parse_osm_number(const pugi::xml_node& el, const char* attr, const std::string& file, std::uint64_t line,
-                   const std::string& element) {
-  const pugi::xml_attribute a = el.attribute(attr);
-  if (!a)
-    dyngraph::detail::throw_input_error(file, InputError::Location::at_line(line), {element, " ", attr},
-                                        {"missing attribute"});
+T parse_osm_number(const pugi::xml_node& node, const char* attr, const std::string& file, std::uint64_t line,
+                   const OsmElement& el) {
+  const pugi::xml_attribute a = node.attribute(attr);
+  if (!a) throw_osm_error(file, line, el, attr, {"missing attribute"});
   const std::string_view s = a.value();
   T v{};
   const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
   if (s.empty() || ec != std::errc() || end != s.data() + s.size())
-    dyngraph::detail::throw_input_error(file, InputError::Location::at_line(line), {element, " ", attr},
-                                        {"'", s, "' is not a valid number"});
+    throw_osm_error(file, line, el, attr, {"'", s, "' is not a valid number"});
   if constexpr (std::is_floating_point_v<T>)
-    if (!std::isfinite(v))
-      dyngraph::detail::throw_input_error(file, InputError::Location::at_line(line), {element, " ", attr},
-                                          {"'", s, "' is not finite"});
+    if (!std::isfinite(v)) throw_osm_error(file, line, el, attr, {"'", s, "' is not finite"});
   return v;
 }
 
-inline OsmTags parse_osm_tags(const pugi::xml_node& el, const std::string& file, const LineIndex& lines,
-                              const std::string& element) {
+inline OsmTags parse_osm_tags(const pugi::xml_node& node, const std::string& file, const LineIndex& lines,
+                              const OsmElement& el) {
   OsmTags tags;
-  for (pugi::xml_node t : el.children("tag")) {
+  for (pugi::xml_node t : node.children("tag")) {
     const pugi::xml_attribute k = t.attribute("k"), v = t.attribute("v");
     if (!k || !v)
-      dyngraph::detail::throw_input_error(file, InputError::Location::at_line(lines.line_of(t.offset_debug())),
-                                          {element, " tag"}, {"a tag needs attributes k and v"});
+      throw_osm_error(file, lines.line_of(t.offset_debug()), {el.kind, el.id, "tag"}, nullptr,
+                      {"a tag needs attributes k and v"});
     tags.emplace_back(k.value(), v.value());
   }
   return tags;
@@ -192,40 +207,37 @@ DYNGRAPH_DECL OsmDocument parse_osm(std::string_view xml, std::string file)
     if (name == "node") {
       OsmNode& n = doc.nodes.emplace_back();
       n.line = line;
-      n.id = detail::parse_osm_number<std::int64_t>(el, "id", doc.file, line, "node");
-      const std::string what = "node " + std::to_string(n.id);
+      n.id = detail::parse_osm_number<std::int64_t>(el, "id", doc.file, line, {"node", std::nullopt});
+      const detail::OsmElement what{"node", n.id};
       n.lat = detail::parse_osm_number<double>(el, "lat", doc.file, line, what);
       n.lon = detail::parse_osm_number<double>(el, "lon", doc.file, line, what);
-      if (std::abs(n.lat) > 90.0)
-        dyngraph::detail::throw_input_error(doc.file, InputError::Location::at_line(line), {what, " lat"},
-                                            {"outside [-90, 90] degrees"});
+      if (std::abs(n.lat) > 90.0) detail::throw_osm_error(doc.file, line, what, "lat", {"outside [-90, 90] degrees"});
       if (std::abs(n.lon) > 180.0)
-        dyngraph::detail::throw_input_error(doc.file, InputError::Location::at_line(line), {what, " lon"},
-                                            {"outside [-180, 180] degrees"});
+        detail::throw_osm_error(doc.file, line, what, "lon", {"outside [-180, 180] degrees"});
       n.tags = detail::parse_osm_tags(el, doc.file, lines, what);
     } else if (name == "way") {
       OsmWay& w = doc.ways.emplace_back();
       w.line = line;
-      w.id = detail::parse_osm_number<std::int64_t>(el, "id", doc.file, line, "way");
-      const std::string what = "way " + std::to_string(w.id);
+      w.id = detail::parse_osm_number<std::int64_t>(el, "id", doc.file, line, {"way", std::nullopt});
       for (pugi::xml_node nd : el.children("nd"))
-        w.node_refs.push_back(detail::parse_osm_number<std::int64_t>(nd, "ref", doc.file, line_of(nd), what + " nd"));
-      w.tags = detail::parse_osm_tags(el, doc.file, lines, what);
+        w.node_refs.push_back(
+            detail::parse_osm_number<std::int64_t>(nd, "ref", doc.file, line_of(nd), {"way", w.id, "nd"}));
+      w.tags = detail::parse_osm_tags(el, doc.file, lines, {"way", w.id});
     } else if (name == "relation") {
       OsmRelation& r = doc.relations.emplace_back();
       r.line = line;
-      r.id = detail::parse_osm_number<std::int64_t>(el, "id", doc.file, line, "relation");
-      const std::string what = "relation " + std::to_string(r.id);
+      r.id = detail::parse_osm_number<std::int64_t>(el, "id", doc.file, line, {"relation", std::nullopt});
+      const detail::OsmElement what{"relation", r.id, "member"};
       for (pugi::xml_node m : el.children("member")) {
         OsmMember& mem = r.members.emplace_back();
         mem.type = m.attribute("type").value();
         mem.role = m.attribute("role").value();
-        mem.ref = detail::parse_osm_number<std::int64_t>(m, "ref", doc.file, line_of(m), what + " member");
+        mem.ref = detail::parse_osm_number<std::int64_t>(m, "ref", doc.file, line_of(m), what);
         if (mem.type != "node" && mem.type != "way" && mem.type != "relation")
-          dyngraph::detail::throw_input_error(doc.file, InputError::Location::at_line(line_of(m)), {what, " member"},
-                                              {"type '", mem.type, "', expected node, way or relation"});
+          detail::throw_osm_error(doc.file, line_of(m), what, nullptr,
+                                  {"type '", mem.type, "', expected node, way or relation"});
       }
-      r.tags = detail::parse_osm_tags(el, doc.file, lines, what);
+      r.tags = detail::parse_osm_tags(el, doc.file, lines, {"relation", r.id});
     }
   }
   doc.index();

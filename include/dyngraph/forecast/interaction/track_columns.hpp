@@ -14,6 +14,7 @@
 #include "dyngraph/forecast/csv.hpp"
 #include "dyngraph/forecast/scenario.hpp"
 #include "dyngraph/util/compiled_functions.hpp"
+#include "dyngraph/util/error_message.hpp"
 
 namespace dyngraph::forecast::interaction {
 
@@ -72,22 +73,21 @@ DYNGRAPH_DECL TrackRow parse_track_row(const CsvReader& r, const TrackColumns& c
 {
   TrackRow row;
   row.track_id = r.field(c.track_id);
-  if (row.track_id.empty()) throw r.error(c.track_id, "empty, expected a track id");
+  if (row.track_id.empty()) r.throw_error(c.track_id, {"empty, expected a track id"});
   row.frame_id = parse_csv_int(r, c.frame_id);
   row.timestamp_ms = parse_csv_int(r, c.timestamp_ms);
   // Bounds far beyond any recording (centuries at 10 Hz) keep frame and time arithmetic free of overflow.
   if (row.frame_id < 0 || row.frame_id > kMaxFrame)
-    throw r.error(c.frame_id, std::to_string(row.frame_id) + " outside 0.." + std::to_string(kMaxFrame));
+    r.throw_error(c.frame_id, {row.frame_id, " outside 0..", kMaxFrame});
   if (row.timestamp_ms < 0 || row.timestamp_ms > kMaxFrame * kFrameMilliseconds)
-    throw r.error(c.timestamp_ms, std::to_string(row.timestamp_ms) + " outside 0.." +
-                                      std::to_string(kMaxFrame * kFrameMilliseconds));
+    r.throw_error(c.timestamp_ms, {row.timestamp_ms, " outside 0..", kMaxFrame * kFrameMilliseconds});
   const std::string_view type = r.field(c.agent_type);
   if (type == "car") {
     row.type = AgentType::Car;
   } else if (type == "pedestrian/bicycle") {
     row.type = AgentType::PedestrianOrBicycle;
   } else {
-    throw r.error(c.agent_type, "'" + std::string(type) + "', expected \"car\" or \"pedestrian/bicycle\"");
+    r.throw_error(c.agent_type, {"'", type, "', expected \"car\" or \"pedestrian/bicycle\""});
   }
   row.state.x = parse_csv_state_value(r, c.x, StateQuantity::Position);
   row.state.y = parse_csv_state_value(r, c.y, StateQuantity::Position);
@@ -104,7 +104,7 @@ DYNGRAPH_DECL TrackRow parse_track_row(const CsvReader& r, const TrackColumns& c
     row.state.length = box_value(*c.length, StateQuantity::BoxSize);
     row.state.width = box_value(*c.width, StateQuantity::BoxSize);
   } else if (row.type == AgentType::Car) {
-    throw r.error(c.agent_type, "a car needs psi_rad, length and width columns, which this file lacks");
+    r.throw_error(c.agent_type, {"a car needs psi_rad, length and width columns, which this file lacks"});
   }
   return row;
 }

@@ -22,6 +22,7 @@
 #include "dyngraph/forecast/scenario.hpp"
 #include "dyngraph/util/atomic_file.hpp"
 #include "dyngraph/util/compiled_functions.hpp"
+#include "dyngraph/util/error_message.hpp"
 #include "dyngraph/util/input_file.hpp"
 
 namespace dyngraph::forecast::interaction {
@@ -54,8 +55,8 @@ DYNGRAPH_DECL std::vector<RecordedTrack> parse_track_file(std::string_view text,
     if (cur == nullptr || cur->id != row.track_id) {
       const std::string id(row.track_id);
       if (seen.count(id))
-        throw r.error(cols.track_id, "track '" + id + "' appears again after other tracks; the rows of a track "
-                                     "must form one block");
+        r.throw_error(cols.track_id,
+                      {"track '", id, "' appears again after other tracks; the rows of a track must form one block"});
       seen.emplace(id, tracks.size());
       RecordedTrack& t = tracks.emplace_back();
       t.id = id;
@@ -66,20 +67,19 @@ DYNGRAPH_DECL std::vector<RecordedTrack> parse_track_file(std::string_view text,
       continue;
     }
     if (row.type != cur->type)
-      throw r.error(cols.agent_type, "track '" + cur->id + "' changes agent_type from '" +
-                                     std::string(to_string(cur->type)) + "' to '" + std::string(to_string(row.type)) + "'");
+      r.throw_error(cols.agent_type, {"track '", cur->id, "' changes agent_type from '", to_string(cur->type), "' to '",
+                                      to_string(row.type), "'"});
     const std::int64_t expected = cur->last_frame() + 1;
     if (row.frame_id <= cur->last_frame())
-      throw r.error(cols.frame_id, "duplicate or out-of-order (track_id, frame_id) = (" + cur->id + ", " +
-                                   std::to_string(row.frame_id) + "); expected frame " + std::to_string(expected));
+      r.throw_error(cols.frame_id, {"duplicate or out-of-order (track_id, frame_id) = (", cur->id, ", ", row.frame_id,
+                                    "); expected frame ", expected});
     if (row.frame_id != expected)
-      throw r.error(cols.frame_id, "frames of track '" + cur->id + "' are not contiguous: expected " +
-                                   std::to_string(expected) + ", found " + std::to_string(row.frame_id));
+      r.throw_error(cols.frame_id,
+                    {"frames of track '", cur->id, "' are not contiguous: expected ", expected, ", found ", row.frame_id});
     const std::int64_t expected_ms = cur->first_timestamp_ms + kFrameMilliseconds * (row.frame_id - cur->first_frame);
     if (row.timestamp_ms != expected_ms)
-      throw r.error(cols.timestamp_ms, "expected " + std::to_string(expected_ms) + " for frame " +
-                                       std::to_string(row.frame_id) + " (10 Hz), found " +
-                                       std::to_string(row.timestamp_ms));
+      r.throw_error(cols.timestamp_ms,
+                    {"expected ", expected_ms, " for frame ", row.frame_id, " (10 Hz), found ", row.timestamp_ms});
     cur->states.push_back(row.state);
   }
   return tracks;
