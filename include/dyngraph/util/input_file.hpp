@@ -17,13 +17,12 @@
 
 namespace dyngraph {
 
-/// Runs `read()` and returns its result. dyngraph::Error passes unchanged; std::bad_alloc and any other
-/// std::exception become an InputError for `file` (no position: the failing parser did not know it) whose
-/// problem names what happened. Use it at each public reader entry point, so no bare library message escapes.
-template <class Read>
-auto read_guarded(const std::string& file, Read&& read) -> decltype(std::forward<Read>(read)()) {
+namespace detail {
+/// read_guarded's handler, called from its catch block: rethrows the exception in flight as read_guarded says.
+/// One cold function instead of the handlers' code in every read_guarded instantiation.
+[[noreturn, gnu::cold, gnu::noinline]] inline void rethrow_as_input_error(const std::string& file) {
   try {
-    return std::forward<Read>(read)();
+    throw;
   } catch (const Error&) {
     throw;
   } catch (const std::bad_alloc&) {
@@ -31,6 +30,19 @@ auto read_guarded(const std::string& file, Read&& read) -> decltype(std::forward
                      "out of memory while reading (a size in the file is larger than the memory available)");
   } catch (const std::exception& e) {
     throw InputError(file, InputError::Location::none(), "", std::string("unreadable: ") + e.what());
+  }
+}
+}  // namespace detail
+
+/// Runs `read()` and returns its result. dyngraph::Error passes unchanged; std::bad_alloc and any other
+/// std::exception become an InputError for `file` (no position: the failing parser did not know it) whose
+/// problem names what happened. Use it at each public reader entry point, so no bare library message escapes.
+template <class Read>
+auto read_guarded(const std::string& file, Read&& read) -> decltype(std::forward<Read>(read)()) {
+  try {
+    return std::forward<Read>(read)();
+  } catch (...) {
+    detail::rethrow_as_input_error(file);
   }
 }
 
