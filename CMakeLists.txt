@@ -15,7 +15,6 @@ option(DYNGRAPH_WERROR "Treat warnings in project code as errors" OFF)
 option(DYNGRAPH_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer (./dev sanitize)" OFF)
 option(DYNGRAPH_BUILD_FUZZERS "Build the libFuzzer targets of tests/fuzz (needs clang; ./dev fuzz)" OFF)
 option(DYNGRAPH_NATIVE_ARCH "Build the project's own programs (progd, tests, benchmarks, examples) for this machine's ISA" OFF)
-option(DYNGRAPH_EIGEN_BLAS "Let Eigen hand the project's own programs' matrix products to OpenBLAS (EIGEN_USE_BLAS)" OFF)
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -124,14 +123,19 @@ if(DYNGRAPH_NATIVE_ARCH)
     # GCC 12 reports -Wmaybe-uninitialized inside its own AVX-512 intrinsics (_mm256_undefined_pd, GCC bug 105593).
     $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-maybe-uninitialized>)
 endif()
-# Eigen's products through an external BLAS (docs/performance.md, "Eigen's kernels or OpenBLAS"): like the ISA, a
-# choice of the project's own programs only, never exported. Run them with OPENBLAS_NUM_THREADS=1 (one BLAS thread
-# per worker: the programs parallelise over scenes themselves).
-if(DYNGRAPH_EIGEN_BLAS)
-  set(BLA_VENDOR OpenBLAS)
-  find_package(BLAS REQUIRED)
+# Eigen's products through OpenBLAS (DYNGRAPH_EIGEN_BLAS: OFF, ON, or AUTO, measured on this machine;
+# docs/performance.md, "Eigen's kernels or OpenBLAS"): like the ISA, a choice of the project's own programs only,
+# never pushed onto the header-only targets. The compiled libraries are built with it too (they hold the tape
+# operations' products), so in the installed package dyngraph::compiled then needs OpenBLAS (dyngraphConfig.cmake
+# finds it). Each program gets one BLAS thread per calling thread (cmake/programs/openblas_one_thread.cpp).
+include(dyngraphEigenBlas)  # DYNGRAPH_USE_OPENBLAS
+if(DYNGRAPH_USE_OPENBLAS)
   target_compile_definitions(dyngraph_warnings INTERFACE EIGEN_USE_BLAS)
   target_link_libraries(dyngraph_warnings INTERFACE BLAS::BLAS)
+  target_sources(dyngraph_warnings INTERFACE
+    $<$<STREQUAL:$<TARGET_PROPERTY:TYPE>,EXECUTABLE>:${PROJECT_SOURCE_DIR}/cmake/programs/openblas_one_thread.cpp>)
+  target_link_libraries(dyngraph_compiled PRIVATE $<INSTALL_INTERFACE:BLAS::BLAS>)
+  target_link_libraries(dyngraph_progd_compiled PRIVATE $<INSTALL_INTERFACE:BLAS::BLAS>)
 endif()
 target_link_libraries(dyngraph_compiled PRIVATE $<BUILD_INTERFACE:dyngraph_warnings>)
 target_link_libraries(dyngraph_progd_compiled PRIVATE $<BUILD_INTERFACE:dyngraph_warnings>)

@@ -123,3 +123,11 @@ endforeach()
 add_executable(toolchain_constant_block_copies ${PROJECT_SOURCE_DIR}/cmake/probes/constant_block_copies.cpp)
 target_link_libraries(toolchain_constant_block_copies PRIVATE dyngraph_warnings)
 add_test(NAME toolchain_constant_block_copies COMMAND toolchain_constant_block_copies)
+
+# With the products on OpenBLAS, every program runs it on one thread per caller, whatever the environment says.
+if(DYNGRAPH_USE_OPENBLAS)
+  add_executable(openblas_one_thread_check openblas_one_thread_check.cpp)
+  target_link_libraries(openblas_one_thread_check PRIVATE dyngraph_warnings)
+  add_test(NAME openblas_one_thread_per_caller COMMAND openblas_one_thread_check)
+  set_tests_properties(openblas_one_thread_per_caller PROPERTIES ENVIRONMENT OPENBLAS_NUM_THREADS=2)
+endif()

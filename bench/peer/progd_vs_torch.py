@@ -293,12 +293,13 @@ def main():
             rows.append({"scene": name, "agents": key[0], "targets": key[1], "lanes": key[2], "train": train,
                          "threads": t, "gflop": s["first"]["gflop"] * (3 if train else 1),
                          "gemm_gflops": statistics.median(r["gemm_gflops"] for r, _, _ in runs["C++"]),
+                         "products": runs["C++"][0][0]["products"],
                          "edges": s["first"]["edges"],
                          "C++": summary(runs["C++"]), "torch": summary(runs["torch"])})
     with open(os.path.join(a.out, "results.json"), "w") as f:
         json.dump(rows, f, indent=1)
-    print(f"\n{rounds} rounds, {repeat} timed passes per run on the paper-sized scene; torch on "
-          f"{rows[0]['torch']['blas']}, OMP_WAIT_POLICY {a.wait_policies} at T > 1")
+    print(f"\n{rounds} rounds, {repeat} timed passes per run on the paper-sized scene; C++ products on "
+          f"{rows[0]['products']}, torch on {rows[0]['torch']['blas']}, OMP_WAIT_POLICY {a.wait_policies} at T > 1")
     if "inference" in tables:
         print_step_table(rows, train=False)
     if "training" in tables:

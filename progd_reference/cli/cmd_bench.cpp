@@ -49,6 +49,13 @@ double median_of(std::vector<double> values) {
   return values[values.size() / 2];
 }
 
+// What computes the matrix products: DYNGRAPH_EIGEN_BLAS builds hand them to OpenBLAS.
+#ifdef EIGEN_USE_BLAS
+constexpr const char* products_backend = "OpenBLAS";
+#else
+constexpr const char* products_backend = "Eigen";
+#endif
+
 // Single-thread GFLOP/s of a rows x d times d x d product (the machine's ceiling for the model's GEMMs).
 double gemm_gflops(dyngraph::Index rows, dyngraph::Index d) {
   const dyngraph::RowMatrix<float> a = dyngraph::RowMatrix<float>::Random(rows, d), w = dyngraph::RowMatrix<float>::Random(d, d);
@@ -71,9 +78,10 @@ int run(const std::vector<std::string>& argv) {
                         "scene on T threads (latency: intra-op threading of its large operations); --scenes S instead\n"
                         "runs S copies of the scene at once, one thread each (throughput: the time per round divided\n"
                         "by S). Writes {\"median_ms\", \"min_ms\", \"max_ms\", \"median_cpu_ms\" (process CPU time\n"
-                        "per scenario), \"gflop\", \"gflops\", \"gemm_gflops\", \"threads\", \"scenes\", \"phases\"\n"
-                        "(--train: median wall / CPU ms of forward + loss, backward, update), \"edges\" (per relation\n"
-                        "of the lane, polyline and fusion graphs and of the decoder's snapshots, summed)}.");
+                        "per scenario), \"gflop\", \"gflops\", \"gemm_gflops\", \"products\" (Eigen or OpenBLAS, as built),\n"
+                        "\"threads\", \"scenes\", \"phases\" (--train: median wall / CPU ms of forward + loss,\n"
+                        "backward, update), \"edges\" (per relation of the lane, polyline and fusion graphs and of the\n"
+                        "decoder's snapshots, summed)}.");
   args.option("preset", "a preset (interaction, av2, small) or a JSON config file", "interaction")
       .option("agents", "agents in the scene", "15")
       .option("interesting", "agents to predict", "6")
@@ -188,12 +196,13 @@ int run(const std::vector<std::string>& argv) {
   char figures[512];
   std::snprintf(figures, sizeof figures,
                 "{\"median_ms\": %.4f, \"min_ms\": %.4f, \"max_ms\": %.4f, \"median_cpu_ms\": %.4f, \"gflop\": %.5f, "
-                "\"gflops\": %.2f, \"gemm_gflops\": %.2f, \"threads\": %lld, \"scenes\": %lld, \"train\": %s, \"agents\": %lld, "
+                "\"gflops\": %.2f, \"gemm_gflops\": %.2f, \"products\": \"%s\", \"threads\": %lld, \"scenes\": %lld, \"train\": %s, \"agents\": %lld, "
                 "\"targets\": %lld, \"lane_nodes\": %lld, \"phases\": ",
                 median, *std::min_element(times.begin(), times.end()), *std::max_element(times.begin(), times.end()),
                 median_of(cpu_times), gflop,
                 gflop / (median * 1e-3),
-                gemm_gflops(std::max<dyngraph::Index>(batch.num_lanes(), 64), config.hidden), threads, scenes,
+                gemm_gflops(std::max<dyngraph::Index>(batch.num_lanes(), 64), config.hidden), products_backend, threads,
+                scenes,
                 train ? "true" : "false", static_cast<long long>(batch.num_agents()),
                 static_cast<long long>(batch.num_targets()), static_cast<long long>(batch.num_lanes()));
   const std::string json = figures + phases + ", \"edges\": " + edges + "}\n";

@@ -84,16 +84,16 @@ void add_block_product(StridedRowBlock<Scalar> dst, const StridedMap<Scalar, Lhs
 }
 
 // dst += lhs * rhs on the intra-op threads, with `steps` around each block. Each part takes a block of dst's
-// rows (of dst's columns when dst has too few rows to split), runs steps.before on it, adds its product and
-// runs steps.after: the split never crosses the inner dimension, so every element is summed as by one
-// whole-matrix GEMM.
+// rows (of dst's columns when dst has too few rows to split, if parallel::split_products_by_columns), runs
+// steps.before on it, adds its product and runs steps.after: the split never crosses the inner dimension, so
+// every element is summed as by one whole-matrix GEMM.
 template <class Scalar, int LhsOrder, int RhsOrder>
 void add_strided_product(RowMatrix<Scalar>& dst, const StridedMap<Scalar, LhsOrder>& lhs,
                          const StridedMap<Scalar, RhsOrder>& rhs, const ProductBlockSteps<Scalar>& steps) {
   const Index m = dst.rows(), n = dst.cols();
   const bool worthwhile = 2.0 * static_cast<double>(m) * static_cast<double>(n) * static_cast<double>(lhs.cols()) >=
                           parallel::min_parallel_flops;
-  if (m >= 2 * parallel::split_granule || n < 2 * parallel::split_granule) {
+  if (m >= 2 * parallel::split_granule || n < 2 * parallel::split_granule || !parallel::split_products_by_columns) {
     parallel::parallel_ranges(m, parallel::split_granule, worthwhile, [&](Index r0, Index r1) {
       add_block_product(strided_dst(dst.middleRows(r0, r1 - r0)), strided(lhs.middleRows(r0, r1 - r0)), rhs, steps,
                         Index(0));

@@ -16,7 +16,7 @@
 /// result and never a partial sum of another part's; a product is split only along the rows or the columns of
 /// its result, never along its inner dimension, and at multiples of split_granule, so every element is
 /// computed by the same GEMM kernel with the same summation order as on one thread (tests/autodiff/
-/// test_intra_op.cpp checks this for the shapes ProgD uses).
+/// test_intra_op.cpp checks this for the shapes ProgD uses; with OpenBLAS only by rows: split_products_by_columns).
 ///
 /// Thread safety: the pool runs one operation at a time. An operation that finds it busy (another thread's
 /// operation, or a nested one) runs on its own thread instead, with the same result. A thread inside a
@@ -43,6 +43,14 @@ namespace dyngraph::parallel {
 /// register block Eigen uses for float and double (mr = 48 for float with AVX-512, 24 with AVX, nr = 4 or 8),
 /// so each element lands in the same kind of micro-kernel as without the split.
 inline constexpr Index split_granule = 48;
+/// Whether a product may also be split along its result's columns (when it has too few rows). Eigen's kernels sum
+/// every element in the same order either way; OpenBLAS's sgemm (EIGEN_USE_BLAS) does so only when a row-major
+/// result is split by rows, its column blocks change the last bits, so with it such products run on one thread.
+#ifdef EIGEN_USE_BLAS
+inline constexpr bool split_products_by_columns = false;
+#else
+inline constexpr bool split_products_by_columns = true;
+#endif
 /// A product of fewer multiply-adds x 2 than this runs on one thread (the hand-off costs a few microseconds).
 inline constexpr double min_parallel_flops = 4.0e6;
 /// A row-wise loop over fewer result elements than this runs on one thread.

@@ -51,6 +51,12 @@ TEST_CASE("progd bench: the edges of its straight road, counted by hand") {
   const nlohmann::json out = figures(run_bench(kTinyScene));
   CHECK(out.at("lane_nodes") == 40);
   CHECK(out.at("phases").is_null());
+  // The test is built with the same flags as progd (every program of the project gets the same ones).
+#ifdef EIGEN_USE_BLAS
+  CHECK(out.at("products") == "OpenBLAS");
+#else
+  CHECK(out.at("products") == "Eigen");
+#endif
   const nlohmann::json& e = out.at("edges");
   // Each lanelet of 20 nodes chains them by 19 predecessor (and 19 successor) edges; the lanelets are in
   // different rows, so none follows the other. Lane changes: each of the 20 nodes of row 0 has a left edge,

@@ -24,7 +24,10 @@ If only gradients fail and such near-ties exist (for max aggregation, between me
 more than DISTINCT apart; swapping near-identical rows changes nothing), the twin's backward is repeated with one
 of them at a time (the MAX_RETRIES smallest gaps of both kinds) sent the other way: a max's gradient to the
 runner-up edge, a ReLU's through the other side of 0 (values unchanged); the case passes if one such routing meets
-every gradient bound, and the routed near-tie is printed.
+every gradient bound, and the routed near-ties are printed. Where several near-ties came out the other way (C++
+with its products on OpenBLAS, cv_offsets: a max aggregation and two ReLUs, each alone leaving 2-8 of 140 failing
+gradients, the three together every gradient within 1.9e-5), they are added greedily: each step routes the
+candidate that leaves the fewest failing gradients, while that number falls, up to MAX_ROUTED near-ties.
 Rounding of the twin's own float32 backward: where outputs and loss agree but gradients still fail, the twin is
 run once more in float64 (the same inputs and weights, upcast) as the judge of exact arithmetic. The case passes
 if every C++ gradient meets the same 1e-3 bound against the float64 gradients: then the float32 twin, not the C++
@@ -44,7 +47,7 @@ import sys
 import torch
 
 VANISHING = 1e-6
-NEAR_TIE, DISTINCT, MAX_RETRIES = 1e-6, 1e-3, 8
+NEAR_TIE, DISTINCT, MAX_RETRIES, MAX_ROUTED = 1e-6, 1e-3, 8, 4
 INTERACTION = {"preset": "interaction"}
 GROUPS = {
     # the paper's model at the interaction preset's sizes, on generated and on real scenes
@@ -156,6 +159,30 @@ def run_twin(twin, routing, params, batch, routed=()):
     return out, terms, best
 
 
+def route_near_ties(twin, routing, params, batch, ours, candidates, failing):
+    """Greedily sends near-ties of `candidates` ((gap, key), smallest gaps first) the other way in the twin's
+    backward, one more per step (the one that leaves the fewest failing gradients, if it leaves fewer than before),
+    at most MAX_ROUTED of them: ([(gap, key)] routed, the worst gradient error) once every gradient meets its
+    bound, else ([], None)."""
+    routed = []
+    while len(routed) < MAX_ROUTED:
+        best = None
+        for candidate in candidates:
+            if candidate in routed:
+                continue
+            run_twin(twin, routing, params, batch, [key for _, key in routed + [candidate]])
+            retry, error, _ = gradient_failures(ours, params)
+            if not retry:
+                return routed + [candidate], error
+            if best is None or len(retry) < best[0]:
+                best = (len(retry), candidate)
+        if best is None or best[0] >= failing:
+            return [], None
+        failing = best[0]
+        routed.append(best[1])
+    return [], None
+
+
 def twin_gradients_in_float64(twin, files):
     """The twin's parameter gradients of the total loss in float64 on the case's files (inputs and weights upcast)."""
     def upcast(tensors):
@@ -227,14 +254,12 @@ def check_case(twin, routing, reference, work, name, config, source, scenes):
     gradients, worst["grad"], vanishing = gradient_failures(ours, params)
     twin32 = {n: (p.grad if p.grad is not None else torch.zeros_like(p)).double() for n, p in params.t.items()}
     routed_note = ""
-    if gradients and not failures:  # outputs and loss agree: a near-tie sent the other way?
-        for gap, key in near_ties[:MAX_RETRIES]:
-            run_twin(twin, routing, params, batch, [key])
-            retry, error, _ = gradient_failures(ours, params)
-            if not retry:
-                gradients, worst["grad"] = [], error
-                routed_note = "; " + describe(gap, key)
-                break
+    if gradients and not failures:  # outputs and loss agree: near-ties sent the other way?
+        routed, error_routed = route_near_ties(twin, routing, params, batch, ours, near_ties[:MAX_RETRIES],
+                                               len(gradients))
+        if routed:
+            gradients, worst["grad"] = [], error_routed
+            routed_note = "".join("; " + describe(gap, key) for gap, key in routed)
     if gradients and not failures:  # the float32 twin's own rounding? exact arithmetic decides
         routing.reset()
         exact = twin_gradients_in_float64(twin, files)
