@@ -1,6 +1,7 @@
 // Intra-op threading (parallel/intra_op.hpp): the partition parallel_ranges hands out, SingleThreadedScope, errors,
 // and that every threaded operation gives bit-identical values and gradients at 1, 2 and 3 threads, at ProgD's
-// shapes and at odd ones; DataParallel's gradients do not depend on the intra-op thread count either.
+// shapes and at odd ones; the threaded backward of the gathers and scatters agrees with central finite
+// differences at 2 threads; DataParallel's gradients do not depend on the intra-op thread count either.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -219,6 +220,58 @@ TEST_CASE("threaded row loops (gather_add_rows, relu_gather_add_rows, add_n, mas
   const M one = no_grad_max(1);
   CHECK((no_grad_max(2).array() == one.array()).all());
   CHECK((no_grad_max(3).array() == one.array()).all());
+}
+
+TEST_CASE("threaded gather and scatter backward (by columns, by rows) and scatter_add_rows equal one thread") {
+  // ProgD's lane -> agent candidate edges at d = 256; the message rows of a HeteroConv relation whose receiver
+  // and sender columns are blocks of one matrix (disjoint: split; overlapping: one thread, same result).
+  const Index nodes = 400, edges = 1340, d = 256;
+  using M = RowMatrix<float>;
+  using Vs = std::vector<Var<float>>;
+  const M src = random_matrix<float>(edges, d, 30), wide = random_matrix<float>(nodes, 3 * d, 31),
+          c = random_matrix<float>(edges, d, 32);
+  const std::vector<Index> ia = random_index(edges, nodes, 33), ib = random_index(edges, nodes, 34);
+  REQUIRE(edges * d >= parallel::min_parallel_elements);  // large enough to be split
+  same_at_every_thread_count<float>({src}, [&](const Vs& v) { return scatter_add_rows(v[0], ia, nodes); });
+  same_at_every_thread_count<float>({src}, [&](const Vs& v) { return scatter_mean_rows(v[0], ia, nodes); });
+  for (Index b_col : {Index(0), d, Index(100), 2 * d}) {
+    CAPTURE(b_col);
+    same_at_every_thread_count<float>(
+        {wide, c}, [&](const Vs& v) { return relu_gather_add_blocks(v[0], 0, ia, v[0], b_col, ib, v[1]); });
+  }
+  // The same rows gathered as a and as b (each gradient entry receives a's edges, then b's).
+  same_at_every_thread_count<float>({src.topRows(nodes)}, [&](const Vs& v) { return gather_add_rows(v[0], ia, v[0], ib); });
+}
+
+TEST_CASE("threaded gather and scatter backward agree with finite differences at 2 threads") {
+  // Few source rows, many edges: every source row receives about 85 edge rows, the split is taken (256 x 256
+  // entries), and checking the few inputs stays cheap. The scatters take mul(gathered rows, r), r fixed and
+  // random, so no two rows of a segment tie.
+  const Index rows = 3, edges = 256, d = 256, segments = 40;
+  REQUIRE(edges * d >= parallel::min_parallel_elements);
+  const std::vector<Index> ia = random_index(edges, rows, 40), ib = random_index(edges, rows, 41),
+                           seg = random_index(edges, segments, 42);
+  const RowMatrix<double> a = random_matrix<double>(rows, d, 43), b = random_matrix<double>(rows, d, 44),
+                          wide = random_matrix<double>(rows, 2 * d, 45), c = random_matrix<double>(edges, d, 46),
+                          r = random_matrix<double>(edges, d, 47);
+  using Vs = std::vector<Var<double>>;
+  parallel::IntraOpThreadsScope scope(2);
+  const auto agrees = [](const std::vector<RowMatrix<double>>& inputs, auto f) {
+    const GradCheckResult result = check_gradients([&](Tape<double>&, const Vs& v) { return f(v); }, inputs);
+    CHECK_MESSAGE(result.ok, result.report);
+  };
+  agrees({a}, [&](const Vs& v) { return gather_rows(v[0], ia); });
+  agrees({a, b}, [&](const Vs& v) { return gather_add_rows(v[0], ia, v[1], ib); });
+  agrees({a, b}, [&](const Vs& v) { return relu_gather_add_rows(v[0], ia, v[1], ib, v[0].tape->constant(c)); });
+  agrees({wide}, [&](const Vs& v) { return relu_gather_add_blocks(v[0], 0, ia, v[0], d, ib, v[0].tape->constant(c)); });
+  const auto spread = [&](const Vs& v) { return mul(gather_rows(v[0], ia), v[0].tape->constant(r)); };
+  agrees({a}, [&](const Vs& v) { return scatter_add_rows(spread(v), seg, segments); });
+  agrees({a}, [&](const Vs& v) { return scatter_mean_rows(spread(v), seg, segments); });
+  // scatter_max_rows' backward is split by segments: many enough of them here.
+  const Index many = 300;
+  REQUIRE(many * d >= parallel::min_parallel_elements);
+  const std::vector<Index> many_seg = random_index(edges, many, 48);
+  agrees({a}, [&](const Vs& v) { return scatter_max_rows(spread(v), many_seg, many); });
 }
 
 TEST_CASE("threaded linear_blocks equals one thread: split by rows (400 lane nodes) and by blocks (15 agents)") {

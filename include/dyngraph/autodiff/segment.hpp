@@ -7,6 +7,12 @@
 /// source (an edge), the destination row (a node) in [0, num_segments). Indices are validated (dyngraph::Error
 /// on an out-of-range index) and copied into the backward closure, so the caller's vector may die.
 /// Empty segments give 0 rows of output values (and receive no gradient). Backward accumulates (+=).
+///
+/// Threads (parallel/intra_op.hpp), when large enough: a loop that writes one row per edge or per node is split
+/// by those rows; a scatter-add into shared rows (the backward of the gathers, scatter_add_rows' forward) is
+/// split by columns, each part adding its columns of every row in row order; so values and gradients are the
+/// same at any thread count, bit for bit. segment_softmax and scatter_mean_rows' forward run on the calling
+/// thread; edge_attention: see there.
 
 #include <algorithm>
 #include <array>
@@ -40,25 +46,39 @@ inline void check_segment_args(Index rows, std::span<const Index> segment, Index
   check_indices(segment, num_segments, op, "segment");
 }
 
-/// dst row k += src row index[k], for every k (row-major rows of width c). Accumulates.
+/// Column granule of the loops split by columns below: 16 entries (a 64-byte cache line of floats), so two parts
+/// rarely write one line.
+inline constexpr Index column_granule = 16;
+
+/// dst row k += src row index[k], for rows k in [k0, k1) (row-major rows of width c). Accumulates.
 template <class Scalar>
-void add_gathered_rows(const Scalar* src, std::span<const Index> index, Scalar* dst, Index c) {
-  for (std::size_t k = 0; k < index.size(); ++k) {
-    const Scalar* from = src + index[k] * c;
-    Scalar* to = dst + static_cast<Index>(k) * c;
+void add_gathered_rows(const Scalar* src, std::span<const Index> index, Scalar* dst, Index c, Index k0, Index k1) {
+  for (Index k = k0; k < k1; ++k) {
+    const Scalar* from = src + index[static_cast<std::size_t>(k)] * c;
+    Scalar* to = dst + k * c;
     for (Index j = 0; j < c; ++j) to[j] += from[j];
   }
 }
 
-/// dst row index[k] += src row k, for every k: src has rows of width c; dst's rows are dst_stride apart and c
-/// wide from dst (a column block when dst_stride > c). Accumulates.
+/// dst row index[k] += src row k, for every k in order, in columns [j0, j1) only: src has rows of width c; dst's
+/// rows are dst_stride apart (a column block of a wider matrix when dst_stride > c). Accumulates. Parts that own
+/// disjoint column ranges may run concurrently: each entry of dst receives its rows in the same order as in one
+/// call over all columns.
 template <class Scalar>
-void add_scattered_rows(const Scalar* src, std::span<const Index> index, Scalar* dst, Index c, Index dst_stride) {
+void add_scattered_rows(const Scalar* src, std::span<const Index> index, Scalar* dst, Index c, Index dst_stride,
+                        Index j0, Index j1) {
   for (std::size_t k = 0; k < index.size(); ++k) {
     const Scalar* from = src + static_cast<Index>(k) * c;
     Scalar* to = dst + index[k] * dst_stride;
-    for (Index j = 0; j < c; ++j) to[j] += from[j];
+    for (Index j = j0; j < j1; ++j) to[j] += from[j];
   }
+}
+
+/// add_scattered_rows over all c columns, split by columns over the intra-op threads when large enough.
+template <class Scalar>
+void scatter_rows_by_columns(const Scalar* src, std::span<const Index> index, Scalar* dst, Index c, Index dst_stride) {
+  parallel::parallel_ranges(c, column_granule, static_cast<Index>(index.size()) * c >= parallel::min_parallel_elements,
+                            [&](Index j0, Index j1) { add_scattered_rows(src, index, dst, c, dst_stride, j0, j1); });
 }
 
 }  // namespace detail
@@ -83,7 +103,7 @@ Var<Scalar> gather_rows(Var<Scalar> a, std::span<const Index> index) {
   }
   if (t.requires_grad(out))
     t.set_backward(out, [ia = a.id, out, idx = std::vector<Index>(index.begin(), index.end()), c](Tape<Scalar>& tp) {
-      detail::add_scattered_rows(tp.grad(out).data(), std::span<const Index>(idx), tp.grad_acc(ia).data(), c, c);
+      detail::scatter_rows_by_columns(tp.grad(out).data(), std::span<const Index>(idx), tp.grad_acc(ia).data(), c, c);
     });
   return t.var(out);
 }
@@ -138,16 +158,37 @@ Var<Scalar> gather_add_node(const GatheredBlock<Scalar>& a, const GatheredBlock<
     indices.insert(indices.end(), b.index.begin(), b.index.end());
     t.set_backward(out, [id_a = a.var.id, col_a = a.col, id_b = b.var.id, col_b = b.col, ic, out, width, relu,
                          indices = std::move(indices)](Tape<Scalar>& tp) {
-      const RowMatrix<Scalar>& g = relu ? relu_masked_grad(tp, out) : tp.grad(out);
+      // The ReLU's mask is applied to the node's own gradient in place (consumed after this closure, as in
+      // relu_masked_grad), inside the parts below.
+      Scalar* masked = relu ? tp.grad_acc(out).data() : nullptr;
+      const Scalar* g = relu ? masked : tp.grad(out).data();
+      const Scalar* y = tp.value(out).data();
       const std::span<const Index> all(indices);
-      const std::size_t m = indices.size() / 2;
-      const auto scatter = [&](Index id, Index col, std::span<const Index> index) {
-        RowMatrix<Scalar>& ga = tp.grad_acc(id);
-        add_scattered_rows(g.data(), index, ga.data() + col, width, ga.cols());
+      const Index m = static_cast<Index>(indices.size() / 2);
+      // The gradients to fill, null where none is needed (grad_acc allocates: called here, not in the parts).
+      const auto acc = [&](Index id) { return id >= 0 && tp.requires_grad(id) ? &tp.grad_acc(id) : nullptr; };
+      RowMatrix<Scalar> *ga = acc(id_a), *gb = acc(id_b), *gc = acc(ic);
+      // Split by columns of g: a part adds its columns of every edge, in edge order, so each gradient entry
+      // receives the same terms in the same order at any thread count. Unless two of the targets are one matrix
+      // whose blocks partly overlap (a part's columns would then meet another part's).
+      const auto overlap = [&](const RowMatrix<Scalar>* x, Index col_x, const RowMatrix<Scalar>* z, Index col_z) {
+        return x != nullptr && x == z && col_x != col_z && std::abs(col_x - col_z) < width;
       };
-      if (tp.requires_grad(id_a)) scatter(id_a, col_a, all.first(m));
-      if (tp.requires_grad(id_b)) scatter(id_b, col_b, all.last(m));
-      if (ic >= 0 && tp.requires_grad(ic)) tp.grad_acc(ic) += g;
+      const bool disjoint = !overlap(ga, col_a, gb, col_b) && !overlap(ga, col_a, gc, 0) && !overlap(gb, col_b, gc, 0);
+      parallel::parallel_ranges(width, column_granule, disjoint && m * width >= parallel::min_parallel_elements,
+                                [&](Index j0, Index j1) {
+        if (relu)
+          for (Index k = 0; k < m * width; k += width)
+            for (Index j = j0; j < j1; ++j)
+              if (!(y[k + j] > Scalar(0))) masked[k + j] = Scalar(0);
+        if (ga != nullptr) add_scattered_rows<Scalar>(g, all.first(static_cast<std::size_t>(m)), ga->data() + col_a,
+                                                      width, ga->cols(), j0, j1);
+        if (gb != nullptr) add_scattered_rows<Scalar>(g, all.last(static_cast<std::size_t>(m)), gb->data() + col_b,
+                                                      width, gb->cols(), j0, j1);
+        if (gc != nullptr)
+          for (Index k = 0; k < m * width; k += width)
+            for (Index j = j0; j < j1; ++j) gc->data()[k + j] += g[k + j];
+      });
     });
   }
   return t.var(out);
@@ -211,12 +252,17 @@ Var<Scalar> scatter_add_rows(Var<Scalar> src, std::span<const Index> segment, In
   {
     auto& ym = t.value_mut(out);
     ym.setZero();
-    detail::add_scattered_rows(t.value(src.id).data(), segment, ym.data(), c, c);
+    detail::scatter_rows_by_columns(t.value(src.id).data(), segment, ym.data(), c, c);
   }
   if (t.requires_grad(out))
     t.set_backward(out, [ia = src.id, out, seg = std::vector<Index>(segment.begin(), segment.end()), c](
                             Tape<Scalar>& tp) {
-      detail::add_gathered_rows(tp.grad(out).data(), std::span<const Index>(seg), tp.grad_acc(ia).data(), c);
+      const Scalar* g = tp.grad(out).data();
+      Scalar* ga = tp.grad_acc(ia).data();
+      const Index e = static_cast<Index>(seg.size());
+      parallel::parallel_ranges(e, 1, e * c >= parallel::min_parallel_elements, [&](Index k0, Index k1) {
+        detail::add_gathered_rows(g, std::span<const Index>(seg), ga, c, k0, k1);
+      });
     });
   return t.var(out);
 }
@@ -248,12 +294,17 @@ Var<Scalar> scatter_mean_rows(Var<Scalar> src, std::span<const Index> segment, I
                          inv_count = std::move(inv_count)](Tape<Scalar>& tp) {
       const Scalar* g = tp.grad(out).data();
       Scalar* ga = tp.grad_acc(ia).data();
-      for (std::size_t k = 0; k < seg.size(); ++k) {
-        const Scalar w = inv_count[static_cast<std::size_t>(seg[k])];
-        const Scalar* gs = g + seg[k] * c;
-        Scalar* dst = ga + static_cast<Index>(k) * c;
-        for (Index j = 0; j < c; ++j) dst[j] += gs[j] * w;
-      }
+      const Index e = static_cast<Index>(seg.size());
+      // Each edge's row is its own: split by edges.
+      parallel::parallel_ranges(e, 1, e * c >= parallel::min_parallel_elements, [&](Index k0, Index k1) {
+        for (Index k = k0; k < k1; ++k) {
+          const Index s = seg[static_cast<std::size_t>(k)];
+          const Scalar w = inv_count[static_cast<std::size_t>(s)];
+          const Scalar* gs = g + s * c;
+          Scalar* dst = ga + k * c;
+          for (Index j = 0; j < c; ++j) dst[j] += gs[j] * w;
+        }
+      });
     });
   return t.var(out);
 }
@@ -312,11 +363,18 @@ Var<Scalar> scatter_max_rows(Var<Scalar> src, std::span<const Index> segment, In
     });
   }
   if (with_grad)
-    t.set_backward(out, [ia = src.id, out, arg = std::move(arg), c](Tape<Scalar>& tp) {
+    t.set_backward(out, [ia = src.id, out, arg = std::move(arg), c, num_segments](Tape<Scalar>& tp) {
       const Scalar* g = tp.grad(out).data();
       Scalar* ga = tp.grad_acc(ia).data();
-      for (std::size_t q = 0; q < arg.size(); ++q)
-        if (arg[q] >= 0) ga[arg[q] * c + static_cast<Index>(q) % c] += g[q];
+      // Entry (s, j) adds into (arg, j) with arg a row of segment s: no two entries meet, so split by segments.
+      parallel::parallel_ranges(num_segments, 1, num_segments * c >= parallel::min_parallel_elements,
+                                [&](Index s0, Index s1) {
+        for (Index s = s0; s < s1; ++s)
+          for (Index j = 0; j < c; ++j) {
+            const Index from = arg[static_cast<std::size_t>(s * c + j)];
+            if (from >= 0) ga[from * c + j] += g[s * c + j];
+          }
+      });
     });
   return t.var(out);
 }
