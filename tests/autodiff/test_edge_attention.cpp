@@ -1,7 +1,8 @@
 // ad::edge_attention against the composition of the unfused operations it replaces (gather_add_rows, linear,
 // gather_rows, mul, matmul with head-sum matrices, segment_softmax, scatter_add_rows): values and every gradient
 // at tolerance in float and double, central finite differences in double, destinations without edges (also in a
-// reused tape buffer), a single edge, ties, bit-identical results at 1 and 2 intra-op threads, and the argument errors.
+// reused tape buffer), a single edge, ties, bit-identical results at 1, 2 and 3 intra-op threads (and the
+// composition's at 2), and the argument errors.
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -188,8 +189,8 @@ TEST_CASE("edge_attention gradients: central finite differences in double") {
   finite_differences_agree(make_problem(4, 6, 3, 5, 2, {}, 90));   // no edge at all
 }
 
-TEST_CASE("edge_attention: the same values and gradients at 1 and 2 intra-op threads, bit for bit") {
-  // E x d above parallel::min_parallel_elements, so the forward pass is split.
+TEST_CASE("edge_attention: the same values and gradients at 1, 2 and 3 intra-op threads, bit for bit") {
+  // E x d above parallel::min_parallel_elements, so the forward pass and both backward passes are split.
   std::mt19937 g(7);
   std::vector<Index> dst;
   for (Index k = 0; k < 1500; ++k) dst.push_back(std::uniform_int_distribution<Index>(0, 299)(g));
@@ -199,12 +200,25 @@ TEST_CASE("edge_attention: the same values and gradients at 1 and 2 intra-op thr
     parallel::IntraOpThreadsScope scope(threads);
     return values_and_grads<float>(pr, [](const Problem& q, const auto& v) { return fused<float>(q, v); });
   };
-  const auto one = run(1), two = run(2);
-  REQUIRE(one.size() == two.size());
-  for (std::size_t m = 0; m < one.size(); ++m) {
-    CAPTURE(m);
-    CHECK(one[m] == two[m]);
+  const auto one = run(1);
+  for (int threads : {2, 3}) {
+    CAPTURE(threads);
+    const auto many = run(threads);
+    REQUIRE(one.size() == many.size());
+    for (std::size_t m = 0; m < one.size(); ++m) {
+      CAPTURE(m);
+      CHECK(one[m] == many[m]);
+    }
   }
+  // At 2 threads (both backward passes split) it still equals the composition: ProgD's road GCN shape.
+  std::vector<Index> road;
+  for (Index k = 0; k < 300; ++k) road.push_back(std::uniform_int_distribution<Index>(0, 79)(g));
+  for (Index i = 0; i < 80; ++i) road.push_back(i);
+  const Problem gcn = make_problem(80, 256, 8, 120, 5, road, 31);
+  REQUIRE(static_cast<Index>(road.size()) * gcn.d >= parallel::min_parallel_elements);
+  parallel::IntraOpThreadsScope scope(2);
+  matches_composition<double>(gcn, 1e-13);
+  matches_composition<float>(gcn, 2e-6);
 }
 
 TEST_CASE("edge_attention rejects mismatched shapes and indices") {

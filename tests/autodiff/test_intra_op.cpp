@@ -240,7 +240,8 @@ TEST_CASE("threaded gather and scatter backward (by columns, by rows) and scatte
         {wide, c}, [&](const Vs& v) { return relu_gather_add_blocks(v[0], 0, ia, v[0], b_col, ib, v[1]); });
   }
   // The same rows gathered as a and as b (each gradient entry receives a's edges, then b's).
-  same_at_every_thread_count<float>({src.topRows(nodes)}, [&](const Vs& v) { return gather_add_rows(v[0], ia, v[0], ib); });
+  same_at_every_thread_count<float>({src.topRows(nodes)},
+                                    [&](const Vs& v) { return gather_add_rows(v[0], ia, v[0], ib); });
 }
 
 TEST_CASE("threaded gather and scatter backward agree with finite differences at 2 threads") {

@@ -562,9 +562,12 @@ void check_attention_args(Var<Scalar> queries, const AttentionTerms<Scalar>& key
 /// differs from the composition's only in the order of the dot products' and geometry terms' sums. A
 /// destination without edges gets a zero row (and passes no gradient). Every input may require a gradient;
 /// backward accumulates (+=), in double for float inputs as well (each gradient row rounded once per edge).
-/// Threads: the forward pass splits the destinations over the intra-op threads (each writes its own rows), so
-/// its values are the same at any thread count, bit for bit; backward runs on the calling thread (it
-/// scatter-adds into shared sender and type rows).
+/// Threads: the forward pass splits the destinations over the intra-op threads (each writes its own rows).
+/// Backward runs in two passes: by destinations (the softmax's backward, the queries' and the geometry's
+/// gradients, each edge's gradient of its key and value into a buffer of E x d, in double for float inputs), then
+/// by columns (those buffers added into the shared sender and type rows and the position weights, each part
+/// its columns of every edge, in the order of one thread). So values and gradients are the same at any thread
+/// count, bit for bit.
 /// Throws dyngraph::Error unless every variable is on one tape, heads divides d, the node and type terms have d
 /// columns, the position weights are d x p for a geometry of E x p, every index list has E entries, and every
 /// index lies inside its matrix (dst in the queries' rows, sender in both node terms', type in both type terms').
@@ -653,84 +656,118 @@ Var<Scalar> edge_attention(Var<Scalar> queries, const AttentionTerms<Scalar>& ke
       const Scalar* g = tp.grad(out).data();
       const Scalar* q = tp.value(iq).data();
       const Scalar* geometry = tp.value(ig).data();
+      const Scalar *key_node = tp.value(ikn).data(), *key_type = tp.value(ikt).data();
+      const Scalar *value_node = tp.value(ivn).data(), *value_type = tp.value(ivt).data();
       // A gradient pointer per input, null where none is needed (grad_acc allocates on first use).
       const auto acc = [&](Index id) { return tp.requires_grad(id) ? tp.grad_acc(id).data() : nullptr; };
       Scalar *dq = acc(iq), *dkn = acc(ikn), *dkt = acc(ikt), *dvn = acc(ivn), *dvt = acc(ivt), *dg = acc(ig);
       const bool want_dkp = tp.requires_grad(ikp), want_dvp = tp.requires_grad(ivp);
       const bool keys_side = dq || dkn || dkt || want_dkp || dg;
+      const bool scatter_values = dvn || dvt || want_dvp, scatter_keys = dkn || dkt || want_dkp;
+      const Index e = static_cast<Index>(groups.order.size());
+      const bool worthwhile = e * d >= parallel::min_parallel_elements;
       RowMatrix<Wide> dkp_t = RowMatrix<Wide>::Zero(want_dkp ? p : 0, d);
       RowMatrix<Wide> dvp_t = RowMatrix<Wide>::Zero(want_dvp ? p : 0, d);
-      std::vector<Wide> scratch(static_cast<std::size_t>(4 * d));
-      Wide *term = scratch.data(), *position = scratch.data() + d, *dterm = scratch.data() + 2 * d;
-      Wide* dqi = scratch.data() + 3 * d;
-      std::vector<Wide> dalpha;
-      // Edge order[k]'s vector of one side (its node and type terms' nodes, its position weight transposed) into term.
-      const auto form = [&](Index k, Index node_id, Index type_id, const RowMatrix<Scalar>& position_t) {
-        const std::size_t uk = static_cast<std::size_t>(k);
-        detail::attention_term(tp.value(node_id).data() + sender[uk] * d, tp.value(type_id).data() + type[uk] * d,
-                               geometry + groups.order[uk] * p, position_t.data(), p, d, position, term);
-      };
-      // Adds dterm (edge order[k]'s gradient of one side) into that side's inputs.
-      const auto scatter = [&](Index k, Scalar* dnode, Scalar* dtype, RowMatrix<Wide>& dpos_t, bool want_dpos,
-                               const RowMatrix<Scalar>& position_t) {
-        const std::size_t uk = static_cast<std::size_t>(k);
-        const Index edge = groups.order[uk];
-        if (dnode != nullptr)
-          for (Index c = 0; c < d; ++c) dnode[sender[uk] * d + c] += static_cast<Scalar>(dterm[c]);
-        if (dtype != nullptr)
-          for (Index c = 0; c < d; ++c) dtype[type[uk] * d + c] += static_cast<Scalar>(dterm[c]);
-        for (Index r = 0; r < p; ++r) {
-          if (want_dpos) {
-            const Wide gr = geometry[edge * p + r];
-            Wide* row = dpos_t.data() + r * d;
-            for (Index c = 0; c < d; ++c) row[c] += gr * dterm[c];
-          }
-          if (dg != nullptr)
+      // Edge order[k]'s gradient of its value and key vectors at row k, for the second pass.
+      std::vector<Wide> dvalue(static_cast<std::size_t>(scatter_values ? e * d : 0));
+      std::vector<Wide> dkey(static_cast<std::size_t>(scatter_keys ? e * d : 0));
+      // First pass, split by destinations (each writes its rows of dq, its edges' rows of dg, dvalue and dkey):
+      // the softmax's backward and the per-edge gradients. Not split when dq and dg are one matrix.
+      parallel::parallel_ranges(n, 1, worthwhile && iq != ig, [&](Index i0, Index i1) {
+        std::vector<Wide> scratch(static_cast<std::size_t>(4 * d));
+        Wide *term = scratch.data(), *position = scratch.data() + d, *local = scratch.data() + 2 * d;
+        Wide* dqi = scratch.data() + 3 * d;
+        std::vector<Wide> dalpha;
+        // Edge order[k]'s vector of one side (its node and type terms' rows, its position weight transposed) into
+        // term.
+        const auto form = [&](Index k, const Scalar* node, const Scalar* type_rows,
+                              const RowMatrix<Scalar>& position_t) {
+          const std::size_t uk = static_cast<std::size_t>(k);
+          detail::attention_term(node + sender[uk] * d, type_rows + type[uk] * d, geometry + groups.order[uk] * p,
+                                 position_t.data(), p, d, position, term);
+        };
+        // Where edge order[k]'s gradient of one side goes: its row of that side's buffer, or scratch.
+        const auto dterm_of = [&](std::vector<Wide>& side, Index k) {
+          return side.empty() ? local : side.data() + k * d;
+        };
+        // Adds dterm's geometry term into dg (edge order[k]'s row).
+        const auto add_geometry = [&](Index k, const Wide* dterm, const RowMatrix<Scalar>& position_t) {
+          const Index edge = groups.order[static_cast<std::size_t>(k)];
+          for (Index r = 0; r < p; ++r)
             dg[edge * p + r] += static_cast<Scalar>(detail::lane_dot(dterm, position_t.data() + r * d, d));
-        }
-      };
-      for (Index i = 0; i < n; ++i) {
-        const Index begin = groups.offset[static_cast<std::size_t>(i)], end = groups.offset[static_cast<std::size_t>(i + 1)];
-        if (begin == end) continue;
-        const Scalar* gi = g + i * d;
-        const Scalar* qi = q + i * d;
-        dalpha.assign(static_cast<std::size_t>((end - begin) * heads), Scalar(0));
-        // Values: d alpha_e,h = g_i,h . v_e,h, and d v_e = alpha_e,h g_i,h.
-        for (Index k = begin; k < end; ++k) {
-          form(k, ivn, ivt, value_position_t);
-          for (Index h = 0; h < heads; ++h) {
-            const Wide a = alpha[static_cast<std::size_t>(k * heads + h)];
-            dalpha[static_cast<std::size_t>((k - begin) * heads + h)] = detail::lane_dot(gi + h * dh, term + h * dh, dh);
-            for (Index c = h * dh; c < (h + 1) * dh; ++c) dterm[c] = a * gi[c];
-          }
-          scatter(k, dvn, dvt, dvp_t, want_dvp, value_position_t);
-        }
-        if (!keys_side) continue;
-        // Scores: d s_e,h = alpha_e,h (d alpha_e,h - sum_e' alpha_e',h d alpha_e',h), times scale for q . k.
-        for (Index h = 0; h < heads; ++h) {
-          Wide dot = Wide(0);
-          for (Index k = begin; k < end; ++k)
-            dot += alpha[static_cast<std::size_t>(k * heads + h)] * dalpha[static_cast<std::size_t>((k - begin) * heads + h)];
+        };
+        for (Index i = i0; i < i1; ++i) {
+          const Index begin = groups.offset[static_cast<std::size_t>(i)];
+          const Index end = groups.offset[static_cast<std::size_t>(i + 1)];
+          if (begin == end) continue;
+          const Scalar* gi = g + i * d;
+          const Scalar* qi = q + i * d;
+          dalpha.assign(static_cast<std::size_t>((end - begin) * heads), Scalar(0));
+          // Values: d alpha_e,h = g_i,h . v_e,h, and d v_e = alpha_e,h g_i,h.
           for (Index k = begin; k < end; ++k) {
-            Wide& da = dalpha[static_cast<std::size_t>((k - begin) * heads + h)];
-            da = static_cast<Wide>(scale) * alpha[static_cast<std::size_t>(k * heads + h)] * (da - dot);
+            form(k, value_node, value_type, value_position_t);
+            Wide* dterm = dterm_of(dvalue, k);
+            for (Index h = 0; h < heads; ++h) {
+              const Wide a = alpha[static_cast<std::size_t>(k * heads + h)];
+              dalpha[static_cast<std::size_t>((k - begin) * heads + h)] = detail::lane_dot(gi + h * dh, term + h * dh, dh);
+              for (Index c = h * dh; c < (h + 1) * dh; ++c) dterm[c] = a * gi[c];
+            }
+            if (dg != nullptr) add_geometry(k, dterm, value_position_t);
           }
-        }
-        for (Index c = 0; c < d; ++c) dqi[c] = Wide(0);
-        for (Index k = begin; k < end; ++k) {
-          form(k, ikn, ikt, key_position_t);
+          if (!keys_side) continue;
+          // Scores: d s_e,h = alpha_e,h (d alpha_e,h - sum_e' alpha_e',h d alpha_e',h), times scale for q . k.
           for (Index h = 0; h < heads; ++h) {
-            const Wide ds = dalpha[static_cast<std::size_t>((k - begin) * heads + h)];
-            for (Index c = h * dh; c < (h + 1) * dh; ++c) {
-              dqi[c] += ds * term[c];
-              dterm[c] = ds * static_cast<Wide>(qi[c]);
+            Wide dot = Wide(0);
+            for (Index k = begin; k < end; ++k)
+              dot += alpha[static_cast<std::size_t>(k * heads + h)] * dalpha[static_cast<std::size_t>((k - begin) * heads + h)];
+            for (Index k = begin; k < end; ++k) {
+              Wide& da = dalpha[static_cast<std::size_t>((k - begin) * heads + h)];
+              da = static_cast<Wide>(scale) * alpha[static_cast<std::size_t>(k * heads + h)] * (da - dot);
             }
           }
-          scatter(k, dkn, dkt, dkp_t, want_dkp, key_position_t);
+          for (Index c = 0; c < d; ++c) dqi[c] = Wide(0);
+          for (Index k = begin; k < end; ++k) {
+            form(k, key_node, key_type, key_position_t);
+            Wide* dterm = dterm_of(dkey, k);
+            for (Index h = 0; h < heads; ++h) {
+              const Wide ds = dalpha[static_cast<std::size_t>((k - begin) * heads + h)];
+              for (Index c = h * dh; c < (h + 1) * dh; ++c) {
+                dqi[c] += ds * term[c];
+                dterm[c] = ds * static_cast<Wide>(qi[c]);
+              }
+            }
+            if (dg != nullptr) add_geometry(k, dterm, key_position_t);
+          }
+          if (dq != nullptr)
+            for (Index c = 0; c < d; ++c) dq[i * d + c] += static_cast<Scalar>(dqi[c]);
         }
-        if (dq != nullptr)
-          for (Index c = 0; c < d; ++c) dq[i * d + c] += static_cast<Scalar>(dqi[c]);
-      }
+      });
+      // Second pass, split by columns: the per-edge gradients added into the shared sender and type rows and the
+      // position weights, a part's columns of every edge in the order of one pass (destination by destination,
+      // a destination's values before its keys).
+      if (scatter_values || scatter_keys)
+        parallel::parallel_ranges(d, detail::column_granule, worthwhile, [&](Index c0, Index c1) {
+          const auto scatter = [&](const Wide* dterm, Index k, Scalar* dnode, Scalar* dtype, RowMatrix<Wide>& dpos_t) {
+            const std::size_t uk = static_cast<std::size_t>(k);
+            if (dnode != nullptr)
+              for (Index c = c0; c < c1; ++c) dnode[sender[uk] * d + c] += static_cast<Scalar>(dterm[c]);
+            if (dtype != nullptr)
+              for (Index c = c0; c < c1; ++c) dtype[type[uk] * d + c] += static_cast<Scalar>(dterm[c]);
+            for (Index r = 0; r < dpos_t.rows(); ++r) {
+              const Wide gr = geometry[groups.order[uk] * p + r];
+              Wide* row = dpos_t.data() + r * d;
+              for (Index c = c0; c < c1; ++c) row[c] += gr * dterm[c];
+            }
+          };
+          for (Index i = 0; i < n; ++i) {
+            const Index begin = groups.offset[static_cast<std::size_t>(i)];
+            const Index end = groups.offset[static_cast<std::size_t>(i + 1)];
+            if (scatter_values)
+              for (Index k = begin; k < end; ++k) scatter(dvalue.data() + k * d, k, dvn, dvt, dvp_t);
+            if (scatter_keys)
+              for (Index k = begin; k < end; ++k) scatter(dkey.data() + k * d, k, dkn, dkt, dkp_t);
+          }
+        });
       if (want_dkp) tp.grad_acc(ikp) += dkp_t.transpose().template cast<Scalar>();
       if (want_dvp) tp.grad_acc(ivp) += dvp_t.transpose().template cast<Scalar>();
     });
