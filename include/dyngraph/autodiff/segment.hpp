@@ -334,7 +334,8 @@ Var<Scalar> scatter_max_rows(Var<Scalar> src, std::span<const Index> segment, In
     for (Index k = e - 1; k >= 0; --k) first[static_cast<std::size_t>(segment[static_cast<std::size_t>(k)])] = k;
     // Columns [j0, j1) of every row: the parts of a split own disjoint columns, and each entry sees the same
     // comparisons in the same order at any thread count.
-    parallel::parallel_ranges(c, 16, e * c >= parallel::min_parallel_elements, [&](Index j0, Index j1) {
+    parallel::parallel_ranges(c, detail::column_granule, e * c >= parallel::min_parallel_elements,
+                              [&](Index j0, Index j1) {
       for (Index k = 0; k < e; ++k) {
         const Index s = segment[static_cast<std::size_t>(k)];
         const Scalar* from = x + k * c;

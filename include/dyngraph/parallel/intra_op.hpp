@@ -4,13 +4,13 @@
 /// process-wide pool of threads, so ONE scene runs on several cores (latency), as opposed to DataParallel,
 /// which runs several samples at once (throughput).
 ///
-/// set_intra_op_threads(T) sets the thread count for the whole process; the default is 1 (no pool thread is
-/// started and every operation runs on the calling thread, as before). What uses it: the products of
-/// ad::matmul, ad::matmul_nt, ad::linear and ad::linear_relu (forward and backward) and the per-row loops of
-/// ad::relu_gather_add_rows / ad::gather_add_rows, ad::gather_rows, ad::add_n, ad::layer_norm and
-/// ad::edge_attention (per destination), and ad::scatter_max_rows by columns (forward), when they are large
-/// enough to gain (see min_parallel_flops and min_parallel_elements). Every other operation runs on the
-/// calling thread.
+/// set_intra_op_threads(T) sets the thread count for the whole process (default 1: no pool thread, all on the
+/// calling thread). What uses it, when large enough (min_parallel_flops, min_parallel_elements): the products of
+/// ad::matmul, matmul_nt, linear, linear_relu (forward and backward); the loops of add_n, layer_norm (forward);
+/// gather_rows, gather_add_rows, relu_gather_add_rows (forward by rows, backward by columns), scatter_add_rows
+/// (forward by columns, backward by rows), scatter_max_rows (forward by columns, backward by segments),
+/// scatter_mean_rows (backward by rows), edge_attention (forward by destinations, backward by destinations then
+/// by columns: ad/segment.hpp). Every other operation, and every other loop of these, runs on the calling thread.
 ///
 /// Results do not depend on the thread count, bit for bit: each part writes its own rows (or columns) of the
 /// result and never a partial sum of another part's; a product is split only along the rows or the columns of
