@@ -7,6 +7,12 @@
 /// source (an edge), the destination row (a node) in [0, num_segments). Indices are validated (dyngraph::Error
 /// on an out-of-range index) and copied into the backward closure, so the caller's vector may die.
 /// Empty segments give 0 rows of output values (and receive no gradient). Backward accumulates (+=).
+///
+/// Threads (parallel/intra_op.hpp), when large enough: a loop that writes one row per edge or per node is split
+/// by those rows; a scatter-add into shared rows (the backward of the gathers, scatter_add_rows' forward) is
+/// split by columns, each part adding its columns of every row in row order; so values and gradients are the
+/// same at any thread count, bit for bit. segment_softmax and scatter_mean_rows' forward run on the calling
+/// thread; edge_attention: see there.
 
 #include <algorithm>
 #include <array>
@@ -40,25 +46,39 @@ inline void check_segment_args(Index rows, std::span<const Index> segment, Index
   check_indices(segment, num_segments, op, "segment");
 }
 
-/// dst row k += src row index[k], for every k (row-major rows of width c). Accumulates.
+/// Column granule of the loops split by columns below: 16 entries (a 64-byte cache line of floats), so two parts
+/// rarely write one line.
+inline constexpr Index column_granule = 16;
+
+/// dst row k += src row index[k], for rows k in [k0, k1) (row-major rows of width c). Accumulates.
 template <class Scalar>
-void add_gathered_rows(const Scalar* src, std::span<const Index> index, Scalar* dst, Index c) {
-  for (std::size_t k = 0; k < index.size(); ++k) {
-    const Scalar* from = src + index[k] * c;
-    Scalar* to = dst + static_cast<Index>(k) * c;
+void add_gathered_rows(const Scalar* src, std::span<const Index> index, Scalar* dst, Index c, Index k0, Index k1) {
+  for (Index k = k0; k < k1; ++k) {
+    const Scalar* from = src + index[static_cast<std::size_t>(k)] * c;
+    Scalar* to = dst + k * c;
     for (Index j = 0; j < c; ++j) to[j] += from[j];
   }
 }
 
-/// dst row index[k] += src row k, for every k: src has rows of width c; dst's rows are dst_stride apart and c
-/// wide from dst (a column block when dst_stride > c). Accumulates.
+/// dst row index[k] += src row k, for every k in order, in columns [j0, j1) only: src has rows of width c; dst's
+/// rows are dst_stride apart (a column block of a wider matrix when dst_stride > c). Accumulates. Parts that own
+/// disjoint column ranges may run concurrently: each entry of dst receives its rows in the same order as in one
+/// call over all columns.
 template <class Scalar>
-void add_scattered_rows(const Scalar* src, std::span<const Index> index, Scalar* dst, Index c, Index dst_stride) {
+void add_scattered_rows(const Scalar* src, std::span<const Index> index, Scalar* dst, Index c, Index dst_stride,
+                        Index j0, Index j1) {
   for (std::size_t k = 0; k < index.size(); ++k) {
     const Scalar* from = src + static_cast<Index>(k) * c;
     Scalar* to = dst + index[k] * dst_stride;
-    for (Index j = 0; j < c; ++j) to[j] += from[j];
+    for (Index j = j0; j < j1; ++j) to[j] += from[j];
   }
+}
+
+/// add_scattered_rows over all c columns, split by columns over the intra-op threads when large enough.
+template <class Scalar>
+void scatter_rows_by_columns(const Scalar* src, std::span<const Index> index, Scalar* dst, Index c, Index dst_stride) {
+  parallel::parallel_ranges(c, column_granule, static_cast<Index>(index.size()) * c >= parallel::min_parallel_elements,
+                            [&](Index j0, Index j1) { add_scattered_rows(src, index, dst, c, dst_stride, j0, j1); });
 }
 
 }  // namespace detail
@@ -83,7 +103,7 @@ Var<Scalar> gather_rows(Var<Scalar> a, std::span<const Index> index) {
   }
   if (t.requires_grad(out))
     t.set_backward(out, [ia = a.id, out, idx = std::vector<Index>(index.begin(), index.end()), c](Tape<Scalar>& tp) {
-      detail::add_scattered_rows(tp.grad(out).data(), std::span<const Index>(idx), tp.grad_acc(ia).data(), c, c);
+      detail::scatter_rows_by_columns(tp.grad(out).data(), std::span<const Index>(idx), tp.grad_acc(ia).data(), c, c);
     });
   return t.var(out);
 }
@@ -138,16 +158,37 @@ Var<Scalar> gather_add_node(const GatheredBlock<Scalar>& a, const GatheredBlock<
     indices.insert(indices.end(), b.index.begin(), b.index.end());
     t.set_backward(out, [id_a = a.var.id, col_a = a.col, id_b = b.var.id, col_b = b.col, ic, out, width, relu,
                          indices = std::move(indices)](Tape<Scalar>& tp) {
-      const RowMatrix<Scalar>& g = relu ? relu_masked_grad(tp, out) : tp.grad(out);
+      // The ReLU's mask is applied to the node's own gradient in place (consumed after this closure, as in
+      // relu_masked_grad), inside the parts below.
+      Scalar* masked = relu ? tp.grad_acc(out).data() : nullptr;
+      const Scalar* g = relu ? masked : tp.grad(out).data();
+      const Scalar* y = tp.value(out).data();
       const std::span<const Index> all(indices);
-      const std::size_t m = indices.size() / 2;
-      const auto scatter = [&](Index id, Index col, std::span<const Index> index) {
-        RowMatrix<Scalar>& ga = tp.grad_acc(id);
-        add_scattered_rows(g.data(), index, ga.data() + col, width, ga.cols());
+      const Index m = static_cast<Index>(indices.size() / 2);
+      // The gradients to fill, null where none is needed (grad_acc allocates: called here, not in the parts).
+      const auto acc = [&](Index id) { return id >= 0 && tp.requires_grad(id) ? &tp.grad_acc(id) : nullptr; };
+      RowMatrix<Scalar> *ga = acc(id_a), *gb = acc(id_b), *gc = acc(ic);
+      // Split by columns of g: a part adds its columns of every edge, in edge order, so each gradient entry
+      // receives the same terms in the same order at any thread count. Unless two of the targets are one matrix
+      // whose blocks partly overlap (a part's columns would then meet another part's).
+      const auto overlap = [&](const RowMatrix<Scalar>* x, Index col_x, const RowMatrix<Scalar>* z, Index col_z) {
+        return x != nullptr && x == z && col_x != col_z && std::abs(col_x - col_z) < width;
       };
-      if (tp.requires_grad(id_a)) scatter(id_a, col_a, all.first(m));
-      if (tp.requires_grad(id_b)) scatter(id_b, col_b, all.last(m));
-      if (ic >= 0 && tp.requires_grad(ic)) tp.grad_acc(ic) += g;
+      const bool disjoint = !overlap(ga, col_a, gb, col_b) && !overlap(ga, col_a, gc, 0) && !overlap(gb, col_b, gc, 0);
+      parallel::parallel_ranges(width, column_granule, disjoint && m * width >= parallel::min_parallel_elements,
+                                [&](Index j0, Index j1) {
+        if (relu)
+          for (Index k = 0; k < m * width; k += width)
+            for (Index j = j0; j < j1; ++j)
+              if (!(y[k + j] > Scalar(0))) masked[k + j] = Scalar(0);
+        if (ga != nullptr) add_scattered_rows<Scalar>(g, all.first(static_cast<std::size_t>(m)), ga->data() + col_a,
+                                                      width, ga->cols(), j0, j1);
+        if (gb != nullptr) add_scattered_rows<Scalar>(g, all.last(static_cast<std::size_t>(m)), gb->data() + col_b,
+                                                      width, gb->cols(), j0, j1);
+        if (gc != nullptr)
+          for (Index k = 0; k < m * width; k += width)
+            for (Index j = j0; j < j1; ++j) gc->data()[k + j] += g[k + j];
+      });
     });
   }
   return t.var(out);
@@ -211,12 +252,17 @@ Var<Scalar> scatter_add_rows(Var<Scalar> src, std::span<const Index> segment, In
   {
     auto& ym = t.value_mut(out);
     ym.setZero();
-    detail::add_scattered_rows(t.value(src.id).data(), segment, ym.data(), c, c);
+    detail::scatter_rows_by_columns(t.value(src.id).data(), segment, ym.data(), c, c);
   }
   if (t.requires_grad(out))
     t.set_backward(out, [ia = src.id, out, seg = std::vector<Index>(segment.begin(), segment.end()), c](
                             Tape<Scalar>& tp) {
-      detail::add_gathered_rows(tp.grad(out).data(), std::span<const Index>(seg), tp.grad_acc(ia).data(), c);
+      const Scalar* g = tp.grad(out).data();
+      Scalar* ga = tp.grad_acc(ia).data();
+      const Index e = static_cast<Index>(seg.size());
+      parallel::parallel_ranges(e, 1, e * c >= parallel::min_parallel_elements, [&](Index k0, Index k1) {
+        detail::add_gathered_rows(g, std::span<const Index>(seg), ga, c, k0, k1);
+      });
     });
   return t.var(out);
 }
@@ -248,12 +294,17 @@ Var<Scalar> scatter_mean_rows(Var<Scalar> src, std::span<const Index> segment, I
                          inv_count = std::move(inv_count)](Tape<Scalar>& tp) {
       const Scalar* g = tp.grad(out).data();
       Scalar* ga = tp.grad_acc(ia).data();
-      for (std::size_t k = 0; k < seg.size(); ++k) {
-        const Scalar w = inv_count[static_cast<std::size_t>(seg[k])];
-        const Scalar* gs = g + seg[k] * c;
-        Scalar* dst = ga + static_cast<Index>(k) * c;
-        for (Index j = 0; j < c; ++j) dst[j] += gs[j] * w;
-      }
+      const Index e = static_cast<Index>(seg.size());
+      // Each edge's row is its own: split by edges.
+      parallel::parallel_ranges(e, 1, e * c >= parallel::min_parallel_elements, [&](Index k0, Index k1) {
+        for (Index k = k0; k < k1; ++k) {
+          const Index s = seg[static_cast<std::size_t>(k)];
+          const Scalar w = inv_count[static_cast<std::size_t>(s)];
+          const Scalar* gs = g + s * c;
+          Scalar* dst = ga + k * c;
+          for (Index j = 0; j < c; ++j) dst[j] += gs[j] * w;
+        }
+      });
     });
   return t.var(out);
 }
@@ -283,7 +334,8 @@ Var<Scalar> scatter_max_rows(Var<Scalar> src, std::span<const Index> segment, In
     for (Index k = e - 1; k >= 0; --k) first[static_cast<std::size_t>(segment[static_cast<std::size_t>(k)])] = k;
     // Columns [j0, j1) of every row: the parts of a split own disjoint columns, and each entry sees the same
     // comparisons in the same order at any thread count.
-    parallel::parallel_ranges(c, 16, e * c >= parallel::min_parallel_elements, [&](Index j0, Index j1) {
+    parallel::parallel_ranges(c, detail::column_granule, e * c >= parallel::min_parallel_elements,
+                              [&](Index j0, Index j1) {
       for (Index k = 0; k < e; ++k) {
         const Index s = segment[static_cast<std::size_t>(k)];
         const Scalar* from = x + k * c;
@@ -312,11 +364,18 @@ Var<Scalar> scatter_max_rows(Var<Scalar> src, std::span<const Index> segment, In
     });
   }
   if (with_grad)
-    t.set_backward(out, [ia = src.id, out, arg = std::move(arg), c](Tape<Scalar>& tp) {
+    t.set_backward(out, [ia = src.id, out, arg = std::move(arg), c, num_segments](Tape<Scalar>& tp) {
       const Scalar* g = tp.grad(out).data();
       Scalar* ga = tp.grad_acc(ia).data();
-      for (std::size_t q = 0; q < arg.size(); ++q)
-        if (arg[q] >= 0) ga[arg[q] * c + static_cast<Index>(q) % c] += g[q];
+      // Entry (s, j) adds into (arg, j) with arg a row of segment s: no two entries meet, so split by segments.
+      parallel::parallel_ranges(num_segments, 1, num_segments * c >= parallel::min_parallel_elements,
+                                [&](Index s0, Index s1) {
+        for (Index s = s0; s < s1; ++s)
+          for (Index j = 0; j < c; ++j) {
+            const Index from = arg[static_cast<std::size_t>(s * c + j)];
+            if (from >= 0) ga[from * c + j] += g[s * c + j];
+          }
+      });
     });
   return t.var(out);
 }
@@ -504,9 +563,12 @@ void check_attention_args(Var<Scalar> queries, const AttentionTerms<Scalar>& key
 /// differs from the composition's only in the order of the dot products' and geometry terms' sums. A
 /// destination without edges gets a zero row (and passes no gradient). Every input may require a gradient;
 /// backward accumulates (+=), in double for float inputs as well (each gradient row rounded once per edge).
-/// Threads: the forward pass splits the destinations over the intra-op threads (each writes its own rows), so
-/// its values are the same at any thread count, bit for bit; backward runs on the calling thread (it
-/// scatter-adds into shared sender and type rows).
+/// Threads: the forward pass splits the destinations over the intra-op threads (each writes its own rows).
+/// Backward runs in two passes: by destinations (the softmax's backward, the queries' and the geometry's
+/// gradients, each edge's gradient of its key and value into a buffer of E x d, in double for float inputs), then
+/// by columns (those buffers added into the shared sender and type rows and the position weights, each part
+/// its columns of every edge, in the order of one thread). So values and gradients are the same at any thread
+/// count, bit for bit.
 /// Throws dyngraph::Error unless every variable is on one tape, heads divides d, the node and type terms have d
 /// columns, the position weights are d x p for a geometry of E x p, every index list has E entries, and every
 /// index lies inside its matrix (dst in the queries' rows, sender in both node terms', type in both type terms').
@@ -595,84 +657,118 @@ Var<Scalar> edge_attention(Var<Scalar> queries, const AttentionTerms<Scalar>& ke
       const Scalar* g = tp.grad(out).data();
       const Scalar* q = tp.value(iq).data();
       const Scalar* geometry = tp.value(ig).data();
+      const Scalar *key_node = tp.value(ikn).data(), *key_type = tp.value(ikt).data();
+      const Scalar *value_node = tp.value(ivn).data(), *value_type = tp.value(ivt).data();
       // A gradient pointer per input, null where none is needed (grad_acc allocates on first use).
       const auto acc = [&](Index id) { return tp.requires_grad(id) ? tp.grad_acc(id).data() : nullptr; };
       Scalar *dq = acc(iq), *dkn = acc(ikn), *dkt = acc(ikt), *dvn = acc(ivn), *dvt = acc(ivt), *dg = acc(ig);
       const bool want_dkp = tp.requires_grad(ikp), want_dvp = tp.requires_grad(ivp);
       const bool keys_side = dq || dkn || dkt || want_dkp || dg;
+      const bool scatter_values = dvn || dvt || want_dvp, scatter_keys = dkn || dkt || want_dkp;
+      const Index e = static_cast<Index>(groups.order.size());
+      const bool worthwhile = e * d >= parallel::min_parallel_elements;
       RowMatrix<Wide> dkp_t = RowMatrix<Wide>::Zero(want_dkp ? p : 0, d);
       RowMatrix<Wide> dvp_t = RowMatrix<Wide>::Zero(want_dvp ? p : 0, d);
-      std::vector<Wide> scratch(static_cast<std::size_t>(4 * d));
-      Wide *term = scratch.data(), *position = scratch.data() + d, *dterm = scratch.data() + 2 * d;
-      Wide* dqi = scratch.data() + 3 * d;
-      std::vector<Wide> dalpha;
-      // Edge order[k]'s vector of one side (its node and type terms' nodes, its position weight transposed) into term.
-      const auto form = [&](Index k, Index node_id, Index type_id, const RowMatrix<Scalar>& position_t) {
-        const std::size_t uk = static_cast<std::size_t>(k);
-        detail::attention_term(tp.value(node_id).data() + sender[uk] * d, tp.value(type_id).data() + type[uk] * d,
-                               geometry + groups.order[uk] * p, position_t.data(), p, d, position, term);
-      };
-      // Adds dterm (edge order[k]'s gradient of one side) into that side's inputs.
-      const auto scatter = [&](Index k, Scalar* dnode, Scalar* dtype, RowMatrix<Wide>& dpos_t, bool want_dpos,
-                               const RowMatrix<Scalar>& position_t) {
-        const std::size_t uk = static_cast<std::size_t>(k);
-        const Index edge = groups.order[uk];
-        if (dnode != nullptr)
-          for (Index c = 0; c < d; ++c) dnode[sender[uk] * d + c] += static_cast<Scalar>(dterm[c]);
-        if (dtype != nullptr)
-          for (Index c = 0; c < d; ++c) dtype[type[uk] * d + c] += static_cast<Scalar>(dterm[c]);
-        for (Index r = 0; r < p; ++r) {
-          if (want_dpos) {
-            const Wide gr = geometry[edge * p + r];
-            Wide* row = dpos_t.data() + r * d;
-            for (Index c = 0; c < d; ++c) row[c] += gr * dterm[c];
-          }
-          if (dg != nullptr)
+      // Edge order[k]'s gradient of its value and key vectors at row k, for the second pass.
+      std::vector<Wide> dvalue(static_cast<std::size_t>(scatter_values ? e * d : 0));
+      std::vector<Wide> dkey(static_cast<std::size_t>(scatter_keys ? e * d : 0));
+      // First pass, split by destinations (each writes its rows of dq, its edges' rows of dg, dvalue and dkey):
+      // the softmax's backward and the per-edge gradients. Not split when dq and dg are one matrix.
+      parallel::parallel_ranges(n, 1, worthwhile && iq != ig, [&](Index i0, Index i1) {
+        std::vector<Wide> scratch(static_cast<std::size_t>(4 * d));
+        Wide *term = scratch.data(), *position = scratch.data() + d, *local = scratch.data() + 2 * d;
+        Wide* dqi = scratch.data() + 3 * d;
+        std::vector<Wide> dalpha;
+        // Edge order[k]'s vector of one side (its node and type terms' rows, its position weight transposed) into
+        // term.
+        const auto form = [&](Index k, const Scalar* node, const Scalar* type_rows,
+                              const RowMatrix<Scalar>& position_t) {
+          const std::size_t uk = static_cast<std::size_t>(k);
+          detail::attention_term(node + sender[uk] * d, type_rows + type[uk] * d, geometry + groups.order[uk] * p,
+                                 position_t.data(), p, d, position, term);
+        };
+        // Where edge order[k]'s gradient of one side goes: its row of that side's buffer, or scratch.
+        const auto dterm_of = [&](std::vector<Wide>& side, Index k) {
+          return side.empty() ? local : side.data() + k * d;
+        };
+        // Adds dterm's geometry term into dg (edge order[k]'s row).
+        const auto add_geometry = [&](Index k, const Wide* dterm, const RowMatrix<Scalar>& position_t) {
+          const Index edge = groups.order[static_cast<std::size_t>(k)];
+          for (Index r = 0; r < p; ++r)
             dg[edge * p + r] += static_cast<Scalar>(detail::lane_dot(dterm, position_t.data() + r * d, d));
-        }
-      };
-      for (Index i = 0; i < n; ++i) {
-        const Index begin = groups.offset[static_cast<std::size_t>(i)], end = groups.offset[static_cast<std::size_t>(i + 1)];
-        if (begin == end) continue;
-        const Scalar* gi = g + i * d;
-        const Scalar* qi = q + i * d;
-        dalpha.assign(static_cast<std::size_t>((end - begin) * heads), Scalar(0));
-        // Values: d alpha_e,h = g_i,h . v_e,h, and d v_e = alpha_e,h g_i,h.
-        for (Index k = begin; k < end; ++k) {
-          form(k, ivn, ivt, value_position_t);
-          for (Index h = 0; h < heads; ++h) {
-            const Wide a = alpha[static_cast<std::size_t>(k * heads + h)];
-            dalpha[static_cast<std::size_t>((k - begin) * heads + h)] = detail::lane_dot(gi + h * dh, term + h * dh, dh);
-            for (Index c = h * dh; c < (h + 1) * dh; ++c) dterm[c] = a * gi[c];
-          }
-          scatter(k, dvn, dvt, dvp_t, want_dvp, value_position_t);
-        }
-        if (!keys_side) continue;
-        // Scores: d s_e,h = alpha_e,h (d alpha_e,h - sum_e' alpha_e',h d alpha_e',h), times scale for q . k.
-        for (Index h = 0; h < heads; ++h) {
-          Wide dot = Wide(0);
-          for (Index k = begin; k < end; ++k)
-            dot += alpha[static_cast<std::size_t>(k * heads + h)] * dalpha[static_cast<std::size_t>((k - begin) * heads + h)];
+        };
+        for (Index i = i0; i < i1; ++i) {
+          const Index begin = groups.offset[static_cast<std::size_t>(i)];
+          const Index end = groups.offset[static_cast<std::size_t>(i + 1)];
+          if (begin == end) continue;
+          const Scalar* gi = g + i * d;
+          const Scalar* qi = q + i * d;
+          dalpha.assign(static_cast<std::size_t>((end - begin) * heads), Scalar(0));
+          // Values: d alpha_e,h = g_i,h . v_e,h, and d v_e = alpha_e,h g_i,h.
           for (Index k = begin; k < end; ++k) {
-            Wide& da = dalpha[static_cast<std::size_t>((k - begin) * heads + h)];
-            da = static_cast<Wide>(scale) * alpha[static_cast<std::size_t>(k * heads + h)] * (da - dot);
+            form(k, value_node, value_type, value_position_t);
+            Wide* dterm = dterm_of(dvalue, k);
+            for (Index h = 0; h < heads; ++h) {
+              const Wide a = alpha[static_cast<std::size_t>(k * heads + h)];
+              dalpha[static_cast<std::size_t>((k - begin) * heads + h)] = detail::lane_dot(gi + h * dh, term + h * dh, dh);
+              for (Index c = h * dh; c < (h + 1) * dh; ++c) dterm[c] = a * gi[c];
+            }
+            if (dg != nullptr) add_geometry(k, dterm, value_position_t);
           }
-        }
-        for (Index c = 0; c < d; ++c) dqi[c] = Wide(0);
-        for (Index k = begin; k < end; ++k) {
-          form(k, ikn, ikt, key_position_t);
+          if (!keys_side) continue;
+          // Scores: d s_e,h = alpha_e,h (d alpha_e,h - sum_e' alpha_e',h d alpha_e',h), times scale for q . k.
           for (Index h = 0; h < heads; ++h) {
-            const Wide ds = dalpha[static_cast<std::size_t>((k - begin) * heads + h)];
-            for (Index c = h * dh; c < (h + 1) * dh; ++c) {
-              dqi[c] += ds * term[c];
-              dterm[c] = ds * static_cast<Wide>(qi[c]);
+            Wide dot = Wide(0);
+            for (Index k = begin; k < end; ++k)
+              dot += alpha[static_cast<std::size_t>(k * heads + h)] * dalpha[static_cast<std::size_t>((k - begin) * heads + h)];
+            for (Index k = begin; k < end; ++k) {
+              Wide& da = dalpha[static_cast<std::size_t>((k - begin) * heads + h)];
+              da = static_cast<Wide>(scale) * alpha[static_cast<std::size_t>(k * heads + h)] * (da - dot);
             }
           }
-          scatter(k, dkn, dkt, dkp_t, want_dkp, key_position_t);
+          for (Index c = 0; c < d; ++c) dqi[c] = Wide(0);
+          for (Index k = begin; k < end; ++k) {
+            form(k, key_node, key_type, key_position_t);
+            Wide* dterm = dterm_of(dkey, k);
+            for (Index h = 0; h < heads; ++h) {
+              const Wide ds = dalpha[static_cast<std::size_t>((k - begin) * heads + h)];
+              for (Index c = h * dh; c < (h + 1) * dh; ++c) {
+                dqi[c] += ds * term[c];
+                dterm[c] = ds * static_cast<Wide>(qi[c]);
+              }
+            }
+            if (dg != nullptr) add_geometry(k, dterm, key_position_t);
+          }
+          if (dq != nullptr)
+            for (Index c = 0; c < d; ++c) dq[i * d + c] += static_cast<Scalar>(dqi[c]);
         }
-        if (dq != nullptr)
-          for (Index c = 0; c < d; ++c) dq[i * d + c] += static_cast<Scalar>(dqi[c]);
-      }
+      });
+      // Second pass, split by columns: the per-edge gradients added into the shared sender and type rows and the
+      // position weights, a part's columns of every edge in the order of one pass (destination by destination,
+      // a destination's values before its keys).
+      if (scatter_values || scatter_keys)
+        parallel::parallel_ranges(d, detail::column_granule, worthwhile, [&](Index c0, Index c1) {
+          const auto scatter = [&](const Wide* dterm, Index k, Scalar* dnode, Scalar* dtype, RowMatrix<Wide>& dpos_t) {
+            const std::size_t uk = static_cast<std::size_t>(k);
+            if (dnode != nullptr)
+              for (Index c = c0; c < c1; ++c) dnode[sender[uk] * d + c] += static_cast<Scalar>(dterm[c]);
+            if (dtype != nullptr)
+              for (Index c = c0; c < c1; ++c) dtype[type[uk] * d + c] += static_cast<Scalar>(dterm[c]);
+            for (Index r = 0; r < dpos_t.rows(); ++r) {
+              const Wide gr = geometry[groups.order[uk] * p + r];
+              Wide* row = dpos_t.data() + r * d;
+              for (Index c = c0; c < c1; ++c) row[c] += gr * dterm[c];
+            }
+          };
+          for (Index i = 0; i < n; ++i) {
+            const Index begin = groups.offset[static_cast<std::size_t>(i)];
+            const Index end = groups.offset[static_cast<std::size_t>(i + 1)];
+            if (scatter_values)
+              for (Index k = begin; k < end; ++k) scatter(dvalue.data() + k * d, k, dvn, dvt, dvp_t);
+            if (scatter_keys)
+              for (Index k = begin; k < end; ++k) scatter(dkey.data() + k * d, k, dkn, dkt, dkp_t);
+          }
+        });
       if (want_dkp) tp.grad_acc(ikp) += dkp_t.transpose().template cast<Scalar>();
       if (want_dvp) tp.grad_acc(ivp) += dvp_t.transpose().template cast<Scalar>();
     });
