@@ -377,3 +377,51 @@ TEST_CASE("lanelets sharing end nodes: links stay linear in the map, a hostile p
     CHECK(e.line().has_value());
   }
 }
+
+TEST_CASE("lanelets sharing end nodes: of two piles over the limit, the first lanelet beyond it in the file is named") {
+  // Pile A (ways 10, 11: start nodes 3 and 1) has 64 lanelets, then pile B (ways 12, 13: start nodes 7 and 5)
+  // 65, then A one more: B's 65th (relation 300 + 64) comes before A's 65th (relation 200) in the file.
+  MapBuilder m;
+  m.node(1, 0, 0);
+  m.node(2, 10, 0);
+  m.node(3, 0, 3);
+  m.node(4, 10, 3);
+  m.node(5, 0, 10);
+  m.node(6, 10, 10);
+  m.node(7, 0, 13);
+  m.node(8, 10, 13);
+  m.way(10, {3, 4}, "line_thin", "dashed");
+  m.way(11, {1, 2}, "road_border");
+  m.way(12, {7, 8}, "line_thin", "dashed");
+  m.way(13, {5, 6}, "road_border");
+  const auto limit = static_cast<int>(kMaxLaneletsSharingStart);
+  for (int i = 0; i < limit; ++i) m.lanelet(100 + i, 10, 11);
+  for (int i = 0; i <= limit; ++i) m.lanelet(300 + i, 12, 13);
+  m.lanelet(200, 10, 11);
+  try {
+    parse_lanelet2_osm(m.xml(), "piles.osm", "piles");
+    FAIL("accepted 65 lanelets on one node pair");
+  } catch (const dyngraph::InputError& e) {
+    CHECK(e.field() == "relation " + std::to_string(300 + limit));
+    CHECK(e.problem().find("more than 64 lanelets start at nodes 7 and 5 (") != std::string::npos);
+  }
+}
+
+TEST_CASE("lane_map_from_osm on a document built by hand: a way's missing node is an InputError naming it") {
+  // parse_osm refuses such a document; one assembled in code reaches lane_map_from_osm unchecked.
+  OsmDocument doc;
+  doc.file = "hand.osm";
+  doc.nodes = {{1, 0.0, 0.0, {}, 3}, {2, 0.0, 0.0001, {}, 4}, {3, 0.0001, 0.0, {}, 5}};
+  doc.ways = {{10, {1, 2}, {}, 6}, {11, {3, 99}, {}, 7}};
+  doc.relations = {{20, {{"way", 10, "right"}, {"way", 11, "left"}}, {{"type", "lanelet"}}, 8}};
+  doc.index();
+  try {
+    lane_map_from_osm(doc, geo::LocalProjector(), "hand");
+    FAIL("accepted a way with a missing node");
+  } catch (const dyngraph::InputError& e) {
+    CHECK(e.file() == "hand.osm");
+    CHECK(e.line() == std::optional<std::uint64_t>(7));
+    CHECK(e.field() == "way 11 nd");
+    CHECK(e.problem() == "references node 99, which does not exist");
+  }
+}

@@ -19,7 +19,6 @@
 #include <string>
 #include <string_view>
 #include <system_error>
-#include <unordered_map>
 #include <vector>
 
 #include "dyngraph/forecast/state_limits.hpp"
@@ -46,11 +45,11 @@ public:
     if (!next_record())
       dyngraph::detail::throw_input_error(file_, InputError::Location::at_line(1), {"header"},
                                           {"empty file, expected a CSV header"});
-    for (std::size_t i = 0; i < fields_.size(); ++i) {
-      header_names_.emplace_back(fields_[i]);
-      if (!column_index_.emplace(header_names_.back(), i).second)
+    for (const std::string_view name : fields_) {
+      if (find_column(name))
         dyngraph::detail::throw_input_error(file_, InputError::Location::at_line(1), {"header"},
-                                            {"column '", header_names_.back(), "' appears twice"});
+                                            {"column '", name, "' appears twice"});
+      header_names_.emplace_back(name);
     }
     num_columns_ = header_names_.size();
   }
@@ -58,11 +57,12 @@ public:
   const std::string& file() const noexcept { return file_; }
   const std::vector<std::string>& header() const noexcept { return header_names_; }
 
-  /// Position of the named column, or nullopt.
+  /// Position of the named column, or nullopt. A linear search: headers have a few dozen columns at most, and
+  /// the readers look each one up once, so a hash map here only added code to every file that reads a CSV.
   std::optional<std::size_t> find_column(std::string_view name) const {
-    auto it = column_index_.find(std::string(name));
-    if (it == column_index_.end()) return std::nullopt;
-    return it->second;
+    const auto it = std::find(header_names_.begin(), header_names_.end(), name);
+    if (it == header_names_.end()) return std::nullopt;
+    return static_cast<std::size_t>(it - header_names_.begin());
   }
   /// Position of the named column; throws InputError (line 1, field = name) listing the header if it is missing.
   std::size_t require_column(std::string_view name) const {
@@ -192,7 +192,6 @@ private:
   std::size_t num_columns_ = 0;
   std::vector<std::string_view> fields_;
   std::vector<std::string> header_names_;
-  std::unordered_map<std::string, std::size_t> column_index_;
   std::deque<std::string> scratch_;  ///< unescaped quoted fields of the current record (stable addresses)
 };
 

@@ -13,7 +13,6 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
-#include <map>
 #include <optional>
 #include <span>
 #include <string>
@@ -91,13 +90,21 @@ DYNGRAPH_DECL ChallengeCsv parse_challenge_csv(std::string_view text, const std:
   struct CaseState {
     std::int64_t base_ms = 0;       // timestamp of frame 1
     std::uint64_t first_line = 0;
-    std::map<std::pair<AgentType, std::string>, std::size_t> agents;  // key -> index in Scenario::agents
+    // (type, track id) -> index in Scenario::agents, keyed by agent_key: the hash map type of case_index, not a
+    // std::map of its own (each distinct map type is another set of instantiations in every including file).
+    std::unordered_map<std::string, std::size_t> agents;
     Index egos = 0;
   };
   std::unordered_map<std::string, std::size_t> case_index;
   constexpr std::size_t kNone = static_cast<std::size_t>(-1);
   std::size_t current_case = kNone, current_agent = kNone;
   std::vector<CaseState> states;
+  // One key per (type, track id): the type's value as the first character, then the id.
+  auto agent_key = [](AgentType type, std::string_view id) {
+    std::string key(1, static_cast<char>(type));
+    key += id;
+    return key;
+  };
   auto flag = [&](std::size_t col) {
     const std::int64_t v = parse_csv_int(r, col);
     if (v != 0 && v != 1) r.throw_error(col, {"'", r.field(col), "', expected 0 or 1"});
@@ -137,7 +144,7 @@ DYNGRAPH_DECL ChallengeCsv parse_challenge_csv(std::string_view text, const std:
                                         " (10 Hz), found ", row.timestamp_ms});
     if (current_agent == kNone || sc.agents[current_agent].id != row.track_id ||
         sc.agents[current_agent].type != row.type) {
-      auto [ait, new_agent] = cs.agents.try_emplace({row.type, std::string(row.track_id)}, sc.agents.size());
+      auto [ait, new_agent] = cs.agents.try_emplace(agent_key(row.type, row.track_id), sc.agents.size());
       if (new_agent) {
         Agent& a = sc.agents.emplace_back();
         a.id = std::string(row.track_id);

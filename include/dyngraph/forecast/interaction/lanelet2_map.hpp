@@ -18,12 +18,15 @@
 /// source_id one way; nodes are inverse-projected with the same projector. Centrelines are not stored (lanelet2
 /// has none) and are recomputed on reading; drivable areas are not written.
 
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <string>
 #include <string_view>
 #include <unordered_map>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -49,7 +52,10 @@ struct OrientedBound {
   std::int64_t front_node = 0, back_node = 0;
 };
 
-inline OrientedBound oriented_bound(const OsmWay& way, bool reversed, const std::unordered_map<std::int64_t, Eigen::Vector2d>& xy) {
+/// `xy[k]`: the local position of `doc.nodes[k]`. Throws InputError for a node reference that is not in `doc`
+/// (parse_osm has rejected those already; this is for documents built by hand).
+inline OrientedBound oriented_bound(const OsmDocument& doc, const OsmWay& way, bool reversed,
+                                    const std::vector<Eigen::Vector2d>& xy) {
   OrientedBound b;
   b.way = &way;
   b.reversed = reversed;
@@ -57,7 +63,11 @@ inline OrientedBound oriented_bound(const OsmWay& way, bool reversed, const std:
   b.points.resize(n, 2);
   for (Index i = 0; i < n; ++i) {
     const std::int64_t ref = way.node_refs[static_cast<std::size_t>(reversed ? n - 1 - i : i)];
-    b.points.row(i) = xy.at(ref).transpose();
+    const OsmNode* node = doc.node(ref);
+    if (!node)
+      dyngraph::detail::throw_input_error(doc.file, InputError::Location::at_line(way.line), {"way ", way.id, " nd"},
+                                          {"references node ", ref, ", which does not exist"});
+    b.points.row(i) = xy[static_cast<std::size_t>(node - doc.nodes.data())].transpose();
   }
   b.front_node = way.node_refs[reversed ? way.node_refs.size() - 1 : 0];
   b.back_node = way.node_refs[reversed ? 0 : way.node_refs.size() - 1];
@@ -98,11 +108,11 @@ inline constexpr std::size_t kMaxLaneletsSharingStart = 64;
 DYNGRAPH_DECL LaneMap lane_map_from_osm(const OsmDocument& doc, const geo::LocalProjector& projector, std::string name)
 #if DYNGRAPH_FUNCTION_BODIES
 {
-  std::unordered_map<std::int64_t, Eigen::Vector2d> xy;
+  std::vector<Eigen::Vector2d> xy;  // per node of doc.nodes, found through doc.node(id)
   xy.reserve(doc.nodes.size());
   for (const OsmNode& n : doc.nodes) {
     try {
-      xy.emplace(n.id, projector.to_local({n.lat, n.lon}));
+      xy.push_back(projector.to_local({n.lat, n.lon}));
     } catch (const Error& e) {
       dyngraph::detail::throw_input_error(doc.file, InputError::Location::at_line(n.line), {"node ", n.id}, {e.what()});
     }
@@ -142,8 +152,8 @@ DYNGRAPH_DECL LaneMap lane_map_from_osm(const OsmDocument& doc, const geo::Local
     const OsmWay& lw = bound("left");
     const OsmWay& rw = bound("right");
     const LaneType lane_type = detail::lane_type_from_subtype(find_tag(rel.tags, "subtype"));
-    detail::OrientedBound left = detail::oriented_bound(lw, false, xy);
-    detail::OrientedBound right = detail::oriented_bound(rw, false, xy);
+    detail::OrientedBound left = detail::oriented_bound(doc, lw, false, xy);
+    detail::OrientedBound right = detail::oriented_bound(doc, rw, false, xy);
     if (lane_type == LaneType::Crosswalk) {
       map.crosswalks.push_back({rel.id, std::move(left.points), std::move(right.points)});
       continue;
@@ -152,7 +162,7 @@ DYNGRAPH_DECL LaneMap lane_map_from_osm(const OsmDocument& doc, const geo::Local
     const auto& R = right.points;
     const double same = (L.row(0) - R.row(0)).norm() + (L.row(L.rows() - 1) - R.row(R.rows() - 1)).norm();
     const double flipped = (L.row(0) - R.row(R.rows() - 1)).norm() + (L.row(L.rows() - 1) - R.row(0)).norm();
-    if (flipped < same) right = detail::oriented_bound(rw, true, xy);
+    if (flipped < same) right = detail::oriented_bound(doc, rw, true, xy);
     Lane lane;
     lane.id = rel.id;
     lane.type = lane_type;
@@ -175,39 +185,48 @@ DYNGRAPH_DECL LaneMap lane_map_from_osm(const OsmDocument& doc, const geo::Local
     built.push_back({std::move(left), std::move(right), rel.line});
   }
 
-  // follows: successors start at the nodes where a lane's bounds end.
-  // One map type for both (a reversed flag as 0/1): each distinct std::map is another set of instantiations.
-  using ByPair = std::map<std::pair<std::int64_t, std::int64_t>, std::vector<std::size_t>>;
-  ByPair by_start;
-  ByPair by_right_way;  // (way id, reversed)
+  // follows: successors start at the nodes where a lane's bounds end. Lanelets grouped by a key as sorted
+  // (key, lanelet) pairs, a group being an equal range in lanelet order: the sort's instantiations are shared by
+  // both groupings and cost less code than a std::map of vectors.
+  using Keyed = std::pair<std::pair<std::int64_t, std::int64_t>, std::size_t>;
+  std::vector<Keyed> by_start, by_right_way;  // (left front node, right front node); (right way id, reversed)
   for (std::size_t i = 0; i < built.size(); ++i) {
-    std::vector<std::size_t>& starting_here = by_start[{built[i].left.front_node, built[i].right.front_node}];
-    starting_here.push_back(i);
-    // Each lanelet ending at these nodes links to every lanelet starting here: bounding the group bounds the
-    // links by kMaxLaneletsSharingStart x lanelets (20,000 lanelets on one node pair would make 4e8).
-    if (starting_here.size() > kMaxLaneletsSharingStart)
-      dyngraph::detail::throw_input_error(
-          doc.file, InputError::Location::at_line(built[i].line), {"relation ", map.lanes[i].id},
-          {"more than ", kMaxLaneletsSharingStart, " lanelets start at nodes ", built[i].left.front_node, " and ",
-           built[i].right.front_node, " (kMaxLaneletsSharingStart; a road splits into a few lanes, not hundreds)"});
-    by_right_way[{built[i].right.way->id, built[i].right.reversed ? 1 : 0}].push_back(i);
+    by_start.push_back({{built[i].left.front_node, built[i].right.front_node}, i});
+    by_right_way.push_back({{built[i].right.way->id, built[i].right.reversed ? 1 : 0}, i});
+  }
+  std::sort(by_start.begin(), by_start.end());
+  std::sort(by_right_way.begin(), by_right_way.end());
+  auto group = [](const std::vector<Keyed>& keyed, std::pair<std::int64_t, std::int64_t> key) {
+    const auto first = std::lower_bound(keyed.begin(), keyed.end(), Keyed{key, 0});
+    const auto last = std::upper_bound(first, keyed.end(), Keyed{key, std::numeric_limits<std::size_t>::max()});
+    return std::span<const Keyed>(first, last);
+  };
+  // Each lanelet ending at a node pair links to every lanelet starting there: bounding the group bounds the links
+  // by kMaxLaneletsSharingStart x lanelets (20,000 lanelets on one node pair would make 4e8). The error names the
+  // first lanelet, in document order, beyond the limit of its group.
+  std::size_t over_limit = built.size();
+  for (std::size_t g = 0; g + kMaxLaneletsSharingStart < by_start.size(); ++g)
+    if (by_start[g + kMaxLaneletsSharingStart].first == by_start[g].first)
+      over_limit = std::min(over_limit, by_start[g + kMaxLaneletsSharingStart].second);
+  if (over_limit < built.size()) {
+    const Built& b = built[over_limit];
+    dyngraph::detail::throw_input_error(
+        doc.file, InputError::Location::at_line(b.line), {"relation ", map.lanes[over_limit].id},
+        {"more than ", kMaxLaneletsSharingStart, " lanelets start at nodes ", b.left.front_node, " and ",
+         b.right.front_node, " (kMaxLaneletsSharingStart; a road splits into a few lanes, not hundreds)"});
   }
   for (std::size_t i = 0; i < built.size(); ++i) {
     Lane& a = map.lanes[i];
-    auto it = by_start.find({built[i].left.back_node, built[i].right.back_node});
-    if (it != by_start.end())
-      for (std::size_t j : it->second) {
-        Lane& b = map.lanes[j];
-        if (j == i || b.type != a.type) continue;
-        a.successors.push_back(b.id);
-        b.predecessors.push_back(a.id);
-      }
+    for (const auto& [key, j] : group(by_start, {built[i].left.back_node, built[i].right.back_node})) {
+      Lane& b = map.lanes[j];
+      if (j == i || b.type != a.type) continue;
+      a.successors.push_back(b.id);
+      b.predecessors.push_back(a.id);
+    }
   }
   for (std::size_t j = 0; j < built.size(); ++j) {
     Lane& b = map.lanes[j];
-    auto it = by_right_way.find({built[j].left.way->id, built[j].left.reversed ? 1 : 0});
-    if (it == by_right_way.end()) continue;
-    for (std::size_t i : it->second) {
+    for (const auto& [key, i] : group(by_right_way, {built[j].left.way->id, built[j].left.reversed ? 1 : 0})) {
       Lane& a = map.lanes[i];  // a.right == b.left: a is left of b
       if (i == j || a.type != b.type || b.left_neighbor || a.right_neighbor) continue;
       b.left_neighbor = a.id;
