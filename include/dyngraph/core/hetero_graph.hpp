@@ -15,6 +15,19 @@
 
 namespace dyngraph {
 
+namespace detail {
+/// The error of HeteroGraph's size check, built here so that each relation's check is a compare and a call
+/// (its message pieces inlined per relation were 0.6 kB of code each). Throws GraphError.
+[[noreturn, gnu::cold, gnu::noinline]] inline void throw_relation_size_error(std::string_view src,
+                                                                             std::string_view rel,
+                                                                             std::string_view dst, Index store_src,
+                                                                             Index store_dst, Index ns, Index nd) {
+  throw_message<GraphError>({"relation ", src, "->", rel, "->", dst, ": built for ", store_src, " sources and ",
+                             store_dst, " destinations, but the graph has ", ns, " '", src, "' and ", nd, " '", dst,
+                             "' nodes"});
+}
+}  // namespace detail
+
 /// All node and edge stores of one graph. `S` is a Schema; `Scalar` the feature type (float to train,
 /// double to check gradients). Value type: copying copies all stores. Const access is thread-safe.
 template <SchemaType S, class Scalar = float>
@@ -99,10 +112,8 @@ private:
   void check_sizes(const RelationStore<Scalar>& store) const {
     const Index ns = num_nodes<typename R::Src>(), nd = num_nodes<typename R::Dst>();
     if (store.num_src() != ns || store.num_dst() != nd)
-      detail::throw_message<GraphError>({"relation ", R::Src::name, "->", R::Rel::name, "->", R::Dst::name,
-                                         ": built for ", store.num_src(), " sources and ",
-                                         store.num_dst(), " destinations, but the graph has ", ns, " '", R::Src::name,
-                                         "' and ", nd, " '", R::Dst::name, "' nodes"});
+      detail::throw_relation_size_error(R::Src::name, R::Rel::name, R::Dst::name, store.num_src(), store.num_dst(),
+                                        ns, nd);
   }
 
   std::array<NodeStore<Scalar>, S::num_node_types> nodes_{};
