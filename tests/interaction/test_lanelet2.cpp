@@ -69,6 +69,17 @@ std::string two_lane_road(const std::string& middle) {
   return m.xml();
 }
 
+// The bounds of one eastbound lane from x = 0 to 10, right at y and left at y + 3: nodes first_node .. + 3
+// (right start, right end, left start, left end), ways first_way (left, dashed) and first_way + 1 (right).
+void lane_bounds(MapBuilder& m, int first_node, int first_way, double y) {
+  m.node(first_node, 0, y);
+  m.node(first_node + 1, 10, y);
+  m.node(first_node + 2, 0, y + 3);
+  m.node(first_node + 3, 10, y + 3);
+  m.way(first_way, {first_node + 2, first_node + 3}, "line_thin", "dashed");
+  m.way(first_way + 1, {first_node, first_node + 1}, "road_border");
+}
+
 void check_maps_equal(const LaneMap& a, const LaneMap& b, double tol) {
   REQUIRE(a.lanes.size() == b.lanes.size());
   for (std::size_t i = 0; i < a.lanes.size(); ++i) {
@@ -352,14 +363,9 @@ TEST_CASE("lanelets sharing end nodes: links stay linear in the map, a hostile p
   // n lanelets, all with the same two bound ways (A -> B): each ends where all of them start.
   auto pile = [](int n) {
     MapBuilder m;
-    m.node(1, 0, 0);
-    m.node(2, 10, 0);
-    m.node(3, 0, 3);
-    m.node(4, 10, 3);
+    lane_bounds(m, 1, 10, 0);
     m.node(5, 20, 0);
     m.node(6, 20, 3);
-    m.way(10, {3, 4}, "line_thin", "dashed");
-    m.way(11, {1, 2}, "road_border");
     for (int i = 0; i < n; ++i) m.lanelet(100 + i, 10, 11);
     return m.xml();
   };
@@ -382,18 +388,8 @@ TEST_CASE("lanelets sharing end nodes: of two piles over the limit, the first la
   // Pile A (ways 10, 11: start nodes 3 and 1) has 64 lanelets, then pile B (ways 12, 13: start nodes 7 and 5)
   // 65, then A one more: B's 65th (relation 300 + 64) comes before A's 65th (relation 200) in the file.
   MapBuilder m;
-  m.node(1, 0, 0);
-  m.node(2, 10, 0);
-  m.node(3, 0, 3);
-  m.node(4, 10, 3);
-  m.node(5, 0, 10);
-  m.node(6, 10, 10);
-  m.node(7, 0, 13);
-  m.node(8, 10, 13);
-  m.way(10, {3, 4}, "line_thin", "dashed");
-  m.way(11, {1, 2}, "road_border");
-  m.way(12, {7, 8}, "line_thin", "dashed");
-  m.way(13, {5, 6}, "road_border");
+  lane_bounds(m, 1, 10, 0);
+  lane_bounds(m, 5, 12, 10);
   const auto limit = static_cast<int>(kMaxLaneletsSharingStart);
   for (int i = 0; i < limit; ++i) m.lanelet(100 + i, 10, 11);
   for (int i = 0; i <= limit; ++i) m.lanelet(300 + i, 12, 13);
