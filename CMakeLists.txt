@@ -132,8 +132,9 @@ include(dyngraphEigenBlas)  # DYNGRAPH_USE_OPENBLAS
 if(DYNGRAPH_USE_OPENBLAS)
   target_compile_definitions(dyngraph_warnings INTERFACE EIGEN_USE_BLAS)
   target_link_libraries(dyngraph_warnings INTERFACE BLAS::BLAS)
-  target_sources(dyngraph_warnings INTERFACE
-    $<$<STREQUAL:$<TARGET_PROPERTY:TYPE>,EXECUTABLE>:${PROJECT_SOURCE_DIR}/cmake/programs/openblas_one_thread.cpp>)
+  add_library(dyngraph_openblas_one_thread OBJECT ${PROJECT_SOURCE_DIR}/cmake/programs/openblas_one_thread.cpp)
+  target_sources(dyngraph_warnings INTERFACE  # compiled once, its object linked into every executable
+    $<$<STREQUAL:$<TARGET_PROPERTY:TYPE>,EXECUTABLE>:$<TARGET_OBJECTS:dyngraph_openblas_one_thread>>)
   target_link_libraries(dyngraph_compiled PRIVATE $<INSTALL_INTERFACE:BLAS::BLAS>)
   target_link_libraries(dyngraph_progd_compiled PRIVATE $<INSTALL_INTERFACE:BLAS::BLAS>)
 endif()
