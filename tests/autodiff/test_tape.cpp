@@ -94,6 +94,32 @@ TEST_CASE("parameter gradients can stay on the tape for data-parallel reduction"
   CHECK(t.parameter_grads().empty());
 }
 
+TEST_CASE("a flushing backward adds into Parameter::grad, also after a non-flushing one on the same tape") {
+  ParameterStore<double> store;
+  auto& w = store.add("w", mat(1, 1, {2}));
+  auto& u = store.add("u", mat(1, 1, {3}));
+  w.grad = mat(1, 1, {10});  // an earlier gradient is kept and added to
+  Tape<double> t;
+  auto loss = mul(t.param(w), t.param(w));  // d/dw = 2w = 4
+  t.backward(loss, BackwardOptions{.flush_parameter_grads = false});
+  CHECK(w.grad(0, 0) == 10.0);
+  auto loss2 = mul(t.param(w), t.param(u));  // d/dw = u = 3, d/du = w = 2
+  t.backward(loss2);  // w's tape gradient (4) accumulates 3 on the tape and is flushed; u's goes to u.grad
+  CHECK(w.grad(0, 0) == 17.0);
+  CHECK(u.grad(0, 0) == 2.0);
+  CHECK(t.parameter_grads().empty());
+  CHECK(t.param(u).grad().size() == 0);  // nothing left on the tape
+  t.backward(loss2);
+  CHECK(w.grad(0, 0) == 20.0);
+  CHECK(u.grad(0, 0) == 4.0);
+  t.backward(loss2, BackwardOptions{.flush_parameter_grads = false});  // after a flushing one: on the tape again
+  CHECK(u.grad(0, 0) == 4.0);
+  REQUIRE(t.parameter_grads().size() == 2);
+  t.flush_parameter_grads();
+  CHECK(w.grad(0, 0) == 23.0);
+  CHECK(u.grad(0, 0) == 6.0);
+}
+
 TEST_CASE("no-grad mode records values only and allocates no gradient") {
   ParameterStore<double> store;
   auto& w = store.add("w", mat(2, 2, {1, 2, 3, 4}));

@@ -8,7 +8,8 @@
 /// grow). Creation order is a topological order, so `backward` is one reverse sweep with no sort and no
 /// visited set. Gradients are allocated lazily (zero-initialised on first use) and always accumulate (+=).
 /// Parameters own their storage outside the tape (see parameter.hpp); a parameter leaf reads the
-/// parameter's value in place and its gradient is added into `Parameter::grad` when `backward` finishes.
+/// parameter's value in place, and in a backward that flushes parameter gradients (the default) its
+/// contributions are added straight into `Parameter::grad`, in sweep order, with no gradient copy on the tape.
 ///
 /// Lifetimes: a Var is valid until its tape is reset or destroyed. A parameter (and any matrix given to
 /// `constant_ref`) must outlive the tape's use of it. Thread safety: a Tape is single-threaded; distinct
@@ -54,8 +55,11 @@ struct Var {
 
 /// Options of Tape::backward.
 struct BackwardOptions {
-  /// Add the gradients of parameter leaves into Parameter::grad at the end (and clear them on the tape).
-  /// Set false to keep them on the tape and read them with Tape::parameter_grads (data-parallel training).
+  /// Add the gradients of parameter leaves into Parameter::grad: during the sweep, each contribution straight
+  /// into it (a leaf that already holds a gradient on the tape from an earlier non-flushing backward keeps
+  /// accumulating there and is added at the end). Set false to keep them on the tape and read them with
+  /// Tape::parameter_grads (data-parallel training). If a backward closure throws, Parameter::grad may hold
+  /// part of the pass's contributions.
   bool flush_parameter_grads = true;
 };
 
@@ -119,6 +123,7 @@ public:
       n.external = nullptr;
       n.parameter = nullptr;
       n.grad_live = false;
+      n.grad_in_parameter = false;
       n.requires_grad = false;
     }
     used_ = 0;
@@ -147,12 +152,20 @@ public:
   /// The node's gradient (same shape as its value), or an empty matrix if none has reached it.
   const Matrix& grad(Index id) const {
     const Node& n = nodes_[static_cast<std::size_t>(id)];
-    return n.grad_live ? n.grad : empty_;
+    if (!n.grad_live) return empty_;
+    return n.grad_in_parameter ? n.parameter->grad : n.grad;
   }
-  /// The node's gradient for accumulation (+=): allocated and zeroed on first use.
+  /// The node's gradient for accumulation (+=): allocated and zeroed on first use. For a parameter leaf during
+  /// a flushing backward (BackwardOptions) it is the parameter's own gradient (zeroed only if it had none).
   Matrix& grad_acc(Index id) {
     Node& n = nodes_[static_cast<std::size_t>(id)];
+    if (n.grad_in_parameter) return n.parameter->grad;
     if (!n.grad_live) {
+      if (n.parameter != nullptr && route_parameter_grads_) {
+        if (!n.parameter->has_grad()) n.parameter->grad.setZero(n.external->rows(), n.external->cols());
+        n.grad_live = n.grad_in_parameter = true;
+        return n.parameter->grad;
+      }
       const Matrix& v = n.external != nullptr ? *n.external : n.value;
       n.grad.setZero(v.rows(), v.cols());
       n.grad_live = true;
@@ -200,8 +213,15 @@ public:
       dyngraph::detail::throw_message<Error>({"backward: cotangent is ", cotangent.rows(), "x", cotangent.cols(),
                                               " but the output is ", v.rows(), "x", v.cols()});
     if (!requires_grad(out.id)) return;
-    grad_acc(out.id).noalias() += cotangent;
-    sweep(out.id);
+    route_parameter_grads_ = opt.flush_parameter_grads;
+    try {
+      grad_acc(out.id).noalias() += cotangent;
+      sweep(out.id);
+    } catch (...) {
+      end_routing();
+      throw;
+    }
+    end_routing();
     if (opt.flush_parameter_grads) flush_parameter_grads();
   }
   /// Reverse sweep from a 1 x 1 `loss`, seeded with 1.
@@ -248,6 +268,7 @@ private:
     Matrix grad;
     Backward backward;
     bool grad_live = false;
+    bool grad_in_parameter = false;  // a parameter leaf whose gradient is parameter->grad (flushing backward)
     bool requires_grad = false;
   };
 
@@ -257,6 +278,18 @@ private:
     n.requires_grad = requires_grad;
     n.grad_live = false;
     return used_++;
+  }
+
+  // After a sweep: routed parameter leaves hold nothing on the tape (their contributions are in
+  // Parameter::grad already), and later grad_acc calls allocate on the tape again.
+  void end_routing() noexcept {
+    route_parameter_grads_ = false;
+    for (Index id : param_order_) {
+      Node& n = nodes_[static_cast<std::size_t>(id)];
+      if (!n.grad_in_parameter) continue;
+      n.grad_in_parameter = false;
+      n.grad_live = false;
+    }
   }
 
   void sweep(Index from) {
@@ -272,6 +305,7 @@ private:
   std::vector<Node> nodes_;
   Index used_ = 0;
   bool grad_enabled_ = true;
+  bool route_parameter_grads_ = false;  // during a flushing backward's sweep
   std::unordered_map<const Parameter<Scalar>*, Index> param_nodes_;
   std::vector<Index> param_order_;
   Matrix empty_;
