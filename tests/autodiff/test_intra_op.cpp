@@ -1,5 +1,5 @@
-// Intra-op threading (parallel/intra_op.hpp): the partition parallel_ranges hands out, SingleThreadedScope, errors,
-// and that every threaded operation gives bit-identical values and gradients at 1, 2 and 3 threads, at ProgD's
+// Intra-op threading (parallel/intra_op.hpp): the partition parallel_ranges hands out, parallel_tasks,
+// SingleThreadedScope, errors, and that every threaded operation gives bit-identical values and gradients at 1, 2 and 3 threads, at ProgD's
 // shapes and at odd ones; the threaded backward of the gathers and scatters agrees with central finite
 // differences at 2 threads; DataParallel's gradients do not depend on the intra-op thread count either.
 #include <doctest/doctest.h>
@@ -155,6 +155,58 @@ TEST_CASE("parallel_ranges runs the parts on the pool's threads and rethrows a p
   CHECK_THROWS_AS(parallel::set_intra_op_threads(0), Error);
 }
 
+TEST_CASE("parallel_tasks: concurrent tasks, each on one thread, or one after the other") {
+  std::mutex m;
+  std::set<std::thread::id> threads;
+  std::vector<Index> order;
+  std::vector<std::pair<Index, Index>> nested;  // the ranges parallel_ranges handed out inside the tasks
+  const auto task = [&](Index i) {
+    {
+      std::lock_guard<std::mutex> lock(m);
+      threads.insert(std::this_thread::get_id());
+      order.push_back(i);
+    }
+    parallel::parallel_ranges(400, 48, true, [&](Index b, Index e) {
+      std::lock_guard<std::mutex> lock(m);
+      nested.emplace_back(b, e);
+    });
+  };
+  using R = std::vector<std::pair<Index, Index>>;
+  const auto run = [&](Index n, bool worthwhile) {
+    threads.clear();
+    order.clear();
+    nested.clear();
+    parallel::parallel_tasks(n, worthwhile, task);
+    std::sort(order.begin(), order.end());
+  };
+  run(2, true);  // one thread: in order, and each task free to split (but there is no second thread)
+  CHECK(order == std::vector<Index>{0, 1});
+  CHECK(threads.size() == 1);
+  {
+    parallel::IntraOpThreadsScope scope(2);
+    // Task 0 waits until task 1 has started: it can only finish if the two run concurrently.
+    std::atomic<bool> second_started{false};
+    parallel::parallel_tasks(2, true, [&](Index i) {
+      if (i == 1) second_started = true;
+      while (!second_started) std::this_thread::yield();
+    });
+    run(2, true);
+    CHECK(order == std::vector<Index>{0, 1});
+    CHECK(nested == R{{0, 400}, {0, 400}});  // inside a task, on its thread alone
+    run(2, false);
+    CHECK(threads.size() == 1);
+    CHECK(nested == R{{0, 192}, {192, 400}, {0, 192}, {192, 400}});  // one after the other, each split
+    run(5, true);
+    CHECK(order == std::vector<Index>{0, 1, 2, 3, 4});
+    CHECK(nested.size() == 5);
+    CHECK_THROWS_AS(parallel::parallel_tasks(2, true,
+                                             [](Index i) {
+                                               if (i == 1) throw std::runtime_error("task 1");
+                                             }),
+                    std::runtime_error);
+  }
+}
+
 TEST_CASE("IntraOpThreadsScope sets the thread count for its lifetime and restores the one before it") {
   REQUIRE(parallel::intra_op_threads() == 1);
   {
@@ -289,6 +341,68 @@ TEST_CASE("threaded linear_blocks equals one thread: split by rows (400 lane nod
   for (Index rows : {Index(400), Index(15), Index(97)}) {
     CAPTURE(rows);
     same_at_every_thread_count<float>({random_matrix<float>(rows, d, 23), self, bias, w}, blocks);
+  }
+}
+
+TEST_CASE("products whose two operands share one gradient (a times a) equal one thread and the formula") {
+  // The two gradient products then add into the same matrix: one after the other, never as concurrent tasks.
+  using Vs = std::vector<Var<float>>;
+  for (Index n : {Index(36), Index(400)}) {
+    CAPTURE(n);
+    const auto a = random_matrix<float>(n, n, 60), b = random_matrix<float>(1, n, 61);
+    same_at_every_thread_count<float>({a}, [](const Vs& v) { return matmul(v[0], v[0]); });
+    same_at_every_thread_count<float>({a}, [](const Vs& v) { return matmul_nt(v[0], v[0]); });
+    same_at_every_thread_count<float>({a, b}, [](const Vs& v) { return linear_relu(v[0], v[0], v[1]); });
+    same_at_every_thread_count<float>({a}, [](const Vs& v) {
+      const std::vector<WeightBlock<float>> blocks{{v[0], 0}};
+      return linear_blocks(v[0], std::span<const WeightBlock<float>>(blocks));
+    });
+  }
+  // d<c, a a>/da = c a^T + a^T c, both terms.
+  parallel::IntraOpThreadsScope scope(2);
+  const Index n = 100;
+  REQUIRE(2.0 * 2.0 * n * n * n >= parallel::min_parallel_flops);  // the two products would be worth tasks
+  const auto a = random_matrix<double>(n, n, 62), c = random_matrix<double>(n, n, 63);
+  Tape<double> tape;
+  const Var<double> va = tape.input(a);
+  tape.backward(matmul(va, va), c);
+  const RowMatrix<double> expected = c * a.transpose() + a.transpose() * c;
+  CHECK((va.grad() - expected).cwiseAbs().maxCoeff() <= 1e-12 * expected.cwiseAbs().maxCoeff());
+}
+
+TEST_CASE("parameter gradients (added into Parameter::grad during the sweep) equal one thread and the tape's own") {
+  // linear_relu, linear_blocks and matmul on parameter leaves: after a flushing backward Parameter::grad holds,
+  // bit for bit, what a non-flushing backward leaves on the tape (from zero gradients), at 1, 2 and 3 threads.
+  const Index d = 256;
+  const auto x = random_matrix<float>(36, d, 70), cot = random_matrix<float>(36, d, 71);
+  const auto grads = [&](bool flush) {
+    ParameterStore<float> store;
+    Parameter<float>& w = store.add("w", random_matrix<float>(d, 2 * d, 72));
+    Parameter<float>& b = store.add("b", random_matrix<float>(1, d, 73));
+    Parameter<float>& u = store.add("u", random_matrix<float>(d, d, 74));
+    Tape<float> tape;
+    const Var<float> h = linear_relu(tape.constant_ref(x), tape.param(u), tape.param(b));
+    const std::vector<WeightBlock<float>> blocks{{tape.param(w), 0, tape.param(b), true}, {tape.param(w), d}};
+    const Var<float> y = linear_blocks(h, std::span<const WeightBlock<float>>(blocks));
+    const Var<float> z = matmul(slice_cols(y, 0, d), tape.param(u));
+    tape.backward(z, cot, BackwardOptions{.flush_parameter_grads = flush});
+    std::vector<RowMatrix<float>> out(3);  // in registration order
+    if (flush)
+      for (const auto& p : store) out[static_cast<std::size_t>(p.index)] = p.grad;
+    else
+      for (const auto& [p, g] : tape.parameter_grads()) out[static_cast<std::size_t>(p->index)] = *g;
+    return out;
+  };
+  const auto on_tape = grads(false);
+  for (const auto& g : on_tape) REQUIRE(g.size() > 0);
+  for (int threads : {1, 2, 3}) {
+    CAPTURE(threads);
+    parallel::IntraOpThreadsScope scope(threads);
+    const auto flushed = grads(true);
+    for (std::size_t i = 0; i < on_tape.size(); ++i) {
+      CAPTURE(i);
+      CHECK((flushed[i].array() == on_tape[i].array()).all());
+    }
   }
 }
 

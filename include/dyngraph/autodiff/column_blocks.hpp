@@ -17,8 +17,9 @@
 ///
 /// Backward accumulates (+=) into x, the weights' column ranges and the biases (linear_blocks), and into the
 /// rows of a's and b's column blocks and into c (relu_gather_add_blocks). Gradients at exactly 0 after a ReLU
-/// are 0, as relu's. linear_blocks splits over the intra-op threads by rows of y (by blocks below
-/// 2 x split_granule rows), never along `in`: bit-identical at any thread count. The blocks and index spans are
+/// are 0, as relu's. linear_blocks' forward splits over the intra-op threads by rows of y (by blocks below
+/// 2 x split_granule rows), never along `in`; its backward runs x's gradient and the weights' as two concurrent
+/// tasks: bit-identical at any thread count. The blocks and index spans are
 /// read during the call only (the indices are copied for backward).
 
 #include <span>
@@ -127,17 +128,36 @@ Var<Scalar> linear_blocks(Var<Scalar> x, std::span<const WeightBlock<Scalar>> bl
           for (Index i = 0; i < g.rows(); ++i)
             for (Index j = s.offset; j < s.offset + s.rows; ++j)
               if (!(y(i, j) > Scalar(0))) g(i, j) = Scalar(0);
-      RowMatrix<Scalar> dw;
-      for (const Saved& s : saved) {
-        const auto gs = g.middleCols(s.offset, s.rows);
-        if (tp.requires_grad(ix)) detail::add_product(tp.grad_acc(ix), gs, tp.value(s.weight).middleCols(s.col0, in));
-        if (tp.requires_grad(s.weight)) {
-          dw.resize(s.rows, in);
-          detail::assign_product(dw, gs.transpose(), tp.value(ix));
-          tp.grad_acc(s.weight).middleCols(s.col0, in) += dw;
-        }
-        if (s.bias >= 0 && tp.requires_grad(s.bias)) tp.grad_acc(s.bias).row(0) += gs.colwise().sum();
-      }
+      // x's gradient (the blocks' contributions in block order) and the weights' and biases' (each weight's
+      // product added into its column range in place) as two tasks (add_gradient_products), unless x is also one
+      // of the weights or biases.
+      RowMatrix<Scalar>* const gx = tp.requires_grad(ix) ? &tp.grad_acc(ix) : nullptr;
+      RowMatrix<Scalar>* right = nullptr;  // one of the weights' or biases' gradients, or gx if x is one of them
+      bool shares_x = false;
+      for (const Saved& s : saved)
+        for (const Index id : {s.weight, s.bias})
+          if (id >= 0 && tp.requires_grad(id)) {
+            right = &tp.grad_acc(id);
+            shares_x = shares_x || (gx != nullptr && right == gx);
+          }
+      if (shares_x) right = gx;
+      detail::add_gradient_products<Scalar>(
+          gx,
+          [&] {
+            for (const Saved& s : saved)
+              detail::add_product(*gx, g.middleCols(s.offset, s.rows), tp.value(s.weight).middleCols(s.col0, in));
+          },
+          right,
+          [&] {
+            for (const Saved& s : saved) {
+              const auto gs = g.middleCols(s.offset, s.rows);
+              if (tp.requires_grad(s.weight))
+                detail::add_product(detail::strided_dst(tp.grad_acc(s.weight).middleCols(s.col0, in)), gs.transpose(),
+                                    tp.value(ix));
+              if (s.bias >= 0 && tp.requires_grad(s.bias)) tp.grad_acc(s.bias).row(0) += gs.colwise().sum();
+            }
+          },
+          detail::product_flops(g.rows(), g.cols(), in));
     });
   }
   return t.var(out);

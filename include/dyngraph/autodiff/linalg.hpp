@@ -88,7 +88,7 @@ void add_block_product(StridedRowBlock<Scalar> dst, const StridedMap<Scalar, Lhs
 // steps.before on it, adds its product and runs steps.after: the split never crosses the inner dimension, so
 // every element is summed as by one whole-matrix GEMM.
 template <class Scalar, int LhsOrder, int RhsOrder>
-void add_strided_product(RowMatrix<Scalar>& dst, const StridedMap<Scalar, LhsOrder>& lhs,
+void add_strided_product(StridedRowBlock<Scalar> dst, const StridedMap<Scalar, LhsOrder>& lhs,
                          const StridedMap<Scalar, RhsOrder>& rhs, const ProductBlockSteps<Scalar>& steps) {
   const Index m = dst.rows(), n = dst.cols();
   const bool worthwhile = 2.0 * static_cast<double>(m) * static_cast<double>(n) * static_cast<double>(lhs.cols()) >=
@@ -107,17 +107,41 @@ void add_strided_product(RowMatrix<Scalar>& dst, const StridedMap<Scalar, LhsOrd
 }
 template <class Scalar, class Lhs, class Rhs>
 void add_product(RowMatrix<Scalar>& dst, const Lhs& lhs, const Rhs& rhs, const ProductBlockSteps<Scalar>& steps) {
-  add_strided_product(dst, strided(lhs), strided(rhs), steps);
+  add_strided_product(strided_dst(dst), strided(lhs), strided(rhs), steps);
 }
 
 // dst += lhs * rhs (accumulate) or dst = lhs * rhs (assign; Eigen's own assignment also zero-fills, then adds).
+// dst: a whole row-major matrix, or a block of one as strided_dst gives it.
 template <class Scalar, class Lhs, class Rhs>
 void add_product(RowMatrix<Scalar>& dst, const Lhs& lhs, const Rhs& rhs) {
   add_product(dst, lhs, rhs, ProductBlockSteps<Scalar>{});
 }
 template <class Scalar, class Lhs, class Rhs>
+void add_product(StridedRowBlock<Scalar> dst, const Lhs& lhs, const Rhs& rhs) {
+  add_strided_product(dst, strided(lhs), strided(rhs), ProductBlockSteps<Scalar>{});
+}
+template <class Scalar, class Lhs, class Rhs>
 void assign_product(RowMatrix<Scalar>& dst, const Lhs& lhs, const Rhs& rhs) {
   add_product(dst, lhs, rhs, ProductBlockSteps<Scalar>{.zero = true});
+}
+
+// The two gradient products of a product node, `left` adding into the gradient `left_grad` and `right` into
+// `right_grad` (either may be null: not needed): concurrently as two tasks (parallel::parallel_tasks, each product
+// whole on one thread) when both are needed, go to different matrices and are worth splitting, one after the
+// other otherwise (each split as add_product splits it). Either way each product is summed as by one GEMM.
+template <class Scalar, class Left, class Right>
+void add_gradient_products(const RowMatrix<Scalar>* left_grad, const Left& left, const RowMatrix<Scalar>* right_grad,
+                           const Right& right, double flops_each) {
+  const bool both = left_grad != nullptr && right_grad != nullptr && left_grad != right_grad;
+  parallel::parallel_tasks(2, both && 2.0 * flops_each >= parallel::min_parallel_flops, [&](Index task) {
+    if (task == 0 && left_grad != nullptr) left();
+    if (task == 1 && right_grad != nullptr) right();
+  });
+}
+
+// 2 m n k: the flops of an m x k by k x n product.
+inline double product_flops(Index m, Index n, Index k) {
+  return 2.0 * static_cast<double>(m) * static_cast<double>(n) * static_cast<double>(k);
 }
 
 }  // namespace detail
@@ -134,8 +158,12 @@ Var<Scalar> matmul(Var<Scalar> a, Var<Scalar> b) {
   if (t.requires_grad(out)) {
     t.set_backward(out, [ia = a.id, ib = b.id, out](Tape<Scalar>& tp) {
       const auto& g = tp.grad(out);
-      if (tp.requires_grad(ia)) detail::add_product(tp.grad_acc(ia), g, tp.value(ib).transpose());
-      if (tp.requires_grad(ib)) detail::add_product(tp.grad_acc(ib), tp.value(ia).transpose(), g);
+      RowMatrix<Scalar>* ga = tp.requires_grad(ia) ? &tp.grad_acc(ia) : nullptr;
+      RowMatrix<Scalar>* gb = tp.requires_grad(ib) ? &tp.grad_acc(ib) : nullptr;
+      detail::add_gradient_products<Scalar>(
+          ga, [&] { detail::add_product(*ga, g, tp.value(ib).transpose()); }, gb,
+          [&] { detail::add_product(*gb, tp.value(ia).transpose(), g); },
+          detail::product_flops(g.rows(), g.cols(), tp.value(ia).cols()));
     });
   }
   return t.var(out);
@@ -153,8 +181,12 @@ Var<Scalar> matmul_nt(Var<Scalar> a, Var<Scalar> b) {
   if (t.requires_grad(out)) {
     t.set_backward(out, [ia = a.id, ib = b.id, out](Tape<Scalar>& tp) {
       const auto& g = tp.grad(out);
-      if (tp.requires_grad(ia)) detail::add_product(tp.grad_acc(ia), g, tp.value(ib));
-      if (tp.requires_grad(ib)) detail::add_product(tp.grad_acc(ib), g.transpose(), tp.value(ia));
+      RowMatrix<Scalar>* ga = tp.requires_grad(ia) ? &tp.grad_acc(ia) : nullptr;
+      RowMatrix<Scalar>* gb = tp.requires_grad(ib) ? &tp.grad_acc(ib) : nullptr;
+      detail::add_gradient_products<Scalar>(
+          ga, [&] { detail::add_product(*ga, g, tp.value(ib)); }, gb,
+          [&] { detail::add_product(*gb, g.transpose(), tp.value(ia)); },
+          detail::product_flops(g.rows(), g.cols(), tp.value(ia).cols()));
     });
   }
   return t.var(out);
@@ -182,9 +214,19 @@ Var<Scalar> linear_node(Var<Scalar> x, Var<Scalar> weight, Var<Scalar> bias, boo
   if (t.requires_grad(out)) {
     t.set_backward(out, [ix = x.id, iw = weight.id, ib = bias.id, out, relu](Tape<Scalar>& tp) {
       const RowMatrix<Scalar>& g = relu ? detail::relu_masked_grad(tp, out) : tp.grad(out);
-      if (tp.requires_grad(ix)) detail::add_product(tp.grad_acc(ix), g, tp.value(iw));
-      if (tp.requires_grad(iw)) detail::add_product(tp.grad_acc(iw), g.transpose(), tp.value(ix));
-      if (tp.requires_grad(ib)) tp.grad_acc(ib).row(0) += g.colwise().sum();
+      RowMatrix<Scalar>* gx = tp.requires_grad(ix) ? &tp.grad_acc(ix) : nullptr;
+      RowMatrix<Scalar>* gw = tp.requires_grad(iw) ? &tp.grad_acc(iw) : nullptr;
+      RowMatrix<Scalar>* gb = tp.requires_grad(ib) ? &tp.grad_acc(ib) : nullptr;
+      // The bias's column sums go with the weight's product (both read g by columns); the tasks stay apart from
+      // each other's matrices (x being the bias variable too runs them one after the other).
+      RowMatrix<Scalar>* const right = gb != nullptr && gb == gx ? gx : gw != nullptr ? gw : gb;
+      detail::add_gradient_products<Scalar>(
+          gx, [&] { detail::add_product(*gx, g, tp.value(iw)); }, right,
+          [&] {
+            if (gw != nullptr) detail::add_product(*gw, g.transpose(), tp.value(ix));
+            if (gb != nullptr) gb->row(0) += g.colwise().sum();
+          },
+          detail::product_flops(g.rows(), g.cols(), tp.value(ix).cols()));
     });
   }
   return t.var(out);

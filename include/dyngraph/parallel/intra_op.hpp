@@ -10,7 +10,9 @@
 /// gather_rows, gather_add_rows, relu_gather_add_rows (forward by rows, backward by columns), scatter_add_rows
 /// (forward by columns, backward by rows), scatter_max_rows (forward by columns, backward by segments),
 /// scatter_mean_rows (backward by rows), edge_attention (forward by destinations, backward by destinations then
-/// by columns: ad/segment.hpp). Every other operation, and every other loop of these, runs on the calling thread.
+/// by columns: ad/segment.hpp). The backward of the products (and of linear_blocks) also runs its two gradient
+/// products, of the left and of the right operand, as concurrent tasks (parallel_tasks). Every other operation,
+/// and every other loop of these, runs on the calling thread.
 ///
 /// Results do not depend on the thread count, bit for bit: each part writes its own rows (or columns) of the
 /// result and never a partial sum of another part's; a product is split only along the rows or the columns of
@@ -260,6 +262,24 @@ template <class F>
 void parallel_ranges(Index n, Index granule, bool worthwhile, const F& f) {
   detail::parallel_ranges_erased(n, granule, worthwhile, &f, [](const void* c, Index begin, Index end) {
     (*static_cast<const F*>(c))(begin, end);
+  });
+}
+
+/// Runs the independent tasks f(0), ..., f(n - 1): when `worthwhile` and there are at least two intra-op threads
+/// (and the calling thread is in no SingleThreadedScope), concurrently on the pool's threads, each task whole on
+/// one thread (inside a task, operations run on that thread alone, as in a SingleThreadedScope); otherwise one
+/// after the other on the calling thread, each free to split its own operations. With more tasks than threads,
+/// each thread runs a consecutive run of them in order. The tasks must write disjoint data; an exception thrown
+/// by one is rethrown here after every task has finished.
+template <class F>
+void parallel_tasks(Index n, bool worthwhile, const F& f) {
+  if (!worthwhile || intra_op_threads() < 2 || detail::single_threaded_depth > 0) {
+    for (Index i = 0; i < n; ++i) f(i);
+    return;
+  }
+  parallel_ranges(n, 1, true, [&](Index begin, Index end) {
+    const SingleThreadedScope one_thread;
+    for (Index i = begin; i < end; ++i) f(i);
   });
 }
 
