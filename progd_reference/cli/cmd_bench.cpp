@@ -150,8 +150,12 @@ int run(const std::vector<std::string>& argv) {
     mark(2);
     tape.backward(loss);
     mark(3);
-    if (config.optimizer.clip_grad_norm > 0) dyngraph::optim::clip_grad_norm(store, config.optimizer.clip_grad_norm);
-    optimizer.step(store);
+    // The clip's rescale folded into the AdamW step's read of the gradients, as train::fit does.
+    const float clip = config.optimizer.clip_grad_norm > 0
+                           ? dyngraph::optim::clip_scale<float>(dyngraph::optim::global_grad_norm(store),
+                                                                config.optimizer.clip_grad_norm)
+                           : 1.0f;
+    optimizer.step(store, clip);
     mark(4);
     phase_ms[0].push_back(wall_ms(1, 2));
     phase_ms[1].push_back(wall_ms(2, 3));

@@ -182,6 +182,56 @@ TEST_CASE("Adam, AdamW and SGD steps give the same values and buffers at 1, 2 an
   check([] { return optim::SGD<float>({.lr = 0.01}); });
 }
 
+TEST_CASE("a step with the clip's scale equals clip_grad_norm then step, bit for bit, and leaves the gradients") {
+  // Adam with L2 decay is where a scaled gradient could be contracted into the decay's multiply-add; SGD with
+  // Nesterov momentum reads the gradient twice. max_norm 1 clips these gradients, 1e9 does not (scale 1).
+  auto check = [](const auto& make, double max_norm) {
+    CAPTURE(max_norm);
+    for (int threads : {1, 2}) {
+      CAPTURE(threads);
+      parallel::IntraOpThreadsScope scope(threads);
+      ad::ParameterStore<float> clipped, fused;
+      fill(clipped, 9);
+      fill(fused, 9);
+      auto opt_clipped = make();
+      auto opt_fused = make();
+      for (int step = 0; step < 2; ++step) {
+        const double norm = optim::clip_grad_norm(clipped, max_norm);
+        opt_clipped.step(clipped);
+        const auto grads_before = values_and_grads(fused);
+        const float scale = optim::clip_scale<float>(optim::global_grad_norm(fused), max_norm);
+        CHECK((scale == 1.0f) == (max_norm > 1e3));
+        CHECK(optim::global_grad_norm(fused) == norm);
+        opt_fused.step(fused, scale);
+        const auto after = values_and_grads(fused), reference = values_and_grads(clipped);
+        for (std::size_t i = 0; i < after.size(); i += 2) {  // values, then gradients
+          CHECK((after[i].array() == reference[i].array()).all());
+          CHECK((after[i + 1].array() == grads_before[i + 1].array()).all());
+        }
+        // The next step's gradients: the clipped store's are scaled in place, so both start again from the same.
+        for (auto* s : {&clipped, &fused}) {
+          std::mt19937 rng(static_cast<unsigned>(10 + step));
+          std::uniform_real_distribution<float> u(-3.f, 3.f);
+          for (auto& p : *s)
+            if (p.has_grad())
+              for (Index i = 0; i < p.grad.size(); ++i) p.grad.data()[i] = u(rng);
+        }
+      }
+      for (const auto& [name, state] : opt_clipped.state())
+        for (const auto& [buffer, m] : state.buffers)
+          CHECK((opt_fused.state().at(name).buffers.at(buffer).array() == m.array()).all());
+    }
+  };
+  for (double max_norm : {1.0, 1e9}) {
+    check([] { return optim::Adam<float>({.lr = 0.01, .weight_decay = 0.1}); }, max_norm);
+    check([] { return optim::AdamW<float>({.lr = 0.01, .weight_decay = 0.1}); }, max_norm);
+    check([] { return optim::SGD<float>({.lr = 0.01, .momentum = 0.9, .weight_decay = 0.1, .nesterov = true}); },
+          max_norm);
+    check([] { return optim::SGD<float>({.lr = 0.01, .weight_decay = 0.1}); }, max_norm);
+  }
+  CHECK_THROWS_AS(optim::clip_scale<float>(1.0, 0.0), Error);
+}
+
 TEST_CASE_TEMPLATE("Adam's vectorised square_roots equal std::sqrt bit for bit, special values included", Scalar, float,
                    double) {
   using limits = std::numeric_limits<Scalar>;

@@ -67,10 +67,11 @@ void square_roots(const Scalar* x, Scalar* out, Index n) {
 }
 
 /// One Adam/AdamW step on elements [begin, end) of p (assigns p.value, updates the buffers "exp_avg" and
-/// "exp_avg_sq" of s), s.step being the step t already advanced. `decoupled` selects AdamW's decay.
+/// "exp_avg_sq" of s) from the gradient grad (grad[i - begin] is element i's), s.step being the step t already
+/// advanced. `decoupled` selects AdamW's decay.
 template <class Scalar>
-void adam_update(ad::Parameter<Scalar>& p, Scalar* mm, Scalar* vv, std::int64_t t, const AdamOptions& o, double lr,
-                 bool decoupled, Index begin, Index end) {
+void adam_update(ad::Parameter<Scalar>& p, Scalar* mm, Scalar* vv, const Scalar* grad, std::int64_t t,
+                 const AdamOptions& o, double lr, bool decoupled, Index begin, Index end) {
   // Coefficients are formed in double and rounded once, as torch does with its Python-float arguments.
   const Scalar b1 = static_cast<Scalar>(o.beta1), b2 = static_cast<Scalar>(o.beta2);
   const Scalar one_minus_b1 = static_cast<Scalar>(1.0 - o.beta1);
@@ -83,13 +84,12 @@ void adam_update(ad::Parameter<Scalar>& p, Scalar* mm, Scalar* vv, std::int64_t 
   const Scalar eps = static_cast<Scalar>(o.eps);
   const Scalar decay = static_cast<Scalar>(1.0 - lr * o.weight_decay);
   Scalar* w = p.value.data();
-  const Scalar* g = p.grad.data();
   // In blocks: the moments (a loop the compiler vectorises), their square roots (square_roots), the weights.
   Scalar root[sqrt_block];
   for (Index first = begin; first < end; first += sqrt_block) {
     const Index last = std::min(end, first + sqrt_block);
     for (Index i = first; i < last; ++i) {
-      Scalar gi = g[i];
+      Scalar gi = grad[i - begin];
       if (decoupled)
         w[i] *= decay;
       else if (wd != Scalar(0))
@@ -130,8 +130,9 @@ protected:
     this->buffer(s, "exp_avg", p);
     this->buffer(s, "exp_avg_sq", p);
   }
-  void update_elements(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s, Index begin, Index end) const override {
-    adam_update(p, this->buffer_data(s, "exp_avg"), this->buffer_data(s, "exp_avg_sq"), s.step, o_,
+  void update_elements(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s, const Scalar* grad, Index begin,
+                       Index end) const override {
+    adam_update(p, this->buffer_data(s, "exp_avg"), this->buffer_data(s, "exp_avg_sq"), grad, s.step, o_,
                 this->learning_rate(), decoupled_, begin, end);
   }
 

@@ -57,17 +57,27 @@ double global_grad_norm(const ad::ParameterStore<Scalar>& store) {
   return std::sqrt(sum_squared);
 }
 
+/// The factor clip_grad_norm multiplies every gradient by, for gradients of global norm `norm`:
+/// static_cast<Scalar>(max_norm / (norm + 1e-6)) when that quotient is below 1, else 1 (gradients untouched).
+/// Throws dyngraph::Error unless max_norm > 0. For a clipped optimizer step without the rescale pass:
+/// optimizer.step(store, clip_scale<Scalar>(global_grad_norm(store), max_norm)) (optimizer.hpp).
+template <class Scalar>
+Scalar clip_scale(double norm, double max_norm) {
+  if (!(max_norm > 0)) throw Error("clip_grad_norm: max_norm must be > 0");
+  const double coef = max_norm / (norm + 1e-6);
+  return coef < 1.0 ? static_cast<Scalar>(coef) : Scalar(1);
+}
+
 /// Scales the gradients of `store` in place so that their global norm is at most `max_norm` (> 0).
 /// Returns the norm before clipping. Gradients are untouched when the norm is already <= max_norm; otherwise
-/// every element is multiplied by static_cast<Scalar>(coef), split over the intra-op threads in gradient chunks
+/// every element is multiplied by clip_scale, split over the intra-op threads in gradient chunks
 /// (element-wise, so the same at any thread count).
 template <class Scalar>
 double clip_grad_norm(ad::ParameterStore<Scalar>& store, double max_norm) {
   if (!(max_norm > 0)) throw Error("clip_grad_norm: max_norm must be > 0");
   const double norm = global_grad_norm(store);
-  const double coef = max_norm / (norm + 1e-6);
-  if (coef < 1.0) {
-    const Scalar scale = static_cast<Scalar>(coef);
+  const Scalar scale = clip_scale<Scalar>(norm, max_norm);
+  if (scale != Scalar(1)) {
     store.for_each_gradient_chunk([scale](ad::Parameter<Scalar>& p, Index, Index begin, Index end) {
       Scalar* g = p.grad.data();
       for (Index i = begin; i < end; ++i) g[i] *= scale;
@@ -80,6 +90,7 @@ double clip_grad_norm(ad::ParameterStore<Scalar>& store, double max_norm) {
 // dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
 #define DYNGRAPH_INSTANTIATIONS_OPTIM_CLIP(PREFIX, Scalar) \
   PREFIX template double global_grad_norm<Scalar>(const ad::ParameterStore<Scalar>&); \
+  PREFIX template Scalar clip_scale<Scalar>(double, double); \
   PREFIX template double clip_grad_norm<Scalar>(ad::ParameterStore<Scalar>&, double);
 DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_OPTIM_CLIP)
 

@@ -55,7 +55,13 @@ public:
 
   /// Applies one update to every parameter of `store` that has a gradient (see the file comment), then
   /// increments steps(). Throws dyngraph::Error if a gradient's shape differs from its value's.
-  void step(ad::ParameterStore<Scalar>& store) {
+  void step(ad::ParameterStore<Scalar>& store) { step(store, Scalar(1)); }
+
+  /// step(store) as if every gradient had first been multiplied by grad_scale in place (g *= grad_scale, as
+  /// clip_grad_norm rescales), without writing the gradients: values and state come out bit for bit as from that
+  /// rescale followed by step(store), with one pass over the gradients fewer; the gradients keep their values.
+  /// grad_scale == 1 is step(store).
+  void step(ad::ParameterStore<Scalar>& store, Scalar grad_scale) {
     // Serial part, in registration order: checks, state lookup (may insert), step counts, buffer allocation.
     std::vector<ParameterState<Scalar>*> states(static_cast<std::size_t>(store.size()), nullptr);
     for (ad::Parameter<Scalar>& p : store) {
@@ -70,8 +76,17 @@ public:
       states[static_cast<std::size_t>(p.index)] = &s;
     }
     // Element-wise part, over the intra-op threads: reads the state map only (find), writes disjoint elements.
+    // A scaled chunk is rounded into a buffer of its own first (the product g * grad_scale as the in-place
+    // rescale stores it, never contracted into the update's arithmetic), which stays in cache.
     store.for_each_gradient_chunk([&](ad::Parameter<Scalar>& p, Index, Index begin, Index end) {
-      update_elements(p, *states[static_cast<std::size_t>(p.index)], begin, end);
+      const Scalar* g = p.grad.data() + begin;
+      thread_local std::vector<Scalar> scaled;
+      if (grad_scale != Scalar(1)) {
+        scaled.resize(static_cast<std::size_t>(end - begin));
+        for (Index i = 0; i < end - begin; ++i) scaled[static_cast<std::size_t>(i)] = g[i] * grad_scale;
+        g = scaled.data();
+      }
+      update_elements(p, *states[static_cast<std::size_t>(p.index)], g, begin, end);
     });
     ++steps_;
   }
@@ -137,10 +152,11 @@ protected:
   /// Advances the state of p for the step about to be taken (its step count; buffers created with `buffer`).
   /// Called on the calling thread, once per parameter with a gradient, before any update_elements.
   virtual void begin_update(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s) = 0;
-  /// Updates elements [begin, end) of p.value (assigns) and of the buffers of s from p.grad. Called
-  /// concurrently for disjoint ranges of one parameter and of different ones: reads s (the buffers through
-  /// `buffer_data`) and writes only those elements.
-  virtual void update_elements(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s, Index begin,
+  /// Updates elements [begin, end) of p.value (assigns) and of the buffers of s from the gradient `grad`, whose
+  /// grad[i - begin] is element i's (p.grad's entries, or their rescaled copy). Called concurrently for disjoint
+  /// ranges of one parameter and of different ones: reads s (the buffers through `buffer_data`) and writes only
+  /// those elements.
+  virtual void update_elements(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s, const Scalar* grad, Index begin,
                                Index end) const = 0;
   /// The buffers this kind keeps per parameter (restore refuses others).
   virtual std::vector<std::string> buffer_names() const = 0;

@@ -48,21 +48,21 @@ protected:
     ++s.step;
     if (o_.momentum != 0) this->buffer(s, "momentum_buffer", p);
   }
-  void update_elements(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s, Index begin, Index end) const override {
+  void update_elements(ad::Parameter<Scalar>& p, ParameterState<Scalar>& s, const Scalar* grad, Index begin,
+                       Index end) const override {
     const Scalar lr = static_cast<Scalar>(this->learning_rate());
     const Scalar wd = static_cast<Scalar>(o_.weight_decay);
     const Scalar mu = static_cast<Scalar>(o_.momentum);
     const Scalar keep = static_cast<Scalar>(1.0 - o_.dampening);
     const bool first = s.step == 1;  // begin_update has counted this step
     Scalar* w = p.value.data();
-    const Scalar* g = p.grad.data();
     if (o_.momentum == 0) {
-      for (Index i = begin; i < end; ++i) w[i] -= lr * (g[i] + wd * w[i]);
+      for (Index i = begin; i < end; ++i) w[i] -= lr * (grad[i - begin] + wd * w[i]);
       return;
     }
     Scalar* b = this->buffer_data(s, "momentum_buffer");
     for (Index i = begin; i < end; ++i) {
-      const Scalar gi = g[i] + wd * w[i];
+      const Scalar gi = grad[i - begin] + wd * w[i];
       b[i] = first ? gi : mu * b[i] + keep * gi;
       w[i] -= lr * (o_.nesterov ? gi + mu * b[i] : b[i]);
     }

@@ -404,12 +404,12 @@ TrainResult fit(ad::ParameterStore<Scalar>& store, Index num_samples, std::type_
         means[k].second += v[k].second / static_cast<double>(count);
       }
     }
-    const double grad_norm = o.clip_grad_norm > 0 ? optim::clip_grad_norm(store, o.clip_grad_norm)
-                                                  : optim::global_grad_norm(store);
+    const double grad_norm = optim::global_grad_norm(store);
     if (!std::isfinite(grad_norm)) throw NonFiniteLossError(step, "gradient norm", detail::describe(grad_norm));
     const double lr = o.adam.lr * plan.factor(st.step, plan.max_seconds > 0 ? shared_elapsed() : elapsed());
     opt->set_learning_rate(lr);
-    opt->step(store);
+    // The clip's rescale inside the update's read of the gradients (the same values as clip_grad_norm first).
+    opt->step(store, o.clip_grad_norm > 0 ? optim::clip_scale<Scalar>(grad_norm, o.clip_grad_norm) : Scalar(1));
     st.step = step;
     st.position += count;
     saved = false;
