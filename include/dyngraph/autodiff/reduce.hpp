@@ -18,8 +18,10 @@ namespace detail {
 
 enum class ReduceAxis { Rows, Cols, All };
 
-template <class Scalar>
-Var<Scalar> reduce_sum(Var<Scalar> a, ReduceAxis axis, bool mean, const char* op) {
+// The axis is a template argument, so that a file that only takes means of all entries (a loss) instantiates
+// that branch alone, not the row- and column-wise Eigen expressions of the others.
+template <ReduceAxis axis, class Scalar>
+Var<Scalar> reduce_sum(Var<Scalar> a, bool mean, const char* op) {
   Tape<Scalar>& t = *a.tape;
   t.check_var(a, op);
   const Index r = a.rows(), c = a.cols();
@@ -31,20 +33,20 @@ Var<Scalar> reduce_sum(Var<Scalar> a, ReduceAxis axis, bool mean, const char* op
   {
     const auto& x = t.value(a.id);
     auto& y = t.value_mut(out);
-    if (axis == ReduceAxis::Rows)
+    if constexpr (axis == ReduceAxis::Rows)
       y.col(0) = x.rowwise().sum() * factor;
-    else if (axis == ReduceAxis::Cols)
+    else if constexpr (axis == ReduceAxis::Cols)
       y.row(0) = x.colwise().sum() * factor;
     else
       y(0, 0) = x.sum() * factor;
   }
   if (t.requires_grad(out)) {
-    t.set_backward(out, [ia = a.id, out, axis, factor](Tape<Scalar>& tp) {
+    t.set_backward(out, [ia = a.id, out, factor](Tape<Scalar>& tp) {
       const auto& g = tp.grad(out);
       auto& ga = tp.grad_acc(ia);
-      if (axis == ReduceAxis::Rows)
+      if constexpr (axis == ReduceAxis::Rows)
         ga.colwise() += g.col(0) * factor;
-      else if (axis == ReduceAxis::Cols)
+      else if constexpr (axis == ReduceAxis::Cols)
         ga.rowwise() += g.row(0) * factor;
       else
         ga.array() += g(0, 0) * factor;
@@ -58,32 +60,32 @@ Var<Scalar> reduce_sum(Var<Scalar> a, ReduceAxis axis, bool mean, const char* op
 /// Sum of each row: rows x cols -> rows x 1.
 template <class Scalar>
 Var<Scalar> row_sums(Var<Scalar> a) {
-  return detail::reduce_sum(a, detail::ReduceAxis::Rows, false, "row_sums");
+  return detail::reduce_sum<detail::ReduceAxis::Rows>(a, false, "row_sums");
 }
 /// Sum of each column: rows x cols -> 1 x cols.
 template <class Scalar>
 Var<Scalar> col_sums(Var<Scalar> a) {
-  return detail::reduce_sum(a, detail::ReduceAxis::Cols, false, "col_sums");
+  return detail::reduce_sum<detail::ReduceAxis::Cols>(a, false, "col_sums");
 }
 /// Sum of all entries -> 1 x 1.
 template <class Scalar>
 Var<Scalar> sum(Var<Scalar> a) {
-  return detail::reduce_sum(a, detail::ReduceAxis::All, false, "sum");
+  return detail::reduce_sum<detail::ReduceAxis::All>(a, false, "sum");
 }
 /// Mean of each row -> rows x 1 (0 when cols == 0).
 template <class Scalar>
 Var<Scalar> row_means(Var<Scalar> a) {
-  return detail::reduce_sum(a, detail::ReduceAxis::Rows, true, "row_means");
+  return detail::reduce_sum<detail::ReduceAxis::Rows>(a, true, "row_means");
 }
 /// Mean of each column -> 1 x cols (0 when rows == 0).
 template <class Scalar>
 Var<Scalar> col_means(Var<Scalar> a) {
-  return detail::reduce_sum(a, detail::ReduceAxis::Cols, true, "col_means");
+  return detail::reduce_sum<detail::ReduceAxis::Cols>(a, true, "col_means");
 }
 /// Mean of all entries -> 1 x 1 (0 when empty).
 template <class Scalar>
 Var<Scalar> mean(Var<Scalar> a) {
-  return detail::reduce_sum(a, detail::ReduceAxis::All, true, "mean");
+  return detail::reduce_sum<detail::ReduceAxis::All>(a, true, "mean");
 }
 
 /// Weighted mean of all entries -> 1 x 1: sum(a .* weights) / sum(weights), or 0 when sum(weights) == 0.

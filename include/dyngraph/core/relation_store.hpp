@@ -120,21 +120,23 @@ RelationStore<Scalar> RelationStore<Scalar>::from_edges(Index num_src, Index num
   RelationStore r;
   r.num_src_ = num_src;
   r.num_dst_ = num_dst;
-  // Counting sort by destination (stable), then sort each destination's segment by source (stable).
+  // Edges in (destination, source) order, ties in input order: a counting sort by source, then a stable
+  // counting sort of that order by destination (no comparison sort, so no std::stable_sort to instantiate).
+  std::vector<Index> by_src(static_cast<std::size_t>(e_count));
+  {
+    std::vector<Index> cursor(static_cast<std::size_t>(num_src) + 1, 0);
+    for (Index s : src) ++cursor[static_cast<std::size_t>(s) + 1];
+    std::partial_sum(cursor.begin(), cursor.end(), cursor.begin());
+    for (Index e = 0; e < e_count; ++e)
+      by_src[static_cast<std::size_t>(cursor[static_cast<std::size_t>(src[static_cast<std::size_t>(e)])]++)] = e;
+  }
   r.offsets_.assign(static_cast<std::size_t>(num_dst) + 1, 0);
   for (Index d : dst) ++r.offsets_[static_cast<std::size_t>(d) + 1];
   std::partial_sum(r.offsets_.begin(), r.offsets_.end(), r.offsets_.begin());
   std::vector<Index> cursor(r.offsets_.begin(), r.offsets_.end() - 1);
   r.edge_ids_.resize(static_cast<std::size_t>(e_count));
-  for (Index e = 0; e < e_count; ++e)
+  for (const Index e : by_src)
     r.edge_ids_[static_cast<std::size_t>(cursor[static_cast<std::size_t>(dst[static_cast<std::size_t>(e)])]++)] = e;
-  for (Index d = 0; d < num_dst; ++d) {
-    auto first = r.edge_ids_.begin() + r.offsets_[static_cast<std::size_t>(d)];
-    auto last = r.edge_ids_.begin() + r.offsets_[static_cast<std::size_t>(d) + 1];
-    std::stable_sort(first, last, [&](Index a, Index b) {
-      return src[static_cast<std::size_t>(a)] < src[static_cast<std::size_t>(b)];
-    });
-  }
   r.src_.resize(static_cast<std::size_t>(e_count));
   r.edge_attr_.resize(e_count, edge_attr.cols());
   for (Index k = 0; k < e_count; ++k) {
