@@ -133,10 +133,20 @@ Var<Scalar> slice(Var<Scalar> a, Index row0, Index rows, Index col0, Index cols)
     dyngraph::detail::throw_message<Error>(
         {"slice: block (", row0, ", ", col0, ") of ", rows, "x", cols, " does not fit in ", a.rows(), "x", a.cols()});
   const Index out = t.push_op(rows, cols, {a.id});
-  t.value_mut(out) = t.value(a.id).block(row0, col0, rows, cols);
+  // Plain loops over the row-major storage: row i of the block starts at entry first + i * stride of a.
+  const Index stride = a.cols(), first = row0 * stride + col0;
+  {
+    const Scalar* x = t.value(a.id).data();
+    Scalar* y = t.value_mut(out).data();
+    for (Index i = 0; i < rows; ++i)
+      for (Index j = 0; j < cols; ++j) y[i * cols + j] = x[first + i * stride + j];
+  }
   if (t.requires_grad(out))
-    t.set_backward(out, [ia = a.id, out, row0, col0, rows, cols](Tape<Scalar>& tp) {
-      tp.grad_acc(ia).block(row0, col0, rows, cols) += tp.grad(out);
+    t.set_backward(out, [ia = a.id, out, first, stride, rows, cols](Tape<Scalar>& tp) {
+      const Scalar* g = tp.grad(out).data();
+      Scalar* ga = tp.grad_acc(ia).data();
+      for (Index i = 0; i < rows; ++i)
+        for (Index j = 0; j < cols; ++j) ga[first + i * stride + j] += g[i * cols + j];
     });
   return t.var(out);
 }
