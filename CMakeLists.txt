@@ -15,6 +15,16 @@ option(DYNGRAPH_WERROR "Treat warnings in project code as errors" OFF)
 option(DYNGRAPH_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer (./dev sanitize)" OFF)
 option(DYNGRAPH_BUILD_FUZZERS "Build the libFuzzer targets of tests/fuzz (needs clang; ./dev fuzz)" OFF)
 option(DYNGRAPH_NATIVE_ARCH "Build the project's own programs (progd, tests, benchmarks, examples) for this machine's ISA" OFF)
+# The compiled libraries (dyngraph::compiled, dyngraph::progd_compiled) are built and installed with the project's
+# programs, which link them; a configuration without any (README: tests, examples, benchmarks and progd off)
+# installs the header-only targets alone, with no build.
+set(dyngraph_default_install_compiled OFF)
+if(DYNGRAPH_TOP_LEVEL AND (DYNGRAPH_BUILD_TESTS OR DYNGRAPH_BUILD_EXAMPLES OR DYNGRAPH_BUILD_BENCHMARKS
+                           OR DYNGRAPH_BUILD_PROGD))
+  set(dyngraph_default_install_compiled ON)
+endif()
+option(DYNGRAPH_INSTALL_COMPILED "Build and install dyngraph::compiled and dyngraph::progd_compiled"
+       ${dyngraph_default_install_compiled})
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -67,7 +77,7 @@ add_library(dyngraph::compiled ALIAS dyngraph_compiled)
 set_target_properties(dyngraph_compiled PROPERTIES EXPORT_NAME compiled POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(dyngraph_compiled PUBLIC dyngraph_forecast)
 target_compile_definitions(dyngraph_compiled PUBLIC DYNGRAPH_COMPILED)
-if(NOT DYNGRAPH_TOP_LEVEL)
+if(NOT DYNGRAPH_INSTALL_COMPILED)
   set_target_properties(dyngraph_compiled PROPERTIES EXCLUDE_FROM_ALL ON)  # built only when a target links it
 endif()
 
@@ -83,7 +93,7 @@ add_library(dyngraph::progd_compiled ALIAS dyngraph_progd_compiled)
 set_target_properties(dyngraph_progd_compiled PROPERTIES EXPORT_NAME progd_compiled POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(dyngraph_progd_compiled PUBLIC dyngraph_progd dyngraph_compiled)
 target_compile_definitions(dyngraph_progd_compiled PUBLIC PROGD_COMPILED)
-if(NOT DYNGRAPH_TOP_LEVEL)
+if(NOT DYNGRAPH_INSTALL_COMPILED)
   set_target_properties(dyngraph_progd_compiled PROPERTIES EXCLUDE_FROM_ALL ON)  # built only when a target links it
 endif()
 
@@ -143,7 +153,7 @@ target_link_libraries(dyngraph_progd_compiled PRIVATE $<BUILD_INTERFACE:dyngraph
 
 # --- install + CMake package
 install(TARGETS dyngraph dyngraph_forecast dyngraph_progd EXPORT dyngraphTargets)
-if(DYNGRAPH_TOP_LEVEL)
+if(DYNGRAPH_INSTALL_COMPILED)
   install(TARGETS dyngraph_compiled dyngraph_progd_compiled EXPORT dyngraphTargets)
 endif()
 install(DIRECTORY include/dyngraph DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -20,3 +20,11 @@ add_test(NAME install_and_consume
     "-DCONSUMER_CXX_FLAGS=${consumer_flags}"
     -DCONSUMER_WITH_PROGD=${consumer_with_progd}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install/consume.cmake)
+# The README's install-only path: configured without the project's programs, installed with no build (configuring
+# only, a few seconds).
+add_test(NAME install_without_build
+  COMMAND ${CMAKE_COMMAND}
+    -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_without_build
+    -DGENERATOR=${CMAKE_GENERATOR}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/install/install_without_build.cmake)
