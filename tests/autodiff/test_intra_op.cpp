@@ -1,7 +1,8 @@
 // Intra-op threading (parallel/intra_op.hpp): the partition parallel_ranges hands out, parallel_tasks,
-// SingleThreadedScope, errors, and that every threaded operation gives bit-identical values and gradients at 1, 2 and 3 threads, at ProgD's
-// shapes and at odd ones; the threaded backward of the gathers and scatters agrees with central finite
-// differences at 2 threads; DataParallel's gradients do not depend on the intra-op thread count either.
+// SingleThreadedScope, errors, and that every threaded operation gives bit-identical values and gradients at 1, 2
+// and 3 threads, at ProgD's shapes and at odd ones; the threaded backward of the gathers and scatters agrees with
+// central finite differences at 2 threads; DataParallel's gradients do not depend on the intra-op thread count
+// either.
 #include <doctest/doctest.h>
 
 #include <algorithm>

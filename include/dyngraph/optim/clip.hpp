@@ -74,7 +74,6 @@ Scalar clip_scale(double norm, double max_norm) {
 /// (element-wise, so the same at any thread count).
 template <class Scalar>
 double clip_grad_norm(ad::ParameterStore<Scalar>& store, double max_norm) {
-  if (!(max_norm > 0)) throw Error("clip_grad_norm: max_norm must be > 0");
   const double norm = global_grad_norm(store);
   const Scalar scale = clip_scale<Scalar>(norm, max_norm);
   if (scale != Scalar(1)) {
