@@ -178,7 +178,9 @@ TEST_CASE("parallel_tasks: concurrent tasks, each on one thread, or one after th
     order.clear();
     nested.clear();
     parallel::parallel_tasks(n, worthwhile, task);
+    // The threads record their tasks and ranges in whatever order they get to the lock.
     std::sort(order.begin(), order.end());
+    std::sort(nested.begin(), nested.end());
   };
   run(2, true);  // one thread: in order, and each task free to split (but there is no second thread)
   CHECK(order == std::vector<Index>{0, 1});
@@ -196,7 +198,7 @@ TEST_CASE("parallel_tasks: concurrent tasks, each on one thread, or one after th
     CHECK(nested == R{{0, 400}, {0, 400}});  // inside a task, on its thread alone
     run(2, false);
     CHECK(threads.size() == 1);
-    CHECK(nested == R{{0, 192}, {192, 400}, {0, 192}, {192, 400}});  // one after the other, each split
+    CHECK(nested == R{{0, 192}, {0, 192}, {192, 400}, {192, 400}});  // one after the other, each split
     run(5, true);
     CHECK(order == std::vector<Index>{0, 1, 2, 3, 4});
     CHECK(nested.size() == 5);
