@@ -6,7 +6,8 @@
 /// Broadcasting: each operand is rows x cols where every dimension either equals the result's or is 1
 /// (a 1 x C row broadcasts down the rows, an R x 1 column across the columns, 1 x 1 everywhere). The result
 /// dimension is the non-1 one (0 if either operand has 0 there and the other 1). Gradients of a broadcast
-/// operand are summed over the broadcast dimension and accumulated (+=).
+/// operand are summed over the broadcast dimension and accumulated (+=); a first contribution that covers a
+/// whole gradient assigns it (Tape::grad_target), with the same values.
 
 #include <algorithm>
 #include <span>
@@ -73,16 +74,44 @@ Var<Scalar> binary_elementwise(Var<Scalar> a, Var<Scalar> b, const char* op, F f
       const Scalar* pa = tp.value(ia).data();
       const Scalar* pb = tp.value(ib).data();
       const Scalar* py = tp.value(out).data();
-      Scalar* ga = tp.requires_grad(ia) ? tp.grad_acc(ia).data() : nullptr;
-      Scalar* gb = tp.requires_grad(ib) ? tp.grad_acc(ib).data() : nullptr;
-      for (Index i = 0; i < rows; ++i)
-        for (Index j = 0; j < cols; ++j) {
-          const Index k = i * cols + j;
-          const Index ka = i * va.row_stride + j * va.col_stride;
-          const Index kb = i * vb.row_stride + j * vb.col_stride;
-          if (ga != nullptr) ga[ka] += g[k] * dfa(pa[ka], pb[kb], py[k]);
-          if (gb != nullptr) gb[kb] += g[k] * dfb(pa[ka], pb[kb], py[k]);
-        }
+      // An operand of the result's shape takes one term per entry: its first contribution assigns
+      // (Tape::grad_target); a broadcast operand sums over the broadcast dimension, into zeros.
+      const auto target = [&](Index id, const BroadcastView& v) -> std::pair<Scalar*, bool> {
+        if (!tp.requires_grad(id)) return {nullptr, false};
+        if (v.row_stride != cols || v.col_stride != 1) return {tp.grad_acc(id).data(), false};
+        const auto t = tp.grad_target(id);
+        return {t.grad.data(), t.assign};
+      };
+      const auto [ga, assign_a] = target(ia, va);
+      const auto [gb, assign_b] = target(ib, vb);
+      const auto sweep = [&]<bool AssignA, bool AssignB>() {
+        for (Index i = 0; i < rows; ++i)
+          for (Index j = 0; j < cols; ++j) {
+            const Index k = i * cols + j;
+            const Index ka = i * va.row_stride + j * va.col_stride;
+            const Index kb = i * vb.row_stride + j * vb.col_stride;
+            if (ga != nullptr) {
+              if constexpr (AssignA)
+                ga[ka] = g[k] * dfa(pa[ka], pb[kb], py[k]);
+              else
+                ga[ka] += g[k] * dfa(pa[ka], pb[kb], py[k]);
+            }
+            if (gb != nullptr) {
+              if constexpr (AssignB)
+                gb[kb] = g[k] * dfb(pa[ka], pb[kb], py[k]);
+              else
+                gb[kb] += g[k] * dfb(pa[ka], pb[kb], py[k]);
+            }
+          }
+      };
+      if (assign_a && assign_b)
+        sweep.template operator()<true, true>();
+      else if (assign_a)
+        sweep.template operator()<true, false>();
+      else if (assign_b)
+        sweep.template operator()<false, true>();
+      else
+        sweep.template operator()<false, false>();
     });
   }
   return t.var(out);
@@ -105,8 +134,12 @@ Var<Scalar> unary_elementwise(Var<Scalar> a, const char* op, F f, D df) {
       const Scalar* g = tp.grad(out).data();
       const Scalar* pa = tp.value(ia).data();
       const Scalar* py = tp.value(out).data();
-      Scalar* ga = tp.grad_acc(ia).data();
-      for (Index k = 0; k < n; ++k) ga[k] += g[k] * df(pa[k], py[k]);
+      const auto target = tp.grad_target(ia);
+      Scalar* ga = target.grad.data();
+      if (target.assign)
+        for (Index k = 0; k < n; ++k) ga[k] = g[k] * df(pa[k], py[k]);
+      else
+        for (Index k = 0; k < n; ++k) ga[k] += g[k] * df(pa[k], py[k]);
     });
   }
   return t.var(out);
@@ -208,14 +241,22 @@ Var<Scalar> add_n_node(std::span<const Var<Scalar>> terms, std::span<const RowMa
     for (std::size_t i = 0; i < ids.size(); ++i) {
       if (!tp.requires_grad(ids[i])) continue;
       const Scalar* m = masks[i];
+      const auto target = tp.grad_target(ids[i]);
+      const RowMatrix<Scalar>& g = tp.grad(out);
       if (m == nullptr) {
-        tp.grad_acc(ids[i]) += tp.grad(out);
+        if (target.assign)
+          target.grad = g;
+        else
+          target.grad += g;
         continue;
       }
-      Scalar* ga = tp.grad_acc(ids[i]).data();
-      const RowMatrix<Scalar>& g = tp.grad(out);
+      Scalar* ga = target.grad.data();
       for (Index r = 0; r < g.rows(); ++r)
-        for (Index j = 0; j < cols; ++j) ga[r * cols + j] += g(r, j) * m[r];
+        for (Index j = 0; j < cols; ++j)
+          if (target.assign)
+            ga[r * cols + j] = g(r, j) * m[r];
+          else
+            ga[r * cols + j] += g(r, j) * m[r];
     }
   });
   return t.var(out);

@@ -2,9 +2,11 @@
 /// \file
 /// Layer normalisation over each row (torch.nn.functional.layer_norm over the last dimension): biased
 /// variance, y = (x - mean) / sqrt(var + eps) * gamma + beta. The backward recomputes the row statistics
-/// instead of storing them. Backward accumulates (+=).
+/// instead of storing them. Backward accumulates (+=), except that a first contribution to x's
+/// gradient assigns it (Tape::grad_target).
 
 #include <cmath>
+#include <optional>
 #include <string>
 
 #include "dyngraph/autodiff/tape.hpp"
@@ -53,7 +55,10 @@ Var<Scalar> layer_norm(Var<Scalar> x, Var<Scalar> gamma, Var<Scalar> beta, Scala
       const Scalar* g = tp.grad(out).data();
       const Scalar* px = tp.value(ix).data();
       const Scalar* pg = tp.value(ig).data();
-      Scalar* gx = tp.requires_grad(ix) ? tp.grad_acc(ix).data() : nullptr;
+      // x's gradient takes one term per entry: assigned when it is the first contribution (Tape::grad_target).
+      const auto target_x = tp.requires_grad(ix) ? std::optional(tp.grad_target(ix)) : std::nullopt;
+      Scalar* gx = target_x ? target_x->grad.data() : nullptr;
+      const bool assign_x = target_x && target_x->assign;
       Scalar* gg = tp.requires_grad(ig) ? tp.grad_acc(ig).data() : nullptr;
       Scalar* gb = tp.requires_grad(ib) ? tp.grad_acc(ib).data() : nullptr;
       for (Index i = 0; i < rows; ++i) {
@@ -75,7 +80,10 @@ Var<Scalar> layer_norm(Var<Scalar> x, Var<Scalar> gamma, Var<Scalar> beta, Scala
         if (gx != nullptr)
           for (Index j = 0; j < cols; ++j) {
             const Scalar xh = (xi[j] - mu) * rstd;
-            gx[i * cols + j] += rstd * (gi[j] * pg[j] - mean_gh - xh * mean_gh_xh);
+            if (assign_x)
+              gx[i * cols + j] = rstd * (gi[j] * pg[j] - mean_gh - xh * mean_gh_xh);
+            else
+              gx[i * cols + j] += rstd * (gi[j] * pg[j] - mean_gh - xh * mean_gh_xh);
           }
       }
     });

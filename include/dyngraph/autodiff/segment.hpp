@@ -124,7 +124,7 @@ struct GatheredBlock {
 /// The calling operation checks its arguments first (with its own messages): a, b and c live on one tape, both
 /// indices have m entries inside their matrix's rows, both blocks fit in their matrix's columns, c is m x width.
 /// Sums left to right ((a + b) + c). Backward scatter-adds (+=) the (masked) gradient rows into the blocks of a
-/// and b, and adds it into c.
+/// and b, and adds it into c (assigns it when it is c's first contribution: Tape::grad_target).
 template <class Scalar>
 Var<Scalar> gather_add_node(const GatheredBlock<Scalar>& a, const GatheredBlock<Scalar>& b, Index width,
                             const Var<Scalar>* c, bool relu) {
@@ -167,7 +167,14 @@ Var<Scalar> gather_add_node(const GatheredBlock<Scalar>& a, const GatheredBlock<
       const Index m = static_cast<Index>(indices.size() / 2);
       // The gradients to fill, null where none is needed (grad_acc allocates: called here, not in the parts).
       const auto acc = [&](Index id) { return id >= 0 && tp.requires_grad(id) ? &tp.grad_acc(id) : nullptr; };
-      RowMatrix<Scalar> *ga = acc(id_a), *gb = acc(id_b), *gc = acc(ic);
+      RowMatrix<Scalar> *ga = acc(id_a), *gb = acc(id_b), *gc = nullptr;
+      // The per-edge term's gradient is g itself: assigned when it is the first contribution (Tape::grad_target).
+      bool assign_c = false;
+      if (ic >= 0 && tp.requires_grad(ic)) {
+        const auto target = tp.grad_target(ic);
+        gc = &target.grad;
+        assign_c = target.assign;
+      }
       // Split by columns of g: a part adds its columns of every edge, in edge order, so each gradient entry
       // receives the same terms in the same order at any thread count. Unless two of the targets are one matrix
       // whose blocks partly overlap (a part's columns would then meet another part's).
@@ -185,9 +192,15 @@ Var<Scalar> gather_add_node(const GatheredBlock<Scalar>& a, const GatheredBlock<
                                                       width, ga->cols(), j0, j1);
         if (gb != nullptr) add_scattered_rows<Scalar>(g, all.last(static_cast<std::size_t>(m)), gb->data() + col_b,
                                                       width, gb->cols(), j0, j1);
-        if (gc != nullptr)
+        if (gc != nullptr) {
+          Scalar* to = gc->data();
           for (Index k = 0; k < m * width; k += width)
-            for (Index j = j0; j < j1; ++j) gc->data()[k + j] += g[k + j];
+            for (Index j = j0; j < j1; ++j)
+              if (assign_c)
+                to[k + j] = g[k + j];
+              else
+                to[k + j] += g[k + j];
+        }
       });
     });
   }

@@ -6,7 +6,9 @@
 /// Design. Every operation appends one node holding its value (RowMatrix<Scalar>, rows x cols) and, when a
 /// gradient is needed, a backward closure that captures node indices (never pointers: the node vector may
 /// grow). Creation order is a topological order, so `backward` is one reverse sweep with no sort and no
-/// visited set. Gradients are allocated lazily (zero-initialised on first use) and always accumulate (+=).
+/// visited set. Gradients are allocated lazily (zero-initialised on first use) and accumulate (+=); an
+/// operation whose contribution covers a whole gradient may assign it instead when it is the first
+/// (`Tape::grad_target`), which skips the zero-fill.
 /// Parameters own their storage outside the tape (see parameter.hpp); a parameter leaf reads the
 /// parameter's value in place, and in a backward that flushes parameter gradients (the default) its
 /// contributions are added straight into `Parameter::grad`, in sweep order, with no gradient copy on the tape.
@@ -171,6 +173,24 @@ public:
       n.grad_live = true;
     }
     return n.grad;
+  }
+  /// Where a contribution that writes EVERY entry of node `id`'s gradient goes. `assign` is true for the first
+  /// contribution to an operation's node (not a leaf) in this sweep: `grad` is then allocated but not
+  /// initialised, and the caller must assign (=) every entry instead of adding. Otherwise it is grad_acc(id)
+  /// and the caller adds (+=). The values are those of adding into zeros, except that an entry may be -0 where
+  /// the sum would be +0; such a gradient is only read by backward closures (a leaf's gradient, including a
+  /// parameter's, is never assigned), which multiply or add it and never branch on its sign, so no result
+  /// changes.
+  struct GradTarget {
+    Matrix& grad;
+    bool assign;
+  };
+  GradTarget grad_target(Index id) {
+    Node& n = nodes_[static_cast<std::size_t>(id)];
+    if (n.grad_live || !n.backward) return {grad_acc(id), false};
+    n.grad.resize(n.value.rows(), n.value.cols());
+    n.grad_live = true;
+    return {n.grad, true};
   }
   Var<Scalar> var(Index id) noexcept { return {this, id}; }
 
