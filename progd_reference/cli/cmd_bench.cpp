@@ -129,41 +129,38 @@ int run(const std::vector<std::string>& argv) {
     flops = progd::cli::forward_flops(config, batch, snapshots);
     edges = progd::cli::edge_counts_json(batch, snapshots);
   }
-  // A training step as progd train takes one (train/fit.hpp): gradients zeroed, forward and loss, backward, the
-  // gradient-norm clip and an AdamW step with the config's optimizer settings; the wall and CPU time of its
-  // three phases (forward + loss, backward, zeroing + clip + AdamW) are kept per pass.
+  // A training step as progd train takes one (train/fit.hpp): forward and loss, backward, the gradient-norm clip
+  // and an AdamW step with the config's optimizer settings that zeroes the gradients it read; the wall and CPU
+  // time of its three phases (forward + loss, backward, clip + AdamW) are kept per pass.
   dyngraph::optim::AdamW<float> optimizer(
       {.lr = config.optimizer.learning_rate, .weight_decay = config.optimizer.weight_decay});
   std::array<std::vector<double>, 3> phase_ms, phase_cpu_ms;
   auto training_step = [&] {
-    std::array<Clock::time_point, 5> wall;  // start, zeroed, loss, backward done, stepped
-    std::array<double, 5> cpu{};
+    std::array<Clock::time_point, 4> wall;  // start, loss, backward done, stepped
+    std::array<double, 4> cpu{};
     const auto mark = [&](std::size_t i) { wall[i] = Clock::now(), cpu[i] = process_cpu_ms(); };
     const auto wall_ms = [&](std::size_t from, std::size_t to) {
       return std::chrono::duration<double, std::milli>(wall[to] - wall[from]).count();
     };
-    mark(0);
-    store.zero_grad();
-    mark(1);
     dyngraph::ad::Tape<float> tape;
+    mark(0);
     const dyngraph::ad::Var<float> loss = model.loss(batch, model.forward(tape, batch)).total;
-    mark(2);
+    mark(1);
     tape.backward(loss);
-    mark(3);
+    mark(2);
     // The clip's rescale folded into the AdamW step's read of the gradients, as train::fit does.
     const float clip = config.optimizer.clip_grad_norm > 0
                            ? dyngraph::optim::clip_scale<float>(dyngraph::optim::global_grad_norm(store),
                                                                 config.optimizer.clip_grad_norm)
                            : 1.0f;
-    optimizer.step(store, clip);
-    mark(4);
-    phase_ms[0].push_back(wall_ms(1, 2));
-    phase_ms[1].push_back(wall_ms(2, 3));
-    phase_ms[2].push_back(wall_ms(0, 1) + wall_ms(3, 4));
-    phase_cpu_ms[0].push_back(cpu[2] - cpu[1]);
-    phase_cpu_ms[1].push_back(cpu[3] - cpu[2]);
-    phase_cpu_ms[2].push_back(cpu[1] - cpu[0] + cpu[4] - cpu[3]);
+    optimizer.step(store, clip, dyngraph::optim::Optimizer<float>::Gradients::zero);
+    mark(3);
+    for (std::size_t phase = 0; phase < 3; ++phase) {
+      phase_ms[phase].push_back(wall_ms(phase, phase + 1));
+      phase_cpu_ms[phase].push_back(cpu[phase + 1] - cpu[phase]);
+    }
   };
+  if (train) store.zero_grad();
   auto pass = [&] {
     if (train) return training_step();
     dyngraph::ad::Tape<float> tape;

@@ -6,7 +6,8 @@
 ///
 /// Semantics follow torch.optim: `step(store)` updates every parameter of the store that holds a gradient
 /// (Parameter::has_grad) from its current gradient, and skips the others (their state is not touched, as
-/// torch skips parameters whose .grad is None). It never zeroes gradients; call store.zero_grad(), which
+/// torch skips parameters whose .grad is None). It zeroes gradients only when asked (step's Gradients::zero);
+/// otherwise call store.zero_grad(), which
 /// keeps zero-filled gradients: those count as gradients (torch 1.x's zero_grad(set_to_none=False)), so
 /// momentum keeps moving such parameters.
 ///
@@ -57,11 +58,20 @@ public:
   /// increments steps(). Throws dyngraph::Error if a gradient's shape differs from its value's.
   void step(ad::ParameterStore<Scalar>& store) { step(store, Scalar(1)); }
 
+  /// What step() leaves in the gradients it read.
+  enum class Gradients {
+    keep,  ///< unchanged
+    zero,  ///< zero-filled, as store.zero_grad() leaves them (still gradients: Parameter::has_grad)
+  };
+
   /// step(store) as if every gradient had first been multiplied by grad_scale in place (g *= grad_scale, as
   /// clip_grad_norm rescales), without writing the gradients: values and state come out bit for bit as from that
   /// rescale followed by step(store), with one pass over the gradients fewer; the gradients keep their values.
-  /// grad_scale == 1 is step(store).
-  void step(ad::ParameterStore<Scalar>& store, Scalar grad_scale) {
+  /// grad_scale == 1 is step(store). With `after` = Gradients::zero, each chunk of a gradient is zero-filled right
+  /// after its update read it (while it is in cache): the same state as step() followed by store.zero_grad(),
+  /// without zero_grad's pass over the gradients; a training loop that zeroes this way calls zero_grad() only
+  /// before its first step.
+  void step(ad::ParameterStore<Scalar>& store, Scalar grad_scale, Gradients after = Gradients::keep) {
     // Serial part, in registration order: checks, state lookup (may insert), step counts, buffer allocation.
     std::vector<ParameterState<Scalar>*> states(static_cast<std::size_t>(store.size()), nullptr);
     for (ad::Parameter<Scalar>& p : store) {
@@ -87,6 +97,7 @@ public:
         g = scaled.data();
       }
       update_elements(p, *states[static_cast<std::size_t>(p.index)], g, begin, end);
+      if (after == Gradients::zero) std::fill(p.grad.data() + begin, p.grad.data() + end, Scalar(0));
     });
     ++steps_;
   }

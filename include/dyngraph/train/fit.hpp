@@ -351,6 +351,8 @@ TrainResult fit(ad::ParameterStore<Scalar>& store, Index num_samples, std::type_
   std::vector<Scalar> reduce_buffer;  // sum_gradients
   const std::int64_t first_step = st.step;
   bool saved = true;
+  // Each step zeroes the gradients it read (Optimizer::Gradients::zero), so they are zero at every step's start.
+  store.zero_grad();
   while (true) {
     if (o.epochs > 0 && st.epoch >= o.epochs) {
       result.stop_reason = "epochs";
@@ -373,7 +375,6 @@ TrainResult fit(ad::ParameterStore<Scalar>& store, Index num_samples, std::type_
     if (comm != nullptr) comm->set_step(step);
     const Index first_slot = rank * count / ranks, end_slot = (rank + 1) * count / ranks;
     values.assign(static_cast<std::size_t>(count), {});
-    store.zero_grad();
     double loss_sum = dp.run_slice(store, first_slot, end_slot - first_slot, count, [&](ad::Tape<Scalar>& tape, Index slot) {
       const Sample sample{order[static_cast<std::size_t>(st.position + slot)], slot,
                           mix_seed(st.seed, static_cast<std::uint64_t>(step) * 1000003ull + static_cast<std::uint64_t>(slot))};
@@ -409,7 +410,8 @@ TrainResult fit(ad::ParameterStore<Scalar>& store, Index num_samples, std::type_
     const double lr = o.adam.lr * plan.factor(st.step, plan.max_seconds > 0 ? shared_elapsed() : elapsed());
     opt->set_learning_rate(lr);
     // The clip's rescale inside the update's read of the gradients (the same values as clip_grad_norm first).
-    opt->step(store, o.clip_grad_norm > 0 ? optim::clip_scale<Scalar>(grad_norm, o.clip_grad_norm) : Scalar(1));
+    opt->step(store, o.clip_grad_norm > 0 ? optim::clip_scale<Scalar>(grad_norm, o.clip_grad_norm) : Scalar(1),
+              optim::Optimizer<Scalar>::Gradients::zero);
     st.step = step;
     st.position += count;
     saved = false;
