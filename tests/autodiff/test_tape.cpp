@@ -185,6 +185,56 @@ TEST_CASE("ParameterStore: names, order, lookup") {
   CHECK(join_name("", "weight") == "weight");
 }
 
+TEST_CASE("a gradient's first contribution assigns it and later ones add, in either sweep order and on a reused tape") {
+  // h = x * x feeds operations whose first contribution assigns h's gradient (add, relu, layer_norm's x, the
+  // per-edge term of relu_gather_add_rows, add_n) and ones that always add (gather_rows' scatter-add, a
+  // broadcast operand of add); the sweep meets them in creation order reversed, so both orders are recorded.
+  const std::vector<Index> rows{0, 2, 2, 1}, sources{1, 0, 4, 4};
+  const auto program = [&](const std::vector<Var<double>>& in, bool accumulating_first) {
+    const Var<double> h = mul(in[0], in[0]);
+    const Var<double> row = mul(in[1], in[1]);  // 1 x 3, broadcast down h's rows
+    std::vector<Var<double>> terms;
+    const auto accumulating = [&] {
+      terms.push_back(gather_rows(h, std::span<const Index>(rows)));
+      terms.push_back(add(h, row));
+    };
+    if (accumulating_first) accumulating();
+    terms.push_back(relu(h));
+    terms.push_back(layer_norm(h, in[1], in[1]));
+    terms.push_back(relu_gather_add_rows(in[2], std::span<const Index>(sources), in[2],
+                                         std::span<const Index>(rows), h));
+    terms.push_back(h);  // add_n's own term
+    if (!accumulating_first) accumulating();
+    return add_n(std::span<const Var<double>>(terms));
+  };
+  const std::vector<RowMatrix<double>> inputs{
+      mat(4, 3, {0.5, -1, 2, 0.3, 1.5, -0.7, -2, 0.2, 0.9, 1.1, -0.4, 0.6}), mat(1, 3, {0.8, -1.2, 0.5}),
+      mat(5, 3, {1, -2, 0.5, 0.1, 0.7, -0.3, -1, 0.4, 2, 0.6, -0.8, 0.2, 1.3, -0.1, -0.9})};
+  for (bool accumulating_first : {false, true}) {
+    CAPTURE(accumulating_first);
+    const GradFunction f = [&](Tape<double>&, const std::vector<Var<double>>& in) {
+      return program(in, accumulating_first);
+    };
+    const auto r = check_gradients(f, inputs);
+    CHECK_MESSAGE(r.ok, r.report);
+    // A reused tape keeps the previous pass's gradient buffers: an assigned gradient must not see them.
+    const auto gradients = [&](Tape<double>& t) {
+      std::vector<Var<double>> in;
+      for (const auto& m : inputs) in.push_back(t.input(m));
+      t.backward(program(in, accumulating_first), RowMatrix<double>::Constant(4, 3, 0.25));
+      std::vector<RowMatrix<double>> out;
+      for (const auto& v : in) out.push_back(v.grad());
+      return out;
+    };
+    Tape<double> fresh, reused;
+    const auto expected = gradients(fresh);
+    (void)gradients(reused);
+    reused.reset();
+    const auto again = gradients(reused);
+    for (std::size_t i = 0; i < expected.size(); ++i) CHECK(again[i] == expected[i]);
+  }
+}
+
 TEST_CASE("check_gradients catches a wrong gradient and an overwriting backward") {
   // A deliberately wrong op: value x^2, backward claims 3x.
   const GradFunction wrong = [](Tape<double>& t, const std::vector<Var<double>>& in) {

@@ -1,6 +1,7 @@
 // The whole-store passes split over intra-op threads (ParameterStore::for_each_gradient_chunk): which chunks they
 // visit, the gradient norm against a long-double brute-force sum, and that zero_grad, the norm, clipping and the
-// Adam, AdamW and SGD steps give the same values and buffers, bit for bit, at 1, 2 and 3 threads.
+// Adam, AdamW and SGD steps give the same values and buffers, bit for bit, at 1, 2 and 3 threads (also when a
+// step zeroes the gradients it read).
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -230,6 +231,44 @@ TEST_CASE("a step with the clip's scale equals clip_grad_norm then step, bit for
     check([] { return optim::SGD<float>({.lr = 0.01, .weight_decay = 0.1}); }, max_norm);
   }
   CHECK_THROWS_AS(optim::clip_scale<float>(1.0, 0.0), Error);
+}
+
+TEST_CASE("a step with Gradients::zero equals step then zero_grad, bit for bit, at 1, 2 and 3 threads") {
+  auto check = [](const auto& make) {
+    for (int threads : {1, 2, 3}) {
+      CAPTURE(threads);
+      parallel::IntraOpThreadsScope scope(threads);
+      ad::ParameterStore<float> reference, zeroing;
+      fill(reference, 12);
+      fill(zeroing, 12);
+      auto opt_reference = make();
+      auto opt_zeroing = make();
+      for (int step = 0; step < 2; ++step) {
+        const float scale = step == 0 ? 0.5f : 1.0f;
+        opt_reference.step(reference, scale);
+        reference.zero_grad();
+        opt_zeroing.step(zeroing, scale, optim::Optimizer<float>::Gradients::zero);
+        CHECK(identical(values_and_grads(zeroing), values_and_grads(reference)));
+        CHECK(zeroing.at("no_grad").grad.size() == 0);
+        for (const auto& p : zeroing)
+          if (p.has_grad()) CHECK((p.grad.array() == 0.f).all());
+        // The next step's gradients, the same in both stores.
+        for (auto* s : {&reference, &zeroing}) {
+          std::mt19937 rng(static_cast<unsigned>(20 + step));
+          std::uniform_real_distribution<float> u(-3.f, 3.f);
+          for (auto& p : *s)
+            if (p.has_grad())
+              for (Index i = 0; i < p.grad.size(); ++i) p.grad.data()[i] = u(rng);
+        }
+      }
+      for (const auto& [name, state] : opt_reference.state())
+        for (const auto& [buffer, m] : state.buffers)
+          CHECK((opt_zeroing.state().at(name).buffers.at(buffer).array() == m.array()).all());
+    }
+  };
+  check([] { return optim::Adam<float>({.lr = 0.01, .weight_decay = 0.1}); });
+  check([] { return optim::AdamW<float>({.lr = 0.01, .weight_decay = 0.1}); });
+  check([] { return optim::SGD<float>({.lr = 0.01, .momentum = 0.9, .weight_decay = 0.1, .nesterov = true}); });
 }
 
 TEST_CASE_TEMPLATE("Adam's vectorised square_roots equal std::sqrt bit for bit, special values included", Scalar, float,
