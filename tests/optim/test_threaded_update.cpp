@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <initializer_list>
 #include <limits>
 #include <mutex>
 #include <random>
@@ -74,6 +75,25 @@ std::vector<RowMatrix<float>> after_three_steps(Opt opt) {
   for (const auto& [name, s] : opt.state())
     for (const auto& [buffer, m] : s.buffers) out.push_back(m);
   return out;
+}
+
+// New gradients, uniform in [-3, 3), the same in every store of `stores` (of the same shapes).
+void refill_gradients(std::initializer_list<ad::ParameterStore<float>*> stores, unsigned seed) {
+  for (auto* s : stores) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(-3.f, 3.f);
+    for (auto& p : *s)
+      if (p.has_grad())
+        for (Index i = 0; i < p.grad.size(); ++i) p.grad.data()[i] = u(rng);
+  }
+}
+
+// Every state buffer of `reference` equals the one of the same name in `other`.
+template <class Opt>
+void check_same_state(const Opt& reference, const Opt& other) {
+  for (const auto& [name, state] : reference.state())
+    for (const auto& [buffer, m] : state.buffers)
+      CHECK((other.state().at(name).buffers.at(buffer).array() == m.array()).all());
 }
 
 }  // namespace
@@ -183,20 +203,25 @@ TEST_CASE("Adam, AdamW and SGD steps give the same values and buffers at 1, 2 an
   check([] { return optim::SGD<float>({.lr = 0.01}); });
 }
 
-TEST_CASE("a step with the clip's scale equals clip_grad_norm then step, bit for bit, and leaves the gradients") {
+TEST_CASE("a step with the clip's scale equals clip_grad_norm then step, bit for bit, and leaves the gradients; "
+          "with Gradients::zero it zeroes them as zero_grad") {
   // Adam with L2 decay is where a scaled gradient could be contracted into the decay's multiply-add; SGD with
   // Nesterov momentum reads the gradient twice. max_norm 1 clips these gradients, 1e9 does not (scale 1).
   auto check = [](const auto& make, double max_norm) {
     CAPTURE(max_norm);
-    for (int threads : {1, 2}) {
+    for (int threads : {1, 2, 3}) {
       CAPTURE(threads);
       parallel::IntraOpThreadsScope scope(threads);
-      ad::ParameterStore<float> clipped, fused;
+      ad::ParameterStore<float> clipped, fused, zeroed;
       fill(clipped, 9);
       fill(fused, 9);
+      fill(zeroed, 9);
       auto opt_clipped = make();
       auto opt_fused = make();
+      auto opt_zeroed = make();
       for (int step = 0; step < 2; ++step) {
+        opt_zeroed.step(zeroed, optim::clip_scale<float>(optim::global_grad_norm(zeroed), max_norm),
+                        optim::Optimizer<float>::Gradients::zero);
         const double norm = optim::clip_grad_norm(clipped, max_norm);
         opt_clipped.step(clipped);
         const auto grads_before = values_and_grads(fused);
@@ -209,18 +234,13 @@ TEST_CASE("a step with the clip's scale equals clip_grad_norm then step, bit for
           CHECK((after[i].array() == reference[i].array()).all());
           CHECK((after[i + 1].array() == grads_before[i + 1].array()).all());
         }
+        clipped.zero_grad();
+        CHECK(identical(values_and_grads(zeroed), values_and_grads(clipped)));
         // The next step's gradients: the clipped store's are scaled in place, so both start again from the same.
-        for (auto* s : {&clipped, &fused}) {
-          std::mt19937 rng(static_cast<unsigned>(10 + step));
-          std::uniform_real_distribution<float> u(-3.f, 3.f);
-          for (auto& p : *s)
-            if (p.has_grad())
-              for (Index i = 0; i < p.grad.size(); ++i) p.grad.data()[i] = u(rng);
-        }
+        refill_gradients({&clipped, &fused, &zeroed}, static_cast<unsigned>(10 + step));
       }
-      for (const auto& [name, state] : opt_clipped.state())
-        for (const auto& [buffer, m] : state.buffers)
-          CHECK((opt_fused.state().at(name).buffers.at(buffer).array() == m.array()).all());
+      check_same_state(opt_clipped, opt_fused);
+      check_same_state(opt_clipped, opt_zeroed);
     }
   };
   for (double max_norm : {1.0, 1e9}) {
@@ -231,44 +251,6 @@ TEST_CASE("a step with the clip's scale equals clip_grad_norm then step, bit for
     check([] { return optim::SGD<float>({.lr = 0.01, .weight_decay = 0.1}); }, max_norm);
   }
   CHECK_THROWS_AS(optim::clip_scale<float>(1.0, 0.0), Error);
-}
-
-TEST_CASE("a step with Gradients::zero equals step then zero_grad, bit for bit, at 1, 2 and 3 threads") {
-  auto check = [](const auto& make) {
-    for (int threads : {1, 2, 3}) {
-      CAPTURE(threads);
-      parallel::IntraOpThreadsScope scope(threads);
-      ad::ParameterStore<float> reference, zeroing;
-      fill(reference, 12);
-      fill(zeroing, 12);
-      auto opt_reference = make();
-      auto opt_zeroing = make();
-      for (int step = 0; step < 2; ++step) {
-        const float scale = step == 0 ? 0.5f : 1.0f;
-        opt_reference.step(reference, scale);
-        reference.zero_grad();
-        opt_zeroing.step(zeroing, scale, optim::Optimizer<float>::Gradients::zero);
-        CHECK(identical(values_and_grads(zeroing), values_and_grads(reference)));
-        CHECK(zeroing.at("no_grad").grad.size() == 0);
-        for (const auto& p : zeroing)
-          if (p.has_grad()) CHECK((p.grad.array() == 0.f).all());
-        // The next step's gradients, the same in both stores.
-        for (auto* s : {&reference, &zeroing}) {
-          std::mt19937 rng(static_cast<unsigned>(20 + step));
-          std::uniform_real_distribution<float> u(-3.f, 3.f);
-          for (auto& p : *s)
-            if (p.has_grad())
-              for (Index i = 0; i < p.grad.size(); ++i) p.grad.data()[i] = u(rng);
-        }
-      }
-      for (const auto& [name, state] : opt_reference.state())
-        for (const auto& [buffer, m] : state.buffers)
-          CHECK((opt_zeroing.state().at(name).buffers.at(buffer).array() == m.array()).all());
-    }
-  };
-  check([] { return optim::Adam<float>({.lr = 0.01, .weight_decay = 0.1}); });
-  check([] { return optim::AdamW<float>({.lr = 0.01, .weight_decay = 0.1}); });
-  check([] { return optim::SGD<float>({.lr = 0.01, .momentum = 0.9, .weight_decay = 0.1, .nesterov = true}); });
 }
 
 TEST_CASE_TEMPLATE("Adam's vectorised square_roots equal std::sqrt bit for bit, special values included", Scalar, float,
