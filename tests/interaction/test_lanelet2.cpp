@@ -304,6 +304,53 @@ TEST_CASE("lanelet2 round trips: read -> write -> read equal, write -> read -> w
   CHECK_THROWS_AS(format_lanelet2_osm(bad), dyngraph::Error);
 }
 
+TEST_CASE("lanelet2 writer: equal points share a node, numbered at first use, after the bound ways' ids") {
+  // Ids by hand: the largest id in use is 5, so lane bounds without a source id get ways 6-9 in lane order,
+  // then the points get nodes 10, 11, ... at their first use (lane 1 left, lane 1 right, lane 2 left, lane 2
+  // right, then the crosswalk's edges), and each crosswalk edge gets the next id after its new nodes.
+  auto polyline = [](std::initializer_list<double> xy) {
+    Polyline p(static_cast<Index>(xy.size() / 2), 2);
+    Index k = 0;
+    for (double v : xy) p(k / 2, k % 2) = v, ++k;
+    return p;
+  };
+  LaneMap m;
+  Lane l1;
+  l1.id = 1;
+  l1.left.points = polyline({0, 3, 10, 3});
+  l1.right.points = polyline({0, 0, 10, 0});
+  Lane l2;
+  l2.id = 2;
+  l2.left.points = polyline({0, 0, 10, 0});  // lane 1's right bound again, as another way
+  l2.right.points = polyline({0, -3, 10, -3});
+  m.lanes = {l1, l2};
+  m.crosswalks.push_back({5, polyline({-0.0, 3, 0, -3}), polyline({10, 3, 10, -3})});  // -0 is the node of 0
+  const OsmDocument doc = osm_from_lane_map(m, geo::LocalProjector());
+  REQUIRE(doc.nodes.size() == 6);
+  for (std::size_t i = 0; i < doc.nodes.size(); ++i) CHECK(doc.nodes[i].id == 10 + static_cast<std::int64_t>(i));
+  const std::vector<std::pair<std::int64_t, std::vector<std::int64_t>>> ways = {
+      {6, {10, 11}}, {7, {12, 13}}, {8, {12, 13}}, {9, {14, 15}}, {16, {10, 14}}, {17, {11, 15}}};
+  REQUIRE(doc.ways.size() == ways.size());
+  for (std::size_t i = 0; i < ways.size(); ++i) {
+    CHECK(doc.ways[i].id == ways[i].first);
+    CHECK(doc.ways[i].node_refs == ways[i].second);
+  }
+  CHECK(doc.ways[4].tags == OsmTags{{"type", "virtual"}});
+  REQUIRE(doc.relations.size() == 3);
+  const std::int64_t relation_ways[3][3] = {{1, 6, 7}, {2, 8, 9}, {5, 16, 17}};
+  for (std::size_t i = 0; i < 3; ++i) {
+    const OsmRelation& r = doc.relations[i];
+    CHECK(r.id == relation_ways[i][0]);
+    REQUIRE(r.members.size() == 2);
+    CHECK((r.members[0].type == "way" && r.members[0].ref == relation_ways[i][1] && r.members[0].role == "left"));
+    CHECK((r.members[1].type == "way" && r.members[1].ref == relation_ways[i][2] && r.members[1].role == "right"));
+    CHECK(r.tags == OsmTags{{"subtype", i == 2 ? "crosswalk" : "road"}, {"type", "lanelet"}});
+  }
+  const geo::LatLon origin = geo::LocalProjector().to_geo(Eigen::Vector2d(0, 3));
+  CHECK(doc.nodes[0].lat == origin.lat);
+  CHECK(doc.nodes[0].lon == origin.lon);
+}
+
 TEST_CASE("malformed lanelet2 maps: file, line and element named") {
   const std::string head = "<?xml version=\"1.0\"?>\n<osm version=\"0.6\">\n";
   const std::string nodes = "  <node id=\"1\" lat=\"0.0001\" lon=\"0.0001\" />\n"   // line 3

@@ -60,27 +60,27 @@ DYNGRAPH_DECL OsmTags tags_for_lane_mark(LaneMark mark, MarkColor color)
 {
   OsmTags tags;
   auto line = [&](const char* subtype) {
-    tags.emplace_back("subtype", subtype);
-    tags.emplace_back("type", "line_thin");
+    detail::add_osm_tag(tags, "subtype", subtype);
+    detail::add_osm_tag(tags, "type", "line_thin");
   };
   switch (mark) {
     case LaneMark::Unknown: break;
     case LaneMark::None: line("none"); break;
-    case LaneMark::Virtual: tags.emplace_back("type", "virtual"); break;
+    case LaneMark::Virtual: detail::add_osm_tag(tags, "type", "virtual"); break;
     case LaneMark::Dashed: line("dashed"); break;
     case LaneMark::Solid: line("solid"); break;
     case LaneMark::DoubleDashed: line("dashed_dashed"); break;
     case LaneMark::DoubleSolid: line("solid_solid"); break;
     case LaneMark::DashedSolid: line("dashed_solid"); break;
     case LaneMark::SolidDashed: line("solid_dashed"); break;
-    case LaneMark::RoadBorder: tags.emplace_back("type", "road_border"); break;
-    case LaneMark::StopLine: tags.emplace_back("type", "stop_line"); break;
+    case LaneMark::RoadBorder: detail::add_osm_tag(tags, "type", "road_border"); break;
+    case LaneMark::StopLine: detail::add_osm_tag(tags, "type", "stop_line"); break;
   }
   switch (color) {
     case MarkColor::Unknown: break;
-    case MarkColor::White: tags.emplace_back("color", "white"); break;
-    case MarkColor::Yellow: tags.emplace_back("color", "yellow"); break;
-    case MarkColor::Blue: tags.emplace_back("color", "blue"); break;
+    case MarkColor::White: detail::add_osm_tag(tags, "color", "white"); break;
+    case MarkColor::Yellow: detail::add_osm_tag(tags, "color", "yellow"); break;
+    case MarkColor::Blue: detail::add_osm_tag(tags, "color", "blue"); break;
   }
   return tags;
 }

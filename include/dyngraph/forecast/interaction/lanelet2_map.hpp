@@ -19,10 +19,10 @@
 /// has none) and are recomputed on reading; drivable areas are not written.
 
 #include <algorithm>
+#include <bit>
 #include <cstdint>
 #include <filesystem>
 #include <limits>
-#include <map>
 #include <string>
 #include <string_view>
 #include <unordered_map>
@@ -276,19 +276,47 @@ DYNGRAPH_DECL OsmDocument osm_from_lane_map(const LaneMap& map, const geo::Local
   std::vector<std::int64_t> bound_way_ids;
   for (const Lane& l : map.lanes)
     for (const LaneBoundary* b : {&l.left, &l.right}) bound_way_ids.push_back(b->source_id >= 0 ? b->source_id : next_id++);
-  std::map<std::pair<double, double>, std::int64_t> node_of;  // exact coordinates -> node id
-  std::unordered_map<std::int64_t, std::size_t> way_of;       // way id -> index in doc.ways
-  auto node_id = [&](double x, double y) {
-    auto [it, inserted] = node_of.try_emplace({x, y}, next_id);
-    if (inserted) {
-      const geo::LatLon g = projector.to_geo(Eigen::Vector2d(x, y));
-      doc.nodes.push_back({next_id++, g.lat, g.lon, {}, 0});
-    }
-    return it->second;
+  // Points with equal coordinates share a node, numbered at its first visit. The points of all bounds in the
+  // order way_for visits them below (each lane's left and right bound, then each crosswalk's edge1 and edge2),
+  // keyed by their coordinates' bits (-0 as +0, equal as numbers) with their visit index: sorted, a point's first
+  // visit starts its equal range. The pair type and its sort are lane_map_from_osm's, so the writer instantiates
+  // no container of its own (a std::map of coordinates would be one more in every file that includes it).
+  using Keyed = std::pair<std::pair<std::int64_t, std::int64_t>, std::size_t>;
+  auto bits = [](double v) { return std::bit_cast<std::int64_t>(v == 0 ? 0.0 : v); };
+  std::vector<Keyed> visits;
+  auto add_visits = [&](const Polyline& p) {
+    for (Index i = 0; i < p.rows(); ++i) visits.push_back({{bits(p(i, 0)), bits(p(i, 1))}, visits.size()});
   };
+  for (const Lane& l : map.lanes) {
+    add_visits(l.left.points);
+    add_visits(l.right.points);
+  }
+  for (const Crosswalk& c : map.crosswalks) {
+    add_visits(c.edge1);
+    add_visits(c.edge2);
+  }
+  std::sort(visits.begin(), visits.end());
+  std::vector<std::size_t> first_visit(visits.size());
+  for (std::size_t i = 0; i < visits.size(); ++i)
+    first_visit[visits[i].second] =
+        i > 0 && visits[i].first == visits[i - 1].first ? first_visit[visits[i - 1].second] : visits[i].second;
+  std::vector<std::int64_t> node_at_first_visit(visits.size(), -1);
+  std::size_t visit = 0;
+  std::unordered_map<std::int64_t, std::size_t> way_of;  // way id -> index in doc.ways
   auto refs_of = [&](const Polyline& p) {
     std::vector<std::int64_t> refs;
-    for (Index i = 0; i < p.rows(); ++i) refs.push_back(node_id(p(i, 0), p(i, 1)));
+    for (Index i = 0; i < p.rows(); ++i, ++visit) {
+      std::int64_t& node = node_at_first_visit[first_visit[visit]];
+      if (node < 0) {
+        node = next_id++;
+        const geo::LatLon g = projector.to_geo(Eigen::Vector2d(p(i, 0), p(i, 1)));
+        OsmNode& n = doc.nodes.emplace_back();
+        n.id = node;
+        n.lat = g.lat;
+        n.lon = g.lon;
+      }
+      refs.push_back(node);
+    }
     return refs;
   };
   // Adds the way `id` for a bound, or checks it against the way already written under that id
@@ -311,8 +339,24 @@ DYNGRAPH_DECL OsmDocument osm_from_lane_map(const LaneMap& map, const geo::Local
     }
     if (id < 0) id = next_id++;
     way_of.emplace(id, doc.ways.size());
-    doc.ways.push_back({id, std::move(refs), tags, 0});
+    OsmWay& w = doc.ways.emplace_back();
+    w.id = id;
+    w.node_refs = std::move(refs);
+    w.tags = tags;
     return id;
+  };
+  // A lanelet relation (lanes and crosswalks alike) with its left and right way.
+  auto add_lanelet = [&](std::int64_t id, std::int64_t left, std::int64_t right, const char* subtype) {
+    OsmRelation& r = doc.relations.emplace_back();
+    r.id = id;
+    for (const auto& [ref, role] : {std::pair{left, "left"}, std::pair{right, "right"}}) {
+      OsmMember& m = r.members.emplace_back();
+      m.type = "way";
+      m.ref = ref;
+      m.role = role;
+    }
+    detail::add_osm_tag(r.tags, "subtype", subtype);
+    detail::add_osm_tag(r.tags, "type", "lanelet");
   };
   std::size_t bound_index = 0;
   for (const Lane& l : map.lanes) {
@@ -324,18 +368,14 @@ DYNGRAPH_DECL OsmDocument osm_from_lane_map(const LaneMap& map, const geo::Local
                                       tags_for_lane_mark(l.left.mark, l.left.color), true, what + " left bound");
     const std::int64_t right = way_for(l.right.points, bound_way_ids[bound_index++],
                                        tags_for_lane_mark(l.right.mark, l.right.color), false, what + " right bound");
-    doc.relations.push_back({l.id,
-                             {{"way", left, "left"}, {"way", right, "right"}},
-                             {{"subtype", detail::subtype_for_lane_type(l.type)}, {"type", "lanelet"}},
-                             0});
+    add_lanelet(l.id, left, right, detail::subtype_for_lane_type(l.type));
   }
   for (const Crosswalk& c : map.crosswalks) {
     const std::string what = "crosswalk " + std::to_string(c.id);
     const OsmTags tags = tags_for_lane_mark(LaneMark::Virtual, MarkColor::Unknown);
     const std::int64_t e1 = way_for(c.edge1, -1, tags, true, what + " edge1");
     const std::int64_t e2 = way_for(c.edge2, -1, tags, true, what + " edge2");
-    doc.relations.push_back(
-        {c.id, {{"way", e1, "left"}, {"way", e2, "right"}}, {{"subtype", "crosswalk"}, {"type", "lanelet"}}, 0});
+    add_lanelet(c.id, e1, e2, "crosswalk");
   }
   doc.index();
   return doc;

@@ -159,6 +159,10 @@ T parse_osm_number(const pugi::xml_node& node, const char* attr, const std::stri
   return v;
 }
 
+/// Appends the tag (k, v). The reader and the writers add tags through this one call, so that a file including
+/// them instantiates one OsmTags::emplace_back rather than one per pair of argument types.
+inline void add_osm_tag(OsmTags& tags, const char* k, const char* v) { tags.emplace_back(k, v); }
+
 inline OsmTags parse_osm_tags(const pugi::xml_node& node, const std::string& file, const LineIndex& lines,
                               const OsmElement& el) {
   OsmTags tags;
@@ -167,7 +171,7 @@ inline OsmTags parse_osm_tags(const pugi::xml_node& node, const std::string& fil
     if (!k || !v)
       throw_osm_error(file, lines.line_of(t.offset_debug()), {el.kind, el.id, "tag"}, nullptr,
                       {"a tag needs attributes k and v"});
-    tags.emplace_back(k.value(), v.value());
+    add_osm_tag(tags, k.value(), v.value());
   }
   return tags;
 }
