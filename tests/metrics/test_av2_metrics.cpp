@@ -99,11 +99,21 @@ TEST_CASE("AV2 probabilities are checked and normalised") {
   CHECK(m.brier_min_jfde == doctest::Approx(0.75 * 0.75));
   Av2Options strict;
   strict.normalise_probabilities = false;
-  CHECK_THROWS_WITH_AS(evaluate_av2_case(s, p, strict), doctest::Contains("sum to 8"), Error);
+  // The messages print the values as std::to_string does ("%f").
+  CHECK_THROWS_WITH_AS(evaluate_av2_case(s, p, strict),
+                       "scenario 'av2-a': world probabilities sum to 8.000000, expected 1", Error);
+  const Eigen::VectorXd normalised = checked_probabilities(p.probabilities, s.id, true);
+  CHECK((normalised.size() == 2 && normalised[0] == 0.25 && normalised[1] == 0.75));  // 2 / 8 and 6 / 8, exact
   p.probabilities << -0.1, 1.1;
-  CHECK_THROWS_WITH_AS(evaluate_av2_case(s, p), doctest::Contains("world 0 has probability -0.1"), Error);
+  CHECK_THROWS_WITH_AS(evaluate_av2_case(s, p),
+                       "scenario 'av2-a': world 0 has probability -0.100000, expected a finite value >= 0", Error);
+  p.probabilities << 0.5, -1e22;  // exact in binary, so "%f" prints it digit for digit
+  CHECK_THROWS_WITH_AS(evaluate_av2_case(s, p),
+                       "scenario 'av2-a': world 1 has probability -10000000000000000000000.000000, expected a finite "
+                       "value >= 0",
+                       Error);
   p.probabilities << 0.0, 0.0;
-  CHECK_THROWS_AS(evaluate_av2_case(s, p), Error);
+  CHECK_THROWS_WITH_AS(evaluate_av2_case(s, p), "scenario 'av2-a': world probabilities sum to 0", Error);
 }
 
 TEST_CASE("AV2 rejects a scenario whose scored actor is not predicted") {

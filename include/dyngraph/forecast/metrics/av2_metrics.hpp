@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -53,17 +54,26 @@ DYNGRAPH_DECL Eigen::VectorXd checked_probabilities(const Eigen::VectorXd& p, co
                                              bool normalise)
 #if DYNGRAPH_FUNCTION_BODIES
 {
+  // A coefficient loop and printf's "%f" (what std::to_string(double) prints) rather than an Eigen quotient
+  // expression and std::to_string's formatting template, which nothing else in a typical including file uses.
+  auto fixed = [](double v) {
+    char buf[512];  // "%f" of the largest double is 317 characters
+    std::snprintf(buf, sizeof buf, "%f", v);
+    return std::string(buf);
+  };
   double sum = 0;
   for (Index k = 0; k < p.size(); ++k) {
     if (!std::isfinite(p[k]) || p[k] < 0)
-      throw Error("scenario '" + scenario_id + "': world " + std::to_string(k) + " has probability " +
-                  std::to_string(p[k]) + ", expected a finite value >= 0");
+      throw Error("scenario '" + scenario_id + "': world " + std::to_string(k) + " has probability " + fixed(p[k]) +
+                  ", expected a finite value >= 0");
     sum += p[k];
   }
   if (!(sum > 0)) throw Error("scenario '" + scenario_id + "': world probabilities sum to 0");
   if (std::abs(sum - 1.0) > 1e-6 && !normalise)
-    throw Error("scenario '" + scenario_id + "': world probabilities sum to " + std::to_string(sum) + ", expected 1");
-  return p / sum;
+    throw Error("scenario '" + scenario_id + "': world probabilities sum to " + fixed(sum) + ", expected 1");
+  Eigen::VectorXd normalised(p.size());
+  for (Index k = 0; k < p.size(); ++k) normalised[k] = p[k] / sum;
+  return normalised;
 }
 #else
 ;
