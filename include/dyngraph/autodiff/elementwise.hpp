@@ -84,34 +84,16 @@ Var<Scalar> binary_elementwise(Var<Scalar> a, Var<Scalar> b, const char* op, F f
       };
       const auto [ga, assign_a] = target(ia, va);
       const auto [gb, assign_b] = target(ib, vb);
-      const auto sweep = [&]<bool AssignA, bool AssignB>() {
-        for (Index i = 0; i < rows; ++i)
-          for (Index j = 0; j < cols; ++j) {
-            const Index k = i * cols + j;
-            const Index ka = i * va.row_stride + j * va.col_stride;
-            const Index kb = i * vb.row_stride + j * vb.col_stride;
-            if (ga != nullptr) {
-              if constexpr (AssignA)
-                ga[ka] = g[k] * dfa(pa[ka], pb[kb], py[k]);
-              else
-                ga[ka] += g[k] * dfa(pa[ka], pb[kb], py[k]);
-            }
-            if (gb != nullptr) {
-              if constexpr (AssignB)
-                gb[kb] = g[k] * dfb(pa[ka], pb[kb], py[k]);
-              else
-                gb[kb] += g[k] * dfb(pa[ka], pb[kb], py[k]);
-            }
-          }
-      };
-      if (assign_a && assign_b)
-        sweep.template operator()<true, true>();
-      else if (assign_a)
-        sweep.template operator()<true, false>();
-      else if (assign_b)
-        sweep.template operator()<false, true>();
-      else
-        sweep.template operator()<false, false>();
+      // An assigned entry starts from 0 instead of its uninitialised value: the same float as adding into zeros,
+      // in one loop for every case (a loop per pair of flags was 9 kB more code in a header-only user's file).
+      for (Index i = 0; i < rows; ++i)
+        for (Index j = 0; j < cols; ++j) {
+          const Index k = i * cols + j;
+          const Index ka = i * va.row_stride + j * va.col_stride;
+          const Index kb = i * vb.row_stride + j * vb.col_stride;
+          if (ga != nullptr) ga[ka] = (assign_a ? Scalar(0) : ga[ka]) + g[k] * dfa(pa[ka], pb[kb], py[k]);
+          if (gb != nullptr) gb[kb] = (assign_b ? Scalar(0) : gb[kb]) + g[k] * dfb(pa[ka], pb[kb], py[k]);
+        }
     });
   }
   return t.var(out);
