@@ -235,6 +235,16 @@ TEST_CASE("a gradient's first contribution assigns it and later ones add, in eit
   }
 }
 
+TEST_CASE("layer_norm of a row that is also its own gamma and beta: every contribution reaches the row") {
+  // h is an operation node, so layer_norm may assign its gradient; gamma's and beta's terms land in the same one.
+  const GradFunction f = [](Tape<double>&, const std::vector<Var<double>>& in) {
+    const Var<double> h = mul(in[0], in[0]);
+    return layer_norm(h, h, h);
+  };
+  const auto r = check_gradients(f, {mat(1, 4, {0.5, -1.2, 2.0, 0.3})});
+  CHECK_MESSAGE(r.ok, r.report);
+}
+
 TEST_CASE("check_gradients catches a wrong gradient and an overwriting backward") {
   // A deliberately wrong op: value x^2, backward claims 3x.
   const GradFunction wrong = [](Tape<double>& t, const std::vector<Var<double>>& in) {

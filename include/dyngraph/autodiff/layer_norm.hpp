@@ -55,12 +55,13 @@ Var<Scalar> layer_norm(Var<Scalar> x, Var<Scalar> gamma, Var<Scalar> beta, Scala
       const Scalar* g = tp.grad(out).data();
       const Scalar* px = tp.value(ix).data();
       const Scalar* pg = tp.value(ig).data();
+      Scalar* gg = tp.requires_grad(ig) ? tp.grad_acc(ig).data() : nullptr;
+      Scalar* gb = tp.requires_grad(ib) ? tp.grad_acc(ib).data() : nullptr;
       // x's gradient takes one term per entry: assigned when it is the first contribution (Tape::grad_target).
+      // Asked after gamma's and beta's, so that an x which is also gamma or beta (one row) adds to their terms.
       const auto target_x = tp.requires_grad(ix) ? std::optional(tp.grad_target(ix)) : std::nullopt;
       Scalar* gx = target_x ? target_x->grad.data() : nullptr;
       const bool assign_x = target_x && target_x->assign;
-      Scalar* gg = tp.requires_grad(ig) ? tp.grad_acc(ig).data() : nullptr;
-      Scalar* gb = tp.requires_grad(ib) ? tp.grad_acc(ib).data() : nullptr;
       for (Index i = 0; i < rows; ++i) {
         const Scalar* xi = px + i * cols;
         const Scalar* gi = g + i * cols;
