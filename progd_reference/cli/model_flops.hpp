@@ -3,10 +3,14 @@
 // snapshots it built (progd bench reports GFLOP/s from it). Counts 2 flops per multiply-add of every matrix
 // product (Linear layers, attention scores and weighted sums, per-edge message layers), which is where the
 // model's time goes; elementwise work, LayerNorm and softmax are left out. Messages follow the model's split form
-// (first message layer once per node for the node terms, per edge for the geometry). Also the edge counts of
+// (first message layer once per node for the node terms, per edge for the geometry) on the rows HeteroConv runs
+// them on: the update MLP f_r on the destinations with an in-edge of r, and the sender term of a type that is not
+// updated (the decoder's lanes) on the rows some edge reads; every other node term on every row. Also the edge counts of
 // those graphs, so that a scaling run can tell the model's growth from the scene's.
+#include <algorithm>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "progd/model.hpp"
 
@@ -17,10 +21,30 @@ namespace detail {
 // A 2-layer MLP in -> hidden -> out on `rows` rows.
 inline double mlp_flops(double rows, double in, double hidden, double out) { return 2 * rows * (in * hidden + hidden * out); }
 
-// One HeteroConv relation with `edges` edges from n_src to n_dst nodes (width d), plus its update MLP.
-inline double relation_flops(double edges, double n_src, double n_dst, double d) {
+// Destinations of a relation with at least one in-edge.
+template <class Scalar>
+double touched_destinations(const dyngraph::RelationStore<Scalar>& r) {
+  double n = 0;
+  for (dyngraph::Index d = 0; d < r.num_dst(); ++d) n += r.in_degree(d) > 0 ? 1 : 0;
+  return n;
+}
+
+// Distinct sources of a relation's edges.
+template <class Scalar>
+double read_sources(const dyngraph::RelationStore<Scalar>& r) {
+  std::vector<char> read(static_cast<std::size_t>(r.num_src()), 0);
+  for (dyngraph::Index j : r.src()) read[static_cast<std::size_t>(j)] = 1;
+  return static_cast<double>(std::count(read.begin(), read.end(), 1));
+}
+
+// One HeteroConv relation `r` of width d: the receiver term on its n_dst destinations, the sender term on
+// `sender_rows` rows, the per-edge layers, and its update MLP on the destinations with an in-edge.
+template <class Scalar>
+double relation_flops(const dyngraph::RelationStore<Scalar>& r, double sender_rows, double d) {
+  const double edges = static_cast<double>(r.num_edges()), n_dst = static_cast<double>(r.num_dst());
   if (edges == 0) return 0;
-  return 2 * (n_dst * d * d + n_src * d * d + edges * 3 * d + edges * d * d) + mlp_flops(n_dst, d, d, d);
+  return 2 * (n_dst * d * d + sender_rows * d * d + edges * 3 * d + edges * d * d) +
+         mlp_flops(touched_destinations(r), d, d, d);
 }
 
 // A graph Transformer layer over n destinations, `senders` sender nodes and `edges` in-edges (self-loops added).
@@ -73,12 +97,11 @@ inline double forward_flops(const Config& c, const SceneBatch<float>& b,
   f += 3 * graph_transformer_flops(L, L, total_edges(b.lane_graph), d, ff);
   f += graph_transformer_flops(Q, Q, total_edges(b.polyline_graph), d, ff);
   const auto& g = b.fusion_graph;
-  const auto edges = [](const auto& r) { return static_cast<double>(r.num_edges()); };
   f += static_cast<double>(c.fusion.layers) *
-       (mlp_flops(N + L, d, d, d) + relation_flops(edges(g.edges<AgentToAgent>()), N, N, d) +
-        relation_flops(edges(g.edges<LaneToAgent>()), L, N, d) + relation_flops(edges(g.edges<AgentToLane>()), N, L, d) +
-        relation_flops(edges(g.edges<LanePredecessor>()), L, L, d) + relation_flops(edges(g.edges<LaneSuccessor>()), L, L, d) +
-        relation_flops(edges(g.edges<LaneLeft>()), L, L, d) + relation_flops(edges(g.edges<LaneRight>()), L, L, d));
+       (mlp_flops(N + L, d, d, d) + relation_flops(g.edges<AgentToAgent>(), N, d) +
+        relation_flops(g.edges<LaneToAgent>(), L, d) + relation_flops(g.edges<AgentToLane>(), N, d) +
+        relation_flops(g.edges<LanePredecessor>(), L, d) + relation_flops(g.edges<LaneSuccessor>(), L, d) +
+        relation_flops(g.edges<LaneLeft>(), L, d) + relation_flops(g.edges<LaneRight>(), L, d));
   if (c.decoder.temporal_module)
     f += 2 * R * d * Tf * d + encoder_layer_flops(R, Tf, d, static_cast<double>(c.decoder.feedforward));
   f += mlp_flops(R * Tf, d, d, 2);
@@ -86,8 +109,9 @@ inline double forward_flops(const Config& c, const SceneBatch<float>& b,
   f += P * (2 * R * tau * d * d + 2 * R * (2 * d * d + d * 2 * tau));  // enter + joint head
   if (c.decoder.multiscale) f += P * (mlp_flops(R, d, d, 4) + mlp_flops(R, 4, d, d));
   for (const auto& snap : snapshots) {  // one HeteroConv per recorded graph (G_p: coarse layer, G'_p: refine layer)
-    f += mlp_flops(R, d, d, d) + relation_flops(edges(snap.edges<AgentToAgent>()), R, R, d) +
-         relation_flops(edges(snap.edges<LaneToAgent>()), L, R, d);
+    const auto& lanes = snap.edges<LaneToAgent>();  // the lanes only send: their product runs on the rows read
+    f += mlp_flops(R, d, d, d) + relation_flops(snap.edges<AgentToAgent>(), R, d) +
+         relation_flops(lanes, read_sources(lanes), d);
   }
   return f + mlp_flops(static_cast<double>(b.num_scenarios() * c.modes), d, d, 1);
 }

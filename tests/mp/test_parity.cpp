@@ -21,24 +21,23 @@ struct Run {
   std::vector<RowMatrix<Scalar>> outputs, input_grads, parameter_grads;
 };
 
-template <class Scalar, class Forward>
-Run<Scalar> run(ad::ParameterStore<Scalar>& store, const HeteroGraph<Scene, Scalar>& g, Forward forward) {
+template <class Scalar, class Schema, class Forward>
+Run<Scalar> run(ad::ParameterStore<Scalar>& store, const HeteroGraph<Schema, Scalar>& g, Forward forward) {
   store.zero_grad();
   ad::Tape<Scalar> tape;
-  mp::NodeFeatures<Scene, Scalar> x;
-  x.template get<Agent>() = tape.input(g.template nodes<Agent>().features());
-  x.template get<Lane>() = tape.input(g.template nodes<Lane>().features());
-  const mp::NodeFeatures<Scene, Scalar> y = forward(tape, x);
+  mp::NodeFeatures<Schema, Scalar> x;
+  for (std::size_t t = 0; t < Schema::num_node_types; ++t) x.at(t) = tape.input(g.nodes_at(t).features());
+  const mp::NodeFeatures<Schema, Scalar> y = forward(tape, x);
   std::mt19937_64 rng(99);
   Run<Scalar> r;
   ad::Var<Scalar> loss = tape.constant(RowMatrix<Scalar>::Zero(1, 1));
-  for (std::size_t t = 0; t < Scene::num_node_types; ++t) {
+  for (std::size_t t = 0; t < Schema::num_node_types; ++t) {
     r.outputs.push_back(y.at(t).value());
     const auto cot = tape.constant(random_matrix<Scalar>(y.at(t).rows(), y.at(t).cols(), rng));
     loss = ad::add(loss, ad::sum(ad::mul(y.at(t), cot)));
   }
   tape.backward(loss);
-  for (std::size_t t = 0; t < Scene::num_node_types; ++t) r.input_grads.push_back(x.at(t).grad());
+  for (std::size_t t = 0; t < Schema::num_node_types; ++t) r.input_grads.push_back(x.at(t).grad());
   for (const auto& p : store)
     r.parameter_grads.push_back(p.has_grad() ? p.grad : RowMatrix<Scalar>::Zero(p.value.rows(), p.value.cols()));
   return r;
@@ -101,6 +100,50 @@ void hetero_conv_parity(Aggregation agg, mp::RelativeFrame frame, Index edge_att
   check_parity(split, reference);
 }
 
+// A Decoder graph (lanes only send) whose lane->agent edges read 3 of 9 lanes and reach 3 of 7 agents, and
+// whose agent->agent edges skip agent 2: HeteroConv runs the lanes' sender product on the 3 read rows and
+// f_r on the reached agents only, the reference on every row with the in-edge mask.
+template <class Scalar>
+HeteroGraph<Decoder, Scalar> sparse_decoder_graph(Index near_attr_dim, Index lane_attr_dim) {
+  std::mt19937_64 rng(31);
+  HeteroGraph<Decoder, Scalar> g;
+  const Index na = 7, nl = 9;
+  g.template set_nodes<Agent>(
+      NodeStore<Scalar>::with_coordinates(random_coords(na, rng), random_matrix<Scalar>(na, 3, rng)));
+  g.template set_nodes<Lane>(
+      NodeStore<Scalar>::with_coordinates(random_coords(nl, rng), random_matrix<Scalar>(nl, 4, rng)));
+  g.template nodes<Agent>().set_attribute("heading", random_headings<Scalar>(na, rng));
+  g.template set_edges<AgentNear>(random_edges<Scalar>(na, na, 3 * na, rng, /*skip_dst=*/2));
+  const std::vector<Index> src{8, 1, 8, 4, 1}, dst{0, 0, 5, 6, 6};
+  g.template set_edges<LaneToAgent>(RelationStore<Scalar>::from_edges(nl, na, src, dst));
+  g.template edges<AgentNear>().edge_attr() =
+      random_matrix<Scalar>(g.template edges<AgentNear>().num_edges(), near_attr_dim, rng);
+  g.template edges<LaneToAgent>().edge_attr() = random_matrix<Scalar>(5, lane_attr_dim, rng);
+  return g;
+}
+
+template <class Scalar>
+void sparse_decoder_parity(Aggregation agg, mp::MessageKind message, Index edge_attr_dim) {
+  const Index lane_attr_dim = message == mp::MessageKind::Mlp ? edge_attr_dim : 0;
+  const auto g = sparse_decoder_graph<Scalar>(edge_attr_dim, lane_attr_dim);
+  REQUIRE(mp::has_in_edges(g.template edges<AgentNear>()).minCoeff() == Scalar(0));
+  REQUIRE(mp::has_in_edges(g.template edges<LaneToAgent>()).sum() == Scalar(3));
+  ad::ParameterStore<Scalar> store;
+  nn::Rng rng(8);
+  mp::HeteroConvOptions o = scene_conv_options(agg, edge_attr_dim);
+  o.updated_types = {true, false};
+  o.relative_frame = mp::RelativeFrame::receiver;
+  o.relations = {o.relation, o.relation};
+  o.relations[1].message = message;
+  o.relations[1].edge_attr_dim = lane_attr_dim;
+  const mp::HeteroConv<Decoder, Scalar> conv(store, "conv", o, rng);
+  const auto split = run(store, g, [&](ad::Tape<Scalar>& t, const auto& x) { return conv.forward(t, g, x); });
+  const auto reference = run(store, g, [&](ad::Tape<Scalar>& t, const auto& x) {
+    return mp_reference::hetero_conv(t, store, "conv", conv.options(), g, x);
+  });
+  check_parity(split, reference);
+}
+
 template <class Scalar>
 void graph_transformer_parity(bool self_loops, Index lane_edges, mp::RelativeFrame frame, double position_scale) {
   const Index d = 4;
@@ -133,6 +176,19 @@ TEST_CASE("HeteroConv's split first message layer equals the concatenating form:
         hetero_conv_parity<double>(agg, frame, edge_attr_dim, 2.5);
         // Max is left out in float: rounding may change which message is the maximum, and so the gradient.
         if (agg != Aggregation::Max) hetero_conv_parity<float>(agg, frame, edge_attr_dim, 1.0);
+      }
+}
+
+TEST_CASE("HeteroConv on the rows its edges touch (f_r, a sender-only type's product) equals the masked form") {
+  for (Aggregation agg : {Aggregation::Sum, Aggregation::Mean, Aggregation::Max, Aggregation::Softmax})
+    for (mp::MessageKind message : {mp::MessageKind::Mlp, mp::MessageKind::SourceLinear})
+      for (Index edge_attr_dim : {0, 2}) {
+        CAPTURE(mp::aggregation_name(agg));
+        CAPTURE(static_cast<int>(message));
+        CAPTURE(edge_attr_dim);
+        sparse_decoder_parity<double>(agg, message, edge_attr_dim);
+        // Max is left out in float, as above.
+        if (agg != Aggregation::Max) sparse_decoder_parity<float>(agg, message, edge_attr_dim);
       }
 }
 

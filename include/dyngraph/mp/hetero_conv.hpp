@@ -126,21 +126,28 @@ void check_hetero_conv_edge_attributes(const RelationStore<Scalar>& edges, const
 
 /// The node terms of an Mlp message's first layer, x_dst W_i^T and x_src W_j^T (hidden columns each): column
 /// blocks of the destination's and the source's ad::linear_blocks products, starting at the given columns.
+/// Edge e reads the receiver's row dst(e) and the sender's row sender_rows[e] (src(e), or its row among the
+/// read rows when the sender's product has only those).
 template <class Scalar>
 struct MessageNodeTerms {
   ad::Var<Scalar> receiver;
   Index receiver_col = 0;
   ad::Var<Scalar> sender;
   Index sender_col = 0;
+  std::span<const Index> sender_rows;
 };
 
-/// The term of one relation with at least one edge for its destination type before its in-edge mask:
-/// f_r(AGG_r of m_r(e)), num_dst x out_dim (HeteroConv::forward applies mask_r where it sums the terms). x_src: features of the source type (read by a SourceLinear message); node_terms and
+/// The term of one relation with at least one edge for its destination type: f_r(AGG_r of m_r(e)) on the
+/// segments of `segments`, segments.num_dst() x out_dim. `segments` is `edges` (one segment per destination)
+/// or the same edges, in the same order, with the destinations renumbered (HeteroConv::forward passes its
+/// destinations that have an in-edge); the aggregation reads its dst() and, for the fused SourceLinear kernel,
+/// its CSC arrays. x_src: features of the source type (read by a SourceLinear message); node_terms and
 /// geometry (the relation's edge_geometry, E x 3): read by an Mlp message, unused (may be empty) for
 /// SourceLinear.
 template <class Scalar>
 ad::Var<Scalar> hetero_conv_relation_term(ad::Tape<Scalar>& tape, const RelationStore<Scalar>& edges,
-                                          const RelationOptions& ro, const HeteroConvRelation<Scalar>& m,
+                                          const RelationStore<Scalar>& segments, const RelationOptions& ro,
+                                          const HeteroConvRelation<Scalar>& m,
                                           ad::Var<Scalar> x_src, const MessageNodeTerms<Scalar>& node_terms,
                                           const RowMatrix<Scalar>& geometry);
 
@@ -183,24 +190,24 @@ std::vector<ad::Var<Scalar>> hetero_conv_forward(ad::Tape<Scalar>& tape, const s
   // What the pass builds per node type. Every first layer that reads the features of one node type runs as ONE
   // product per type (ad::linear_blocks): g_T's first layer (bias and ReLU fused) and, for each Mlp relation
   // with edges, the receiver block x_dst W_i^T and the sender block x_src W_j^T of its first message layer. The
-  // relation terms and g_T's second layer read the blocks of that product.
+  // relation terms and g_T's second layer read the blocks of that product. A type that is not updated only
+  // has sender blocks: its product runs on the rows some relation's edges read (read_rows), unless that is all.
   struct TypePass {
     std::vector<ad::WeightBlock<Scalar>> blocks;
-    ad::Var<Scalar> product;     // x_T times every block's weight
+    ad::Var<Scalar> product;     // x_T (or its read rows) times every block's weight
     std::vector<Index> columns;  // first column of each block in product
+    std::vector<Index> product_row;  // per node, its row of product (-1: not read); empty: product has every row
     std::vector<ad::Var<Scalar>> terms;
-    // row_masks[i]: mask_r of term i (num_dst x 1, held in rels[r].in_edge_mask), or null when the term covers
-    // every row (g_T's term, a relation whose every destination has an in-edge).
-    std::vector<const RowMatrix<Scalar>*> row_masks;
   };
-  // Per relation: the index of its receiver and sender blocks in its destination's and source's blocks.
+  // Per relation: the index of its receiver and sender blocks in its destination's and source's blocks, and
+  // the rows of the sender's product its edges read when that product has fewer rows than the source type.
   struct RelationPass {
     std::size_t receiver_block = 0;
     std::size_t sender_block = 0;
-    RowMatrix<Scalar> in_edge_mask;
+    std::vector<Index> sender_rows;
   };
   std::vector<TypePass> types(x.size());
-  std::vector<RelationPass> rels(relations.size());  // sized once: row_masks point into it
+  std::vector<RelationPass> rels(relations.size());
   for (std::size_t t = 0; t < types.size(); ++t) {
     if (x[t].cols() != o.in_dims[t])
       dyngraph::detail::throw_message<Error>({"HeteroConv '", prefix, "': features of node type ", type_names[t],
@@ -219,47 +226,76 @@ std::vector<ad::Var<Scalar>> hetero_conv_forward(ad::Tape<Scalar>& tape, const s
     types[rt.dst_type].blocks.push_back({w, 0});
     rels[ri].sender_block = types[rt.src_type].blocks.size();
     types[rt.src_type].blocks.push_back({w, o.in_dims[rt.dst_type]});
+    if (self[rt.src_type]) continue;
+    std::vector<Index>& row = types[rt.src_type].product_row;  // marks the read rows first (0), numbered below
+    row.resize(static_cast<std::size_t>(x[rt.src_type].rows()), -1);
+    for (Index j : edges.src()) row[static_cast<std::size_t>(j)] = 0;
   }
   for (std::size_t t = 0; t < types.size(); ++t) {
     TypePass& p = types[t];
     if (p.blocks.empty()) continue;
     const std::span<const ad::WeightBlock<Scalar>> type_blocks(p.blocks);
-    p.product = ad::linear_blocks(x[t], type_blocks);
+    std::vector<Index> read_rows;
+    for (std::size_t j = 0; j < p.product_row.size(); ++j)
+      if (p.product_row[j] == 0) {
+        p.product_row[j] = static_cast<Index>(read_rows.size());
+        read_rows.push_back(static_cast<Index>(j));
+      }
+    if (static_cast<Index>(read_rows.size()) == x[t].rows()) p.product_row.clear();  // every row is read
+    p.product = ad::linear_blocks(p.product_row.empty() ? x[t] : ad::gather_rows(x[t], read_rows), type_blocks);
     p.columns = ad::linear_blocks_offsets(type_blocks);
     if (!self[t]) continue;
     p.terms.push_back(self[t]->layer(1).forward(tape, ad::slice_cols(p.product, 0, o.hidden)));
-    p.row_masks.push_back(nullptr);
   }
   for (std::size_t ri = 0; ri < relations.size(); ++ri) {
     const SchemaRelation& rt = relation_types[ri];
     const HeteroConvRelationInput<Scalar>& r = relations[ri];
     const RelationOptions& ro = o.relations[ri];
-    if (r.edges->num_edges() == 0) continue;  // every destination is isolated: the term is exactly 0
+    const RelationStore<Scalar>& edges = *r.edges;
+    if (edges.num_edges() == 0) continue;  // every destination is isolated: the term is exactly 0
     const TypePass& src = types[rt.src_type];
     TypePass& dst = types[rt.dst_type];
     RowMatrix<Scalar> geometry;
     MessageNodeTerms<Scalar> node_terms;
     if (ro.message == MessageKind::Mlp) {
-      geometry = edge_geometry(*r.edges, *r.src_nodes, *r.dst_nodes, o.relative_frame, o.position_scale, rt.name,
+      geometry = edge_geometry(edges, *r.src_nodes, *r.dst_nodes, o.relative_frame, o.position_scale, rt.name,
                                type_names[rt.dst_type]);
-      node_terms = {dst.product, dst.columns[rels[ri].receiver_block], src.product, src.columns[rels[ri].sender_block]};
+      std::vector<Index>& sender_rows = rels[ri].sender_rows;
+      if (!src.product_row.empty())
+        for (Index j : edges.src()) sender_rows.push_back(src.product_row[static_cast<std::size_t>(j)]);
+      node_terms = {dst.product, dst.columns[rels[ri].receiver_block], src.product,
+                    src.columns[rels[ri].sender_block], sender_rows.empty() ? edges.src() : sender_rows};
     }
-    dst.terms.push_back(hetero_conv_relation_term(tape, *r.edges, ro, modules[ri], x[rt.src_type], node_terms, geometry));
-    RowMatrix<Scalar>& mask = rels[ri].in_edge_mask;
-    mask = has_in_edges(*r.edges);
-    dst.row_masks.push_back(mask.minCoeff() < Scalar(1) ? &mask : nullptr);
+    // f_r runs on the destinations with an in-edge only; its rows are placed into zeros for the others, which
+    // is what mask_r gives them.
+    const std::span<const Index> offsets = edges.offsets();
+    std::vector<Index> touched, touched_offsets{0};
+    for (Index d = 0; d < edges.num_dst(); ++d)
+      if (offsets[static_cast<std::size_t>(d) + 1] > offsets[static_cast<std::size_t>(d)]) {
+        touched.push_back(d);
+        touched_offsets.push_back(offsets[static_cast<std::size_t>(d) + 1]);
+      }
+    const ad::Var<Scalar> x_src = x[rt.src_type];
+    if (static_cast<Index>(touched.size()) == edges.num_dst()) {
+      dst.terms.push_back(hetero_conv_relation_term(tape, edges, edges, ro, modules[ri], x_src, node_terms, geometry));
+      continue;
+    }
+    const auto touched_edges = RelationStore<Scalar>::from_csc(
+        edges.num_src(), static_cast<Index>(touched.size()), std::move(touched_offsets),
+        std::vector<Index>(edges.src().begin(), edges.src().end()));
+    const ad::Var<Scalar> term =
+        hetero_conv_relation_term(tape, edges, touched_edges, ro, modules[ri], x_src, node_terms, geometry);
+    dst.terms.push_back(ad::scatter_add_rows(term, touched, edges.num_dst()));
   }
-  // The terms' sum with each relation's in-edge mask applied in the same pass (ad::masked_add_n).
   std::vector<ad::Var<Scalar>> out(types.size());
   for (std::size_t t = 0; t < types.size(); ++t) {
     const TypePass& p = types[t];
     if (p.terms.empty())
       out[t] = x[t];
-    else if (p.terms.size() == 1 && p.row_masks[0] == nullptr)
+    else if (p.terms.size() == 1)
       out[t] = p.terms[0];
     else
-      out[t] = ad::masked_add_n(std::span<const ad::Var<Scalar>>(p.terms),
-                                std::span<const RowMatrix<Scalar>* const>(p.row_masks));
+      out[t] = ad::add_n(std::span<const ad::Var<Scalar>>(p.terms));
   }
   return out;
 }
@@ -392,14 +428,16 @@ void detail::check_hetero_conv_edge_attributes(const RelationStore<Scalar>& edge
 
 template <class Scalar>
 ad::Var<Scalar> detail::hetero_conv_relation_term(ad::Tape<Scalar>& tape, const RelationStore<Scalar>& edges,
-                                                  const RelationOptions& ro, const HeteroConvRelation<Scalar>& m,
-                                                  ad::Var<Scalar> x_src, const MessageNodeTerms<Scalar>& node_terms,
+                                                  const RelationStore<Scalar>& segments, const RelationOptions& ro,
+                                                  const HeteroConvRelation<Scalar>& m, ad::Var<Scalar> x_src,
+                                                  const MessageNodeTerms<Scalar>& node_terms,
                                                   const RowMatrix<Scalar>& geometry) {
-  const Index nd = edges.num_dst();
+  const Index nd = segments.num_dst();
+  const std::span<const Index> segment = segments.dst();
   // AGG_r: num_dst x message_dim.
   const ad::Var<Scalar> agg = [&] {
     if (ro.message == MessageKind::SourceLinear && ro.aggregation != Aggregation::Softmax)
-      return aggregate_neighbors(m.message_first->forward(tape, x_src), edges, ro.aggregation);
+      return aggregate_neighbors(m.message_first->forward(tape, x_src), segments, ro.aggregation);
     ad::Var<Scalar> msg;  // m_r(e): E x message_dim
     if (ro.message == MessageKind::SourceLinear) {
       msg = ad::gather_rows(m.message_first->forward(tape, x_src), edges.src());
@@ -414,21 +452,21 @@ ad::Var<Scalar> detail::hetero_conv_relation_term(ad::Tape<Scalar>& tape, const 
                                                   ad::slice_cols(w, w.cols() - edge_cols, edge_cols), tape.param(*first.bias()));
       const ad::Var<Scalar> hidden =
           ad::relu_gather_add_blocks(node_terms.receiver, node_terms.receiver_col, edges.dst(), node_terms.sender,
-                                     node_terms.sender_col, edges.src(), per_edge);
+                                     node_terms.sender_col, node_terms.sender_rows, per_edge);
       msg = m.message_second->forward(tape, hidden);
     }
     switch (ro.aggregation) {
       case Aggregation::Sum:
-        return ad::scatter_add_rows(msg, edges.dst(), nd);
+        return ad::scatter_add_rows(msg, segment, nd);
       case Aggregation::Mean:
-        return ad::scatter_mean_rows(msg, edges.dst(), nd);
+        return ad::scatter_mean_rows(msg, segment, nd);
       case Aggregation::Max:
-        return ad::scatter_max_rows(msg, edges.dst(), nd);
+        return ad::scatter_max_rows(msg, segment, nd);
       case Aggregation::Softmax:
         break;
     }
-    const ad::Var<Scalar> alpha = ad::segment_softmax(m.attention->forward(tape, msg), edges.dst(), nd);
-    return ad::scatter_add_rows(ad::mul(msg, alpha), edges.dst(), nd);
+    const ad::Var<Scalar> alpha = ad::segment_softmax(m.attention->forward(tape, msg), segment, nd);
+    return ad::scatter_add_rows(ad::mul(msg, alpha), segment, nd);
   }();
   return m.update->forward(tape, agg);
 }
@@ -443,7 +481,7 @@ ad::Var<Scalar> detail::hetero_conv_relation_term(ad::Tape<Scalar>& tape, const 
   PREFIX template void detail::check_hetero_conv_edge_attributes<Scalar>(                                          \
       const RelationStore<Scalar>&, const RelationOptions&, const std::string&, const std::string&);               \
   PREFIX template ad::Var<Scalar> detail::hetero_conv_relation_term<Scalar>(                                       \
-      ad::Tape<Scalar>&, const RelationStore<Scalar>&, const RelationOptions&,                                     \
+      ad::Tape<Scalar>&, const RelationStore<Scalar>&, const RelationStore<Scalar>&, const RelationOptions&,       \
       const detail::HeteroConvRelation<Scalar>&, ad::Var<Scalar>, const detail::MessageNodeTerms<Scalar>&,         \
       const RowMatrix<Scalar>&);                                                                              \
   PREFIX template void detail::build_hetero_conv<Scalar>(                                                        \
