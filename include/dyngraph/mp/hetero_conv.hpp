@@ -22,7 +22,18 @@
 ///           (score a_r . m_r(e), softmax over i's in-edges of r, weighted sum of the messages).
 ///   f_r     a 2-layer MLP message_dim -> hidden -> out_dim; g_T a 2-layer MLP in_T -> hidden -> out_dim.
 ///   mask_r  1 if i has at least one in-edge of r, else 0: a relation without an incoming edge contributes
-///           exactly 0 (f_r(0) would not be 0). Applied in the pass that sums a type's terms (ad::masked_add_n).
+///           exactly 0 (f_r(0) would not be 0).
+///
+/// What runs on which rows. g_T and the receiver terms x_dst W_i^T run on every node of their type. AGG_r and
+/// f_r run on the destinations with at least one in-edge of r only: when some destination has none, the
+/// aggregation writes into the compact index space of those destinations (the edges' destination ids
+/// renumbered) and ad::scatter_add_rows places f_r's rows at their ids among zeros, which is mask_r; when every
+/// destination has one, f_r runs on all rows as they are. So the terms are summed without masks (ad::add_n). A
+/// type that is not updated only sends: its product (the sender terms x_src W_j^T of its Mlp relations) runs on
+/// the rows some of those relations' edges read (gathered by ad::gather_rows, the edges' source ids renumbered
+/// for the per-edge gather), unless they read every row; a SourceLinear message reads all of x_src. The same
+/// function as the per-row form with the mask: each entry is the same sum of products, rounded alike unless
+/// the GEMM kernel orders a product's inner sums by the number of rows it is given.
 ///
 /// Parameter names under `prefix`: self.<type>.*, message.<relation>.* (Mlp: layers.0.weight is
 /// hidden x (in_dst + in_src + 3 + edge_attr_dim), as nn::MLP names it), attention.<relation>.weight,
