@@ -5,8 +5,8 @@
 // model's time goes; elementwise work, LayerNorm and softmax are left out. Messages follow the model's split form
 // (first message layer once per node for the node terms, per edge for the geometry) on the rows HeteroConv runs
 // them on: the update MLP f_r on the destinations with an in-edge of r, and the sender term of a type that is not
-// updated (the decoder's lanes) on the rows some edge reads; every other node term on every row. Also the edge counts of
-// those graphs, so that a scaling run can tell the model's growth from the scene's.
+// updated (the decoder's lanes) on the rows some edge reads; every other node term on every row. Also the edge
+// counts of those graphs, so that a scaling run can tell the model's growth from the scene's.
 #include <algorithm>
 #include <span>
 #include <string>

@@ -26,14 +26,14 @@
 ///
 /// What runs on which rows. g_T and the receiver terms x_dst W_i^T run on every node of their type. AGG_r and
 /// f_r run on the destinations with at least one in-edge of r only: when some destination has none, the
-/// aggregation writes into the compact index space of those destinations (the edges' destination ids
-/// renumbered) and ad::scatter_add_rows places f_r's rows at their ids among zeros, which is mask_r; when every
+/// aggregation writes into the compact index space of the destinations that have one (the edges' destination
+/// ids renumbered) and ad::scatter_add_rows places f_r's rows at their ids among zeros, which is mask_r; when every
 /// destination has one, f_r runs on all rows as they are. So the terms are summed without masks (ad::add_n). A
 /// type that is not updated only sends: its product (the sender terms x_src W_j^T of its Mlp relations) runs on
 /// the rows some of those relations' edges read (gathered by ad::gather_rows, the edges' source ids renumbered
 /// for the per-edge gather), unless they read every row; a SourceLinear message reads all of x_src. The same
-/// function as the per-row form with the mask: each entry is the same sum of products, rounded alike unless
-/// the GEMM kernel orders a product's inner sums by the number of rows it is given.
+/// function as the per-row form with the mask; in float some entries round differently from it, as the
+/// products have other row counts (tests/mp/test_parity.cpp and the torch twin bound the difference).
 ///
 /// Parameter names under `prefix`: self.<type>.*, message.<relation>.* (Mlp: layers.0.weight is
 /// hidden x (in_dst + in_src + 3 + edge_attr_dim), as nn::MLP names it), attention.<relation>.weight,
