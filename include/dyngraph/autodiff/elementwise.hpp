@@ -84,15 +84,13 @@ Var<Scalar> binary_elementwise(Var<Scalar> a, Var<Scalar> b, const char* op, F f
       };
       const auto [ga, assign_a] = target(ia, va);
       const auto [gb, assign_b] = target(ib, vb);
-      // An assigned entry starts from 0 instead of its uninitialised value: the same float as adding into zeros,
-      // in one loop for every case (a loop per pair of flags was 9 kB more code in a header-only user's file).
       for (Index i = 0; i < rows; ++i)
         for (Index j = 0; j < cols; ++j) {
           const Index k = i * cols + j;
           const Index ka = i * va.row_stride + j * va.col_stride;
           const Index kb = i * vb.row_stride + j * vb.col_stride;
-          if (ga != nullptr) ga[ka] = (assign_a ? Scalar(0) : ga[ka]) + g[k] * dfa(pa[ka], pb[kb], py[k]);
-          if (gb != nullptr) gb[kb] = (assign_b ? Scalar(0) : gb[kb]) + g[k] * dfb(pa[ka], pb[kb], py[k]);
+          if (ga != nullptr) add_grad_term(ga[ka], assign_a, g[k] * dfa(pa[ka], pb[kb], py[k]));
+          if (gb != nullptr) add_grad_term(gb[kb], assign_b, g[k] * dfb(pa[ka], pb[kb], py[k]));
         }
     });
   }
@@ -118,10 +116,7 @@ Var<Scalar> unary_elementwise(Var<Scalar> a, const char* op, F f, D df) {
       const Scalar* py = tp.value(out).data();
       const auto target = tp.grad_target(ia);
       Scalar* ga = target.grad.data();
-      if (target.assign)
-        for (Index k = 0; k < n; ++k) ga[k] = g[k] * df(pa[k], py[k]);
-      else
-        for (Index k = 0; k < n; ++k) ga[k] += g[k] * df(pa[k], py[k]);
+      for (Index k = 0; k < n; ++k) add_grad_term(ga[k], target.assign, g[k] * df(pa[k], py[k]));
     });
   }
   return t.var(out);
@@ -225,20 +220,13 @@ Var<Scalar> add_n_node(std::span<const Var<Scalar>> terms, std::span<const RowMa
       const Scalar* m = masks[i];
       const auto target = tp.grad_target(ids[i]);
       const RowMatrix<Scalar>& g = tp.grad(out);
-      if (m == nullptr) {
-        if (target.assign)
-          target.grad = g;
-        else
-          target.grad += g;
-        continue;
-      }
+      // A term without a mask takes g times 1: the same floats as adding g (an exact product, and fma(g, 1, x)
+      // rounds as g + x), in the masked terms' loop.
       Scalar* ga = target.grad.data();
-      for (Index r = 0; r < g.rows(); ++r)
-        for (Index j = 0; j < cols; ++j)
-          if (target.assign)
-            ga[r * cols + j] = g(r, j) * m[r];
-          else
-            ga[r * cols + j] += g(r, j) * m[r];
+      for (Index r = 0; r < g.rows(); ++r) {
+        const Scalar s = m != nullptr ? m[r] : Scalar(1);
+        for (Index j = 0; j < cols; ++j) add_grad_term(ga[r * cols + j], target.assign, g(r, j) * s);
+      }
     }
   });
   return t.var(out);

@@ -81,10 +81,7 @@ Var<Scalar> layer_norm(Var<Scalar> x, Var<Scalar> gamma, Var<Scalar> beta, Scala
         if (gx != nullptr)
           for (Index j = 0; j < cols; ++j) {
             const Scalar xh = (xi[j] - mu) * rstd;
-            if (assign_x)
-              gx[i * cols + j] = rstd * (gi[j] * pg[j] - mean_gh - xh * mean_gh_xh);
-            else
-              gx[i * cols + j] += rstd * (gi[j] * pg[j] - mean_gh - xh * mean_gh_xh);
+            detail::add_grad_term(gx[i * cols + j], assign_x, rstd * (gi[j] * pg[j] - mean_gh - xh * mean_gh_xh));
           }
       }
     });

@@ -195,11 +195,7 @@ Var<Scalar> gather_add_node(const GatheredBlock<Scalar>& a, const GatheredBlock<
         if (gc != nullptr) {
           Scalar* to = gc->data();
           for (Index k = 0; k < m * width; k += width)
-            for (Index j = j0; j < j1; ++j)
-              if (assign_c)
-                to[k + j] = g[k + j];
-              else
-                to[k + j] += g[k + j];
+            for (Index j = j0; j < j1; ++j) add_grad_term(to[k + j], assign_c, g[k + j]);
         }
       });
     });

@@ -331,6 +331,20 @@ private:
   Matrix empty_;
 };
 
+namespace detail {
+
+/// Entry `to` of a Tape::grad_target gradient after one contribution's term: the term added into it, or into 0
+/// when the target is assigned (its entries are then uninitialised, and not read). The value of adding into a
+/// zero-filled gradient, sign of zero included, with one loop for both cases (a loop per case was several kB
+/// more code in a header-only user's file). Written `(0 or to) + term`, so a product term contracts into an FMA
+/// as `to += a * b` does.
+template <class Scalar>
+void add_grad_term(Scalar& to, bool assign, Scalar term) {
+  to = (assign ? Scalar(0) : to) + term;
+}
+
+}  // namespace detail
+
 /// Disables gradient recording on a tape for its lifetime (inference): operations record values only, no
 /// closures, and no gradient memory is allocated. Restores the previous mode on destruction.
 template <class Scalar>
