@@ -26,7 +26,8 @@ inline void check_inner(const char* op, Index left_cols, Index right_rows, const
 
 // What add_product does to each block of dst around adding its product: before, keep the block (accumulate),
 // zero it (assign) or set every row to the bias's entries of the block's columns; after, optionally max(., 0).
-// Plain data rather than callbacks, so that each pair of operand types instantiates add_product once.
+// Plain data rather than callbacks, so that each pair of operand types instantiates add_product once. The block
+// is a row-major block with unit inner stride (StridedRowBlock below); plain loops over its rows.
 template <class Scalar>
 struct ProductBlockSteps {
   bool zero = false;
@@ -35,14 +36,20 @@ struct ProductBlockSteps {
 
   template <class Block>
   void before(Block& block, Index first_col) const {
-    if (zero)
-      block.setZero();
-    else if (bias != nullptr)
-      block.rowwise() = bias->row(0).segment(first_col, block.cols());
+    if (!zero && bias == nullptr) return;
+    const Scalar* b = zero ? nullptr : bias->data() + first_col;
+    for (Index i = 0; i < block.rows(); ++i) {
+      Scalar* row = block.data() + i * block.outerStride();
+      for (Index j = 0; j < block.cols(); ++j) row[j] = b != nullptr ? b[j] : Scalar(0);
+    }
   }
   template <class Block>
   void after(Block& block) const {
-    if (relu) relu_in_place(block);
+    if (!relu) return;
+    for (Index i = 0; i < block.rows(); ++i) {
+      Scalar* row = block.data() + i * block.outerStride();
+      for (Index j = 0; j < block.cols(); ++j) row[j] = relu_value(row[j]);
+    }
   }
 };
 

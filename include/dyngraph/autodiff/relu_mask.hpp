@@ -1,11 +1,8 @@
 #pragma once
 /// \file
 /// The ReLU of the fused tape nodes (linear_relu, relu_gather_add_rows, ...), forward and backward, in one
-/// place: detail::relu_value is max(x, 0) of one value, detail::relu_in_place applies it to a block of values;
-/// detail::relu_masked_grad zeroes a node's gradient where its (already rectified) output is not positive, in
-/// place, and returns it. For operation authors only.
-
-#include <type_traits>
+/// place: detail::relu_value is max(x, 0) of one value; detail::relu_masked_grad zeroes a node's gradient where
+/// its (already rectified) output is not positive, in place, and returns it. For operation authors only.
 
 #include "dyngraph/autodiff/tape.hpp"
 
@@ -15,13 +12,6 @@ namespace dyngraph::ad::detail {
 template <class Scalar>
 Scalar relu_value(Scalar x) {
   return x > Scalar(0) ? x : Scalar(0);
-}
-
-/// v = max(v, 0) for every entry of an Eigen block (relu_value).
-template <class Block>
-void relu_in_place(Block&& v) {
-  using Scalar = typename std::decay_t<Block>::Scalar;
-  v = v.unaryExpr([](Scalar x) { return relu_value(x); });
 }
 
 /// The gradient of node `out`, whose value is a ReLU's output, masked to the entries where that output is
