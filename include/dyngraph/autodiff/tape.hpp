@@ -177,10 +177,10 @@ public:
   /// Where a contribution that writes EVERY entry of node `id`'s gradient goes. `assign` is true for the first
   /// contribution to an operation's node (not a leaf) in this sweep: `grad` is then allocated but not
   /// initialised, and the caller must assign (=) every entry instead of adding. Otherwise it is grad_acc(id)
-  /// and the caller adds (+=). The values are those of adding into zeros, except that an entry may be -0 where
-  /// the sum would be +0; such a gradient is only read by backward closures (a leaf's gradient, including a
-  /// parameter's, is never assigned), which multiply or add it and never branch on its sign, so no result
-  /// changes.
+  /// and the caller adds (+=). An assigned entry may be -0 where the sum into zeros would be +0; such a gradient
+  /// is only read by backward closures (a leaf's gradient, including a parameter's, is never assigned), which
+  /// multiply or add it and never branch on its sign, so no result changes. The library's operations write
+  /// either case with detail::add_grad_term (0 + term when assigned: the values of adding into zeros exactly).
   struct GradTarget {
     Matrix& grad;
     bool assign;
@@ -335,9 +335,9 @@ namespace detail {
 
 /// Entry `to` of a Tape::grad_target gradient after one contribution's term: the term added into it, or into 0
 /// when the target is assigned (its entries are then uninitialised, and not read). The value of adding into a
-/// zero-filled gradient, sign of zero included, with one loop for both cases (a loop per case was several kB
-/// more code in a header-only user's file). Written `(0 or to) + term`, so a product term contracts into an FMA
-/// as `to += a * b` does.
+/// zero-filled gradient, sign of zero included, with one loop for both cases in the source (less code in a
+/// header-only user's file than a loop per case). Inlined, a product term contracts with the sum as in
+/// `to += a * b` (fma(a, b, 0) when assigned, which rounds as a * b).
 template <class Scalar>
 void add_grad_term(Scalar& to, bool assign, Scalar term) {
   to = (assign ? Scalar(0) : to) + term;

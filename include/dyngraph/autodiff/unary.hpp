@@ -1,7 +1,8 @@
 #pragma once
 /// \file
 /// Elementwise unary functions: relu, gelu (exact erf form, torch's default), tanh, sigmoid, exp, log, sqrt,
-/// square. Each returns a matrix of the input's shape; backward accumulates (+=) into the input's gradient.
+/// square. Each returns a matrix of the input's shape; backward accumulates (+=) into the input's gradient (a
+/// first contribution to an operation's node assigns it, with the same values: Tape::grad_target).
 
 #include <cmath>
 
