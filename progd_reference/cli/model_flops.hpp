@@ -5,9 +5,12 @@
 // model's time goes; elementwise work, LayerNorm and softmax are left out. Messages follow the model's split form
 // (first message layer once per node for the node terms, per edge for the geometry) on the rows HeteroConv runs
 // them on: the update MLP f_r on the destinations with an in-edge of r, and the sender term of a type that is not
-// updated (the decoder's lanes) on the rows some edge reads; every other node term on every row. Also the edge
-// counts of those graphs, so that a scaling run can tell the model's growth from the scene's.
+// updated (the decoder's lanes) on the rows some edge reads; every other node term on every row. The FusionGCN's
+// last layer on the rows the decoder reads (Model::forward): g_T's second layer on them, per relation the
+// in-edges of those rows. Also the edge counts of those graphs, so that a scaling run can tell the model's growth
+// from the scene's.
 #include <algorithm>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -37,13 +40,13 @@ double read_sources(const dyngraph::RelationStore<Scalar>& r) {
   return static_cast<double>(std::count(read.begin(), read.end(), 1));
 }
 
-// One HeteroConv relation `r` of width d: the receiver term on its n_dst destinations, the sender term on
+// One HeteroConv relation `r` of width d: the receiver term on `receiver_rows` rows, the sender term on
 // `sender_rows` rows, the per-edge layers, and its update MLP on the destinations with an in-edge.
 template <class Scalar>
-double relation_flops(const dyngraph::RelationStore<Scalar>& r, double sender_rows, double d) {
-  const double edges = static_cast<double>(r.num_edges()), n_dst = static_cast<double>(r.num_dst());
+double relation_flops(const dyngraph::RelationStore<Scalar>& r, double receiver_rows, double sender_rows, double d) {
+  const double edges = static_cast<double>(r.num_edges());
   if (edges == 0) return 0;
-  return 2 * (n_dst * d * d + sender_rows * d * d + edges * 3 * d + edges * d * d) +
+  return 2 * (receiver_rows * d * d + sender_rows * d * d + edges * 3 * d + edges * d * d) +
          mlp_flops(touched_destinations(r), d, d, d);
 }
 
@@ -97,11 +100,27 @@ inline double forward_flops(const Config& c, const SceneBatch<float>& b,
   f += 3 * graph_transformer_flops(L, L, total_edges(b.lane_graph), d, ff);
   f += graph_transformer_flops(Q, Q, total_edges(b.polyline_graph), d, ff);
   const auto& g = b.fusion_graph;
-  f += static_cast<double>(c.fusion.layers) *
-       (mlp_flops(N + L, d, d, d) + relation_flops(g.edges<AgentToAgent>(), N, d) +
-        relation_flops(g.edges<LaneToAgent>(), L, d) + relation_flops(g.edges<AgentToLane>(), N, d) +
-        relation_flops(g.edges<LanePredecessor>(), L, d) + relation_flops(g.edges<LaneSuccessor>(), L, d) +
-        relation_flops(g.edges<LaneLeft>(), L, d) + relation_flops(g.edges<LaneRight>(), L, d));
+  // One fusion layer whose outputs are read on `read`'s rows: g_T's first layer on every row, its second on the
+  // read rows, each relation on the in-edges of its destinations' read rows (node terms on every row).
+  const auto fusion_layer = [&](const FusionReadRows& read) {
+    const auto in = [](const dyngraph::RelationStore<float>& edges, const std::optional<std::span<const Index>>& rows) {
+      return rows ? dyngraph::mp::in_edges_of_rows(edges, *rows).edges : edges;
+    };
+    const auto out_rows = [](const std::optional<std::span<const Index>>& rows, double all) {
+      return rows ? static_cast<double>(rows->size()) : all;
+    };
+    return 2 * (N + L) * d * d + 2 * (out_rows(read.agents, N) + out_rows(read.lanes, L)) * d * d +
+           relation_flops(in(g.edges<AgentToAgent>(), read.agents), N, N, d) +
+           relation_flops(in(g.edges<LaneToAgent>(), read.agents), N, L, d) +
+           relation_flops(in(g.edges<AgentToLane>(), read.lanes), L, N, d) +
+           relation_flops(in(g.edges<LanePredecessor>(), read.lanes), L, L, d) +
+           relation_flops(in(g.edges<LaneSuccessor>(), read.lanes), L, L, d) +
+           relation_flops(in(g.edges<LaneLeft>(), read.lanes), L, L, d) +
+           relation_flops(in(g.edges<LaneRight>(), read.lanes), L, L, d);
+  };
+  const std::vector<Index> read_lanes = decoder_read_lanes(b.replicated_candidates, b.num_lanes(), c.decoder);
+  f += static_cast<double>(c.fusion.layers - 1) * fusion_layer({}) +
+       fusion_layer({.agents = b.targets, .lanes = read_lanes});
   if (c.decoder.temporal_module)
     f += 2 * R * d * Tf * d + encoder_layer_flops(R, Tf, d, static_cast<double>(c.decoder.feedforward));
   f += mlp_flops(R * Tf, d, d, 2);
@@ -110,8 +129,8 @@ inline double forward_flops(const Config& c, const SceneBatch<float>& b,
   if (c.decoder.multiscale) f += P * (mlp_flops(R, d, d, 4) + mlp_flops(R, 4, d, d));
   for (const auto& snap : snapshots) {  // one HeteroConv per recorded graph (G_p: coarse layer, G'_p: refine layer)
     const auto& lanes = snap.edges<LaneToAgent>();  // the lanes only send: their product runs on the rows read
-    f += mlp_flops(R, d, d, d) + relation_flops(snap.edges<AgentToAgent>(), R, d) +
-         relation_flops(lanes, read_sources(lanes), d);
+    f += mlp_flops(R, d, d, d) + relation_flops(snap.edges<AgentToAgent>(), R, R, d) +
+         relation_flops(lanes, R, read_sources(lanes), d);
   }
   return f + mlp_flops(static_cast<double>(b.num_scenarios() * c.modes), d, d, 1);
 }

@@ -3,6 +3,8 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <optional>
+#include <vector>
 
 #include "dyngraph/autodiff.hpp"
 #include "dyngraph/mp.hpp"
@@ -144,6 +146,39 @@ void sparse_decoder_parity(Aggregation agg, mp::MessageKind message, Index edge_
   check_parity(split, reference);
 }
 
+// HeteroConv with read rows against the full forward's same rows: the read forward returns rows.size() x out_dim
+// per type given rows, the full one is cut to the same rows (ad::gather_rows), so both runs draw the same
+// cotangents and the input and parameter gradients must agree too. Scene graph: 7 agents (agent 2 without
+// in-edges), 5 lanes; agents read in a shuffled order that includes agent 2, lanes as given.
+template <class Scalar>
+void read_rows_parity(Aggregation agg, mp::MessageKind lane_message, Index edge_attr_dim,
+                      const std::vector<Index>& agent_rows, const std::optional<std::vector<Index>>& lane_rows) {
+  const auto g = oriented_scene_graph<Scalar>(7, 5, 3, 4, 9, 17, edge_attr_dim, /*isolated=*/2);
+  ad::ParameterStore<Scalar> store;
+  nn::Rng rng(6);
+  mp::HeteroConvOptions o = scene_conv_options(agg, edge_attr_dim);
+  o.relative_frame = mp::RelativeFrame::receiver;
+  o.relations = {o.relation, o.relation, o.relation};
+  o.relations[1].message = lane_message;  // lane->agent
+  if (lane_message == mp::MessageKind::SourceLinear) o.relations[1].edge_attr_dim = 0;
+  auto graph = g;
+  graph.template edges<LaneToAgent>().edge_attr() =
+      g.template edges<LaneToAgent>().edge_attr().leftCols(o.relations[1].edge_attr_dim);
+  const mp::HeteroConv<Scene, Scalar> conv(store, "conv", o, rng);
+  typename mp::HeteroConv<Scene, Scalar>::ReadRows read{};
+  read[0] = agent_rows;
+  if (lane_rows) read[1] = *lane_rows;
+  const auto rows_only = run(store, graph, [&](ad::Tape<Scalar>& t, const auto& x) { return conv.forward(t, graph, x, read); });
+  const auto full = run(store, graph, [&](ad::Tape<Scalar>& t, const auto& x) {
+    auto y = conv.forward(t, graph, x);
+    y.at(0) = ad::gather_rows(y.at(0), agent_rows);
+    if (lane_rows) y.at(1) = ad::gather_rows(y.at(1), *lane_rows);
+    return y;
+  });
+  REQUIRE(rows_only.outputs[0].rows() == static_cast<Index>(agent_rows.size()));
+  check_parity(rows_only, full);
+}
+
 template <class Scalar>
 void graph_transformer_parity(bool self_loops, Index lane_edges, mp::RelativeFrame frame, double position_scale) {
   const Index d = 4;
@@ -190,6 +225,51 @@ TEST_CASE("HeteroConv on the rows its edges touch (f_r, a sender-only type's pro
         // Max is left out in float, as above.
         if (agg != Aggregation::Max) sparse_decoder_parity<float>(agg, message, edge_attr_dim);
       }
+}
+
+TEST_CASE("HeteroConv on read rows equals the full forward's rows: values, input and parameter gradients") {
+  const std::vector<Index> agents{5, 2, 0, 3};
+  const std::vector<std::optional<std::vector<Index>>> lanes{std::nullopt, std::vector<Index>{4, 1},
+                                                             std::vector<Index>{}, std::vector<Index>{3, 0, 4, 2, 1}};
+  for (Aggregation agg : {Aggregation::Sum, Aggregation::Mean, Aggregation::Max, Aggregation::Softmax})
+    for (mp::MessageKind message : {mp::MessageKind::Mlp, mp::MessageKind::SourceLinear})
+      for (Index edge_attr_dim : {0, 2})
+        for (std::size_t l = 0; l < lanes.size(); ++l) {
+          CAPTURE(mp::aggregation_name(agg));
+          CAPTURE(static_cast<int>(message));
+          CAPTURE(edge_attr_dim);
+          CAPTURE(l);
+          read_rows_parity<double>(agg, message, edge_attr_dim, agents, lanes[l]);
+          // Max is left out in float, as above.
+          if (agg != Aggregation::Max) read_rows_parity<float>(agg, message, edge_attr_dim, agents, lanes[l]);
+        }
+}
+
+TEST_CASE("HeteroConv's read rows must be distinct rows of an updated type") {
+  const auto g = oriented_scene_graph<double>(7, 5, 3, 4, 9, 17);
+  ad::ParameterStore<double> store;
+  nn::Rng rng(6);
+  const mp::HeteroConv<Scene, double> conv(store, "conv", scene_conv_options(Aggregation::Max, 0), rng);
+  ad::Tape<double> tape;
+  const auto x = mp::input_features(tape, g);
+  const std::vector<Index> twice{1, 3, 1}, outside{7}, fine{6};
+  typename mp::HeteroConv<Scene, double>::ReadRows read{};
+  read[0] = twice;
+  CHECK_THROWS_WITH_AS(conv.forward(tape, g, x, read), doctest::Contains("listed twice"), Error);
+  read[0] = outside;
+  CHECK_THROWS_WITH_AS(conv.forward(tape, g, x, read), doctest::Contains("outside [0, 7)"), Error);
+  read[0] = fine;
+  CHECK(conv.forward(tape, g, x, read).at(0).rows() == 1);
+
+  ad::ParameterStore<double> decoder_store;
+  mp::HeteroConvOptions o = scene_conv_options(Aggregation::Max, 0);
+  o.updated_types = {true, false};
+  const auto dg = sparse_decoder_graph<double>(0, 0);
+  const mp::HeteroConv<Decoder, double> decoder_conv(decoder_store, "conv", o, rng);
+  typename mp::HeteroConv<Decoder, double>::ReadRows lanes_read{};
+  lanes_read[1] = fine;
+  CHECK_THROWS_WITH_AS(decoder_conv.forward(tape, dg, mp::input_features(tape, dg), lanes_read),
+                       doctest::Contains("not updated"), Error);
 }
 
 TEST_CASE("HeteroConv keeps nn::MLP's parameter names and shapes for Mlp messages (checkpoints still load)") {

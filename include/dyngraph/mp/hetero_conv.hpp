@@ -35,6 +35,15 @@
 /// function as the per-row form with the mask; in float some entries round differently from it, as the
 /// products have other row counts (tests/mp/test_parity.cpp and the torch twin bound the difference).
 ///
+/// Read rows. forward(tape, g, x, read) takes, per updated node type, the rows whose outputs the caller reads
+/// (std::nullopt: every row). A type given rows gets a COMPACT output: rows.size() x out_dim, row k being z of
+/// node rows[k] (any order, distinct rows). For it only what those rows need runs: g_T's second layer on the
+/// rows, and per relation into it the in-edges of the rows only (in_edges_of_rows: their per-edge message
+/// layers, geometry and attributes), AGG_r and f_r on the rows. The first-layer product of the type
+/// (ad::linear_blocks) still runs on every row, as its sender blocks feed the other relations; the rows it
+/// sends to are whatever the other relations' edges read. Each read row equals the full forward's row in exact
+/// arithmetic, its gradients too (tests/mp/test_parity.cpp, read rows case).
+///
 /// Parameter names under `prefix`: self.<type>.*, message.<relation>.* (Mlp: layers.0.weight is
 /// hidden x (in_dst + in_src + 3 + edge_attr_dim), as nn::MLP names it), attention.<relation>.weight,
 /// update.<relation>.* (relation names with "->" spelled "__").
@@ -137,16 +146,67 @@ void check_hetero_conv_edge_attributes(const RelationStore<Scalar>& edges, const
 
 /// The node terms of an Mlp message's first layer, x_dst W_i^T and x_src W_j^T (hidden columns each): column
 /// blocks of the destination's and the source's ad::linear_blocks products, starting at the given columns.
-/// Edge e reads the receiver's row dst(e) and the sender's row sender_rows[e] (src(e), or its row among the
-/// read rows when the sender's product has only those).
+/// Edge e reads the receiver's row receiver_rows[e] (dst(e), or the destination's own id when the edges are
+/// the in-edges of read rows, numbered by their position among them) and the sender's row sender_rows[e]
+/// (src(e), or its row among the read rows when the sender's product has only those).
 template <class Scalar>
 struct MessageNodeTerms {
   ad::Var<Scalar> receiver;
   Index receiver_col = 0;
+  std::span<const Index> receiver_rows;
   ad::Var<Scalar> sender;
   Index sender_col = 0;
   std::span<const Index> sender_rows;
 };
+
+/// Throws dyngraph::Error (naming `what`) unless every entry of `rows` is in [0, n) and none repeats.
+inline void check_read_rows(std::span<const Index> rows, Index n, const std::string& what) {
+  std::vector<char> seen(static_cast<std::size_t>(n), 0);
+  for (Index r : rows) {
+    if (r < 0 || r >= n)
+      dyngraph::detail::throw_message<Error>({what, ": row ", r, " is outside [0, ", n, ")"});
+    if (seen[static_cast<std::size_t>(r)]++)
+      dyngraph::detail::throw_message<Error>({what, ": row ", r, " is listed twice"});
+  }
+}
+
+}  // namespace detail
+
+/// The in-edges of some destinations of a relation: `edges` is a RelationStore over the destinations
+/// rows[0], rows[1], ... renumbered 0, 1, ... (num_src unchanged), each one's in-edges in the order of the
+/// original store, with their sources, edge_ids and edge attributes; edge_of[k] is the position of edge k in
+/// the original store's CSC order (for per-edge data such as edge_geometry's rows).
+template <class Scalar>
+struct ReadEdges {
+  RelationStore<Scalar> edges;
+  std::vector<Index> edge_of;
+};
+
+/// The in-edges of the destination rows `rows` of `edges` (see ReadEdges). O(num_dst + kept edges). Throws
+/// dyngraph::Error if a row is outside [0, edges.num_dst()) or listed twice.
+template <class Scalar>
+ReadEdges<Scalar> in_edges_of_rows(const RelationStore<Scalar>& edges, std::span<const Index> rows) {
+  detail::check_read_rows(rows, edges.num_dst(), "in_edges_of_rows");
+  const std::span<const Index> offsets = edges.offsets(), src = edges.src(), ids = edges.edge_ids();
+  ReadEdges<Scalar> r;
+  std::vector<Index> kept_offsets{0}, kept_src, kept_ids;
+  for (Index d : rows) {
+    for (Index e = offsets[static_cast<std::size_t>(d)]; e < offsets[static_cast<std::size_t>(d) + 1]; ++e) {
+      r.edge_of.push_back(e);
+      kept_src.push_back(src[static_cast<std::size_t>(e)]);
+      kept_ids.push_back(ids[static_cast<std::size_t>(e)]);
+    }
+    kept_offsets.push_back(static_cast<Index>(r.edge_of.size()));
+  }
+  const RowMatrix<Scalar>& attr = edges.edge_attr();
+  RowMatrix<Scalar> kept_attr(static_cast<Index>(r.edge_of.size()), attr.cols());
+  for (std::size_t k = 0; k < r.edge_of.size(); ++k) kept_attr.row(static_cast<Index>(k)) = attr.row(r.edge_of[k]);
+  r.edges = RelationStore<Scalar>::from_csc(edges.num_src(), static_cast<Index>(rows.size()), std::move(kept_offsets),
+                                            std::move(kept_src), std::move(kept_ids), std::move(kept_attr));
+  return r;
+}
+
+namespace detail {
 
 /// The term of one relation with at least one edge for its destination type: f_r(AGG_r of m_r(e)) on the
 /// segments of `segments`, segments.num_dst() x out_dim. `segments` is `edges` (one segment per destination)
@@ -187,8 +247,9 @@ struct HeteroConvRelationInput {
 /// HeteroConv::forward for any schema (see there): the layer `prefix` with resolved options `o`, its g_T per
 /// node type (`self`, empty for types not updated) and its modules per relation (`modules`), on the relations
 /// of the graph (`relations`, of types `relation_types`, schema order) and the features `x` (one Var per node
-/// type, named `type_names` in errors). Returns one Var per node type. A Scalar template, so that
-/// dyngraph::compiled compiles it once for every schema.
+/// type, named `type_names` in errors), with the read rows per node type `read` (see the file comment; empty:
+/// every row of every type). Returns one Var per node type. A Scalar template, so that dyngraph::compiled
+/// compiles it once for every schema.
 template <class Scalar>
 std::vector<ad::Var<Scalar>> hetero_conv_forward(ad::Tape<Scalar>& tape, const std::string& prefix,
                                                  const HeteroConvOptions& o,
@@ -197,6 +258,7 @@ std::vector<ad::Var<Scalar>> hetero_conv_forward(ad::Tape<Scalar>& tape, const s
                                                  std::span<const SchemaRelation> relation_types,
                                                  std::span<const HeteroConvRelationInput<Scalar>> relations,
                                                  std::span<const ad::Var<Scalar>> x,
+                                                 std::span<const std::optional<std::span<const Index>>> read,
                                                  std::span<const std::string_view> type_names) {
   // What the pass builds per node type. Every first layer that reads the features of one node type runs as ONE
   // product per type (ad::linear_blocks): g_T's first layer (bias and ReLU fused) and, for each Mlp relation
@@ -210,27 +272,47 @@ std::vector<ad::Var<Scalar>> hetero_conv_forward(ad::Tape<Scalar>& tape, const s
     std::vector<Index> product_row;  // per node, its row of product (-1: not read); empty: product has every row
     std::vector<ad::Var<Scalar>> terms;
   };
-  // Per relation: the index of its receiver and sender blocks in its destination's and source's blocks, and
-  // the rows of the sender's product its edges read when that product has fewer rows than the source type.
+  // Per relation: the index of its receiver and sender blocks in its destination's and source's blocks, the
+  // rows of the sender's product its edges read when that product has fewer rows than the source type, and,
+  // when its destination type has read rows, the in-edges of those rows (`read`) with their receiver rows.
   struct RelationPass {
     std::size_t receiver_block = 0;
     std::size_t sender_block = 0;
     std::vector<Index> sender_rows;
+    std::optional<ReadEdges<Scalar>> read;
+    std::vector<Index> receiver_rows;
   };
   std::vector<TypePass> types(x.size());
   std::vector<RelationPass> rels(relations.size());
+  const auto read_rows_of = [&](std::size_t t) {
+    return read.empty() ? std::optional<std::span<const Index>>{} : read[t];
+  };
   for (std::size_t t = 0; t < types.size(); ++t) {
     if (x[t].cols() != o.in_dims[t])
       dyngraph::detail::throw_message<Error>({"HeteroConv '", prefix, "': features of node type ", type_names[t],
                                               " have ", x[t].cols(), " columns, expected ", o.in_dims[t]});
+    if (const auto rows = read_rows_of(t)) {
+      if (!self[t])
+        dyngraph::detail::throw_message<Error>({"HeteroConv '", prefix, "': read rows given for node type ",
+                                                type_names[t], ", which is not updated"});
+      check_read_rows(*rows, x[t].rows(), "HeteroConv '" + prefix + "': read rows of " + std::string(type_names[t]));
+    }
     if (!self[t]) continue;
     const nn::Linear<Scalar>& first = self[t]->layer(0);
     types[t].blocks.push_back({tape.param(first.weight()), 0, tape.param(*first.bias()), true});
   }
+  // The edges each relation runs on: all of them, or the in-edges of its destination type's read rows.
+  const auto edges_of = [&](std::size_t ri) -> const RelationStore<Scalar>& {
+    return rels[ri].read ? rels[ri].read->edges : *relations[ri].edges;
+  };
   for (std::size_t ri = 0; ri < relations.size(); ++ri) {
     const SchemaRelation& rt = relation_types[ri];
-    const RelationStore<Scalar>& edges = *relations[ri].edges;
-    check_hetero_conv_edge_attributes(edges, o.relations[ri], prefix, rt.name);
+    check_hetero_conv_edge_attributes(*relations[ri].edges, o.relations[ri], prefix, rt.name);
+    if (const auto rows = read_rows_of(rt.dst_type)) {
+      rels[ri].read = in_edges_of_rows(*relations[ri].edges, *rows);
+      for (Index e : rels[ri].read->edge_of) rels[ri].receiver_rows.push_back(relations[ri].edges->dst()[static_cast<std::size_t>(e)]);
+    }
+    const RelationStore<Scalar>& edges = edges_of(ri);
     if (edges.num_edges() == 0 || o.relations[ri].message != MessageKind::Mlp) continue;
     const ad::Var<Scalar> w = tape.param(modules[ri].message_first->weight());
     rels[ri].receiver_block = types[rt.dst_type].blocks.size();
@@ -256,26 +338,31 @@ std::vector<ad::Var<Scalar>> hetero_conv_forward(ad::Tape<Scalar>& tape, const s
     p.product = ad::linear_blocks(p.product_row.empty() ? x[t] : ad::gather_rows(x[t], read_rows), type_blocks);
     p.columns = ad::linear_blocks_offsets(type_blocks);
     if (!self[t]) continue;
-    p.terms.push_back(self[t]->layer(1).forward(tape, ad::slice_cols(p.product, 0, o.hidden)));
+    const ad::Var<Scalar> self_hidden = ad::slice_cols(p.product, 0, o.hidden);
+    const auto rows = read_rows_of(t);
+    p.terms.push_back(self[t]->layer(1).forward(tape, rows ? ad::gather_rows(self_hidden, *rows) : self_hidden));
   }
   for (std::size_t ri = 0; ri < relations.size(); ++ri) {
     const SchemaRelation& rt = relation_types[ri];
     const HeteroConvRelationInput<Scalar>& r = relations[ri];
     const RelationOptions& ro = o.relations[ri];
-    const RelationStore<Scalar>& edges = *r.edges;
+    const RelationStore<Scalar>& edges = edges_of(ri);
     if (edges.num_edges() == 0) continue;  // every destination is isolated: the term is exactly 0
     const TypePass& src = types[rt.src_type];
     TypePass& dst = types[rt.dst_type];
     RowMatrix<Scalar> geometry;
     MessageNodeTerms<Scalar> node_terms;
     if (ro.message == MessageKind::Mlp) {
-      geometry = edge_geometry(edges, *r.src_nodes, *r.dst_nodes, o.relative_frame, o.position_scale, rt.name,
+      geometry = edge_geometry(*r.edges, *r.src_nodes, *r.dst_nodes, o.relative_frame, o.position_scale, rt.name,
                                type_names[rt.dst_type]);
+      if (rels[ri].read) geometry = geometry(rels[ri].read->edge_of, Eigen::all).eval();
       std::vector<Index>& sender_rows = rels[ri].sender_rows;
       if (!src.product_row.empty())
         for (Index j : edges.src()) sender_rows.push_back(src.product_row[static_cast<std::size_t>(j)]);
-      node_terms = {dst.product, dst.columns[rels[ri].receiver_block], src.product,
-                    src.columns[rels[ri].sender_block], sender_rows.empty() ? edges.src() : sender_rows};
+      node_terms = {dst.product, dst.columns[rels[ri].receiver_block],
+                    rels[ri].read ? std::span<const Index>(rels[ri].receiver_rows) : edges.dst(),
+                    src.product, src.columns[rels[ri].sender_block],
+                    sender_rows.empty() ? edges.src() : sender_rows};
     }
     // f_r runs on the destinations with an in-edge only; its rows are placed into zeros for the others, which
     // is what mask_r gives them.
@@ -329,6 +416,9 @@ public:
     detail::build_hetero_conv<Scalar>(store, this->prefix(), o_, type_names_, relation_types_, rng, self_, rel_);
   }
 
+  /// Per node type, schema order: the rows of its output the caller reads (std::nullopt: every row).
+  using ReadRows = std::array<std::optional<std::span<const Index>>, Schema::num_node_types>;
+
   /// One layer on graph `g` with input features `x` (x.get<T>() is N_T x in_T) -> N_T x out_dim per updated
   /// type (the input Var for the others). Coordinates, headings and edges are read from `g` during the call;
   /// the tape keeps copies of what backward needs.
@@ -336,6 +426,14 @@ public:
   /// (the attribute width is checked whenever the relation has edges or attribute columns), or if the
   /// receiver frame is asked for and a destination type lacks a valid `heading` attribute.
   Features forward(ad::Tape<Scalar>& tape, const HeteroGraph<Schema, Scalar>& g, const Features& x) const {
+    return forward(tape, g, x, ReadRows{});
+  }
+
+  /// The same, computing only the rows `read` lists (see the file comment, Read rows): a type given rows gets
+  /// rows.size() x out_dim, row k being the full output's row rows[k]. Throws dyngraph::Error as above, and if
+  /// read rows are given for a type that is not updated, or a row is out of range or listed twice.
+  Features forward(ad::Tape<Scalar>& tape, const HeteroGraph<Schema, Scalar>& g, const Features& x,
+                   const ReadRows& read) const {
     std::array<detail::HeteroConvRelationInput<Scalar>, Schema::num_relations> relations;
     for (std::size_t r = 0; r < Schema::num_relations; ++r)
       relations[r] = {&g.edges_at(r), &g.nodes_at(relation_types_[r].src_type),
@@ -343,7 +441,7 @@ public:
     std::array<ad::Var<Scalar>, Schema::num_node_types> inputs;
     for (std::size_t t = 0; t < Schema::num_node_types; ++t) inputs[t] = x.at(t);
     const std::vector<ad::Var<Scalar>> z = detail::hetero_conv_forward<Scalar>(
-        tape, this->prefix(), o_, self_, rel_, relation_types_, relations, inputs, type_names_);
+        tape, this->prefix(), o_, self_, rel_, relation_types_, relations, inputs, read, type_names_);
     Features out;
     for (std::size_t t = 0; t < Schema::num_node_types; ++t) out.at(t) = z[t];
     return out;
@@ -462,7 +560,7 @@ ad::Var<Scalar> detail::hetero_conv_relation_term(ad::Tape<Scalar>& tape, const 
       const ad::Var<Scalar> per_edge = ad::linear(tape.constant(std::move(edge_inputs)),
                                                   ad::slice_cols(w, w.cols() - edge_cols, edge_cols), tape.param(*first.bias()));
       const ad::Var<Scalar> hidden =
-          ad::relu_gather_add_blocks(node_terms.receiver, node_terms.receiver_col, edges.dst(), node_terms.sender,
+          ad::relu_gather_add_blocks(node_terms.receiver, node_terms.receiver_col, node_terms.receiver_rows, node_terms.sender,
                                      node_terms.sender_col, node_terms.sender_rows, per_edge);
       msg = m.message_second->forward(tape, hidden);
     }
@@ -486,6 +584,8 @@ ad::Var<Scalar> detail::hetero_conv_relation_term(ad::Tape<Scalar>& tape, const 
 // The float and double instantiations of the schema-independent parts: extern with DYNGRAPH_COMPILED, defined
 // once in the dyngraph::compiled library (see dyngraph/util/explicit_instantiation.hpp).
 #define DYNGRAPH_INSTANTIATIONS_MP_HETERO_CONV(PREFIX, Scalar)                                                      \
+  PREFIX template struct ReadEdges<Scalar>;                                                                        \
+  PREFIX template ReadEdges<Scalar> in_edges_of_rows<Scalar>(const RelationStore<Scalar>&, std::span<const Index>); \
   PREFIX template detail::HeteroConvRelation<Scalar> detail::make_hetero_conv_relation<Scalar>(                    \
       ad::ParameterStore<Scalar>&, const std::string&, const std::string&, const RelationOptions&,                 \
       const HeteroConvOptions&, const std::string&, bool, Index, Index, nn::Rng&);                                 \
@@ -503,7 +603,8 @@ ad::Var<Scalar> detail::hetero_conv_relation_term(ad::Tape<Scalar>& tape, const 
       ad::Tape<Scalar>&, const std::string&, const HeteroConvOptions&,                                           \
       std::span<const std::optional<nn::MLP<Scalar>>>, std::span<const detail::HeteroConvRelation<Scalar>>,       \
       std::span<const SchemaRelation>, std::span<const detail::HeteroConvRelationInput<Scalar>>,                    \
-      std::span<const ad::Var<Scalar>>, std::span<const std::string_view>);
+      std::span<const ad::Var<Scalar>>, std::span<const std::optional<std::span<const Index>>>,                     \
+      std::span<const std::string_view>);
 DYNGRAPH_EXTERN_FLOAT_DOUBLE(DYNGRAPH_INSTANTIATIONS_MP_HETERO_CONV)
 
 }  // namespace dyngraph::mp

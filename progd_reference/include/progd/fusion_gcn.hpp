@@ -7,7 +7,16 @@
 ///
 /// Shapes: agents N x d, lanes L x d -> the same. Parameters: `layers.<l>.*` (HeteroConv names),
 /// `norms.<l>.agent.*`, `norms.<l>.lane.*`.
+///
+/// Read rows (FusionReadRows): a caller that reads only some rows of the output names them per node type; the
+/// last layer then runs for that type only what those rows need (HeteroConv's read rows: g_T's second layer,
+/// the in-edges' messages, AGG and f_r on the rows), and its residual and LayerNorm on those rows. The output
+/// of such a type is COMPACT: rows.size() x d, row k holding the fused features of node rows[k], the same
+/// values as the full forward's row rows[k] in exact arithmetic. Earlier layers run on every row (the last
+/// layer's messages read them).
 
+#include <optional>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -32,6 +41,13 @@ inline dyngraph::mp::HeteroConvOptions hetero_layer_options(const Config& c, std
   return o;
 }
 
+/// The output rows a FusionGcn caller reads, per node type (std::nullopt: every row, in node order); see the
+/// file comment. The spans must stay valid during forward.
+struct FusionReadRows {
+  std::optional<std::span<const Index>> agents;
+  std::optional<std::span<const Index>> lanes;
+};
+
 template <class Scalar = float>
 class FusionGcn : public nn::Module<Scalar> {
 public:
@@ -39,8 +55,11 @@ public:
 
   FusionGcn(ad::ParameterStore<Scalar>& store, std::string prefix, const Config& c, nn::Rng& rng);
 
-  /// agents N x d, lanes L x d on `graph` -> fused features of both types (same shapes).
-  Features forward(ad::Tape<Scalar>& tape, const FusionGraph<Scalar>& graph, Features x) const;
+  /// agents N x d, lanes L x d on `graph` -> fused features of both types: N x d and L x d, or for a type
+  /// given rows in `read`, rows.size() x d in the order of the rows (see the file comment). Throws
+  /// dyngraph::Error as HeteroConv::forward, and if a read row is out of range or listed twice.
+  Features forward(ad::Tape<Scalar>& tape, const FusionGraph<Scalar>& graph, Features x,
+                   const FusionReadRows& read = {}) const;
 
 private:
   std::vector<dyngraph::mp::HeteroConv<FusionSchema, Scalar>> layers_;
@@ -62,13 +81,24 @@ FusionGcn<Scalar>::FusionGcn(ad::ParameterStore<Scalar>& store, std::string pref
 
 template <class Scalar>
 typename FusionGcn<Scalar>::Features FusionGcn<Scalar>::forward(ad::Tape<Scalar>& tape,
-                                                                const FusionGraph<Scalar>& graph, Features x) const {
+                                                                const FusionGraph<Scalar>& graph, Features x,
+                                                                const FusionReadRows& read) const {
+  // The residual's input: x itself, or its read rows (the last layer's output is compact on them).
+  const auto rows_of = [](ad::Var<Scalar> v, const std::optional<std::span<const Index>>& rows) {
+    return rows ? ad::gather_rows(v, *rows) : v;
+  };
   for (std::size_t l = 0; l < layers_.size(); ++l) {
-    const Features z = layers_[l].forward(tape, graph, x);
-    x.template get<AgentNode>() =
-        agent_norms_[l].forward(tape, ad::add(x.template get<AgentNode>(), z.template get<AgentNode>()));
-    x.template get<LaneNode>() =
-        lane_norms_[l].forward(tape, ad::add(x.template get<LaneNode>(), z.template get<LaneNode>()));
+    const bool last = l + 1 == layers_.size();
+    typename dyngraph::mp::HeteroConv<FusionSchema, Scalar>::ReadRows layer_read{};
+    if (last) {
+      layer_read[FusionSchema::template node_index<AgentNode>()] = read.agents;
+      layer_read[FusionSchema::template node_index<LaneNode>()] = read.lanes;
+    }
+    const Features z = layers_[l].forward(tape, graph, x, layer_read);
+    const ad::Var<Scalar> agents = last ? rows_of(x.template get<AgentNode>(), read.agents) : x.template get<AgentNode>();
+    const ad::Var<Scalar> lanes = last ? rows_of(x.template get<LaneNode>(), read.lanes) : x.template get<LaneNode>();
+    x.template get<AgentNode>() = agent_norms_[l].forward(tape, ad::add(agents, z.template get<AgentNode>()));
+    x.template get<LaneNode>() = lane_norms_[l].forward(tape, ad::add(lanes, z.template get<LaneNode>()));
   }
   return x;
 }

@@ -7,6 +7,11 @@
 ///     encode:  a_i = AgentEncoder(history);  lanes = RoadGcn(lane graph);  (h, lanes) = FusionGcn(a, lanes)
 ///     decode:  DecoderOutputs = ProgressiveDecoder(h of the targets, lanes)
 ///
+/// The FusionGCN's last layer runs on the rows the decoder reads only (FusionReadRows): the targets' agent rows
+/// and the lanes decoder_read_lanes names (the union of the targets' candidate sets, none without lane->agent
+/// edges in the decoder). The fused lanes the decoder gets are L x d with the fused features on those rows and
+/// zeros on every other row; the decoder's outputs are those of the full FusionGCN.
+///
 /// Parameters live in a caller-owned ParameterStore under `prefix` (names in docs/progd.md), initialised from
 /// Config::seed, so two models built from one config are identical. The store must outlive the model.
 /// Thread safety: forward and loss are const; several threads may run them on their own tapes at once.
@@ -84,9 +89,10 @@ DecoderOutputs<Scalar> Model<Scalar>::forward(ad::Tape<Scalar>& tape, const Scen
   dyngraph::mp::NodeFeatures<FusionSchema, Scalar> x;
   x.template get<AgentNode>() = motion;
   x.template get<LaneNode>() = road_gcn_.forward(tape, b.lane_graph, b.polyline_graph, b.polyline_of);
-  x = fusion_.forward(tape, b.fusion_graph, x);
-  const ad::Var<Scalar> h = ad::gather_rows(x.template get<AgentNode>(), b.targets);
-  return decoder_.forward(tape, b, h, x.template get<LaneNode>(), options.record_snapshots);
+  const std::vector<Index> read_lanes = decoder_read_lanes(b.replicated_candidates, b.num_lanes(), config_.decoder);
+  x = fusion_.forward(tape, b.fusion_graph, x, {.agents = b.targets, .lanes = read_lanes});
+  const ad::Var<Scalar> lanes = ad::scatter_add_rows(x.template get<LaneNode>(), read_lanes, b.num_lanes());
+  return decoder_.forward(tape, b, x.template get<AgentNode>(), lanes, options.record_snapshots);
 }
 
 template <class Scalar>

@@ -80,6 +80,21 @@ DecoderGraph<Scalar> decoder_snapshot(const SceneBatch<Scalar>& b, const Decoder
   return g;
 }
 
+/// The lane rows the decoder's layers can read (ascending): the sources of every lane->agent edge
+/// decoder_snapshot can build, i.e. the union of the replicated targets' candidate lists `replicated_candidates`,
+/// or none when the decoder builds no lane->agent edges (no graphs, or decoder.lane_agent off). The lanes are
+/// not updated in the decoder, so no other lane row reaches its outputs.
+inline std::vector<Index> decoder_read_lanes(const dyngraph::CandidateLists& replicated_candidates, Index num_lanes,
+                                             const DecoderConfig& d) {
+  std::vector<Index> rows;
+  if (d.graphs == DecoderGraphs::none || !d.lane_agent) return rows;
+  std::vector<char> read(static_cast<std::size_t>(num_lanes), 0);
+  for (Index l : replicated_candidates.indices) read[static_cast<std::size_t>(l)] = 1;
+  for (Index l = 0; l < num_lanes; ++l)
+    if (read[static_cast<std::size_t>(l)]) rows.push_back(l);
+  return rows;
+}
+
 template <class Scalar = float>
 class ProgressiveDecoder : public nn::Module<Scalar> {
 public:
