@@ -275,6 +275,63 @@ TEST_CASE("model: save -> load gives identical predictions") {
   }
 }
 
+TEST_CASE("model: the FusionGCN on the decoder's rows equals the full FusionGCN's rows (values and gradients)") {
+  Config c = tiny_config();
+  c.fusion.layers = 2;
+  const auto cases = synthetic_cases(c, 2, dyngraph::forecast::synthetic::MapKind::LaneChange);
+  const SceneBatch<double> b = batch_of<double>(c, cases);
+  const std::vector<Index> lanes = decoder_read_lanes(b.replicated_candidates, b.num_lanes(), c.decoder);
+  REQUIRE(!lanes.empty());
+  REQUIRE(static_cast<Index>(lanes.size()) < b.num_lanes());
+  for (std::size_t k = 0; k < b.replicated_candidates.indices.size(); ++k)
+    CHECK(std::binary_search(lanes.begin(), lanes.end(), b.replicated_candidates.indices[k]));
+  Config no_graphs = c;
+  no_graphs.decoder.graphs = DecoderGraphs::none;
+  CHECK(decoder_read_lanes(b.replicated_candidates, b.num_lanes(), no_graphs.decoder).empty());
+
+  ad::ParameterStore<double> store;
+  nn::Rng rng(4);
+  const FusionGcn<double> fusion(store, "fusion", c, rng);
+  std::mt19937_64 gen(9);
+  std::normal_distribution<double> normal;
+  const auto random = [&](Index rows, Index cols) {
+    RowMatrix<double> m(rows, cols);
+    for (Index i = 0; i < m.size(); ++i) m.data()[i] = normal(gen);
+    return m;
+  };
+  const RowMatrix<double> agents = random(b.num_agents(), c.hidden), lane_x = random(b.num_lanes(), c.hidden);
+  const RowMatrix<double> agent_cot = random(static_cast<Index>(b.targets.size()), c.hidden);
+  const RowMatrix<double> lane_cot = random(static_cast<Index>(lanes.size()), c.hidden);
+  // Outputs on the read rows and the gradients of <out, cotangent>: inputs first, then every parameter.
+  const auto run = [&](bool read_rows) {
+    store.zero_grad();
+    ad::Tape<double> tape;
+    dyngraph::mp::NodeFeatures<FusionSchema, double> x;
+    x.get<AgentNode>() = tape.input(agents);
+    x.get<LaneNode>() = tape.input(lane_x);
+    const ad::Var<double> a_in = x.get<AgentNode>(), l_in = x.get<LaneNode>();
+    auto y = read_rows ? fusion.forward(tape, b.fusion_graph, x, {.agents = b.targets, .lanes = lanes})
+                       : fusion.forward(tape, b.fusion_graph, x);
+    if (!read_rows) {
+      y.get<AgentNode>() = ad::gather_rows(y.get<AgentNode>(), b.targets);
+      y.get<LaneNode>() = ad::gather_rows(y.get<LaneNode>(), lanes);
+    }
+    tape.backward(ad::add(ad::sum(ad::mul(y.get<AgentNode>(), tape.constant(agent_cot))),
+                          ad::sum(ad::mul(y.get<LaneNode>(), tape.constant(lane_cot)))));
+    std::vector<RowMatrix<double>> r{y.get<AgentNode>().value(), y.get<LaneNode>().value(), a_in.grad(), l_in.grad()};
+    for (const auto& p : store) r.push_back(p.has_grad() ? p.grad : RowMatrix<double>::Zero(p.value.rows(), p.value.cols()));
+    return r;
+  };
+  const auto full = run(false), read = run(true);
+  REQUIRE(full.size() == read.size());
+  for (std::size_t k = 0; k < full.size(); ++k) {
+    CAPTURE(k);
+    REQUIRE(read[k].rows() == full[k].rows());
+    const double scale = std::max(1.0, full[k].cwiseAbs().maxCoeff());
+    CHECK((read[k] - full[k]).cwiseAbs().maxCoeff() / scale < 1e-12);
+  }
+}
+
 TEST_CASE("model: every ablation setting builds, trains a step and predicts") {
   const auto base = tiny_config();
   const auto cases = synthetic_cases(base, 2);
