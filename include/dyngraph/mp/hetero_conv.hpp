@@ -146,8 +146,8 @@ void check_hetero_conv_edge_attributes(const RelationStore<Scalar>& edges, const
 
 /// The node terms of an Mlp message's first layer, x_dst W_i^T and x_src W_j^T (hidden columns each): column
 /// blocks of the destination's and the source's ad::linear_blocks products, starting at the given columns.
-/// Edge e reads the receiver's row receiver_rows[e] (dst(e), or the destination's own id when the edges are
-/// the in-edges of read rows, numbered by their position among them) and the sender's row sender_rows[e]
+/// Edge e reads the receiver's row receiver_rows[e] (dst(e), or the destination's node id when the edges are
+/// in_edges_of_rows' edges, whose dst(e) is the position among the read rows) and the sender's row sender_rows[e]
 /// (src(e), or its row among the read rows when the sender's product has only those).
 template <class Scalar>
 struct MessageNodeTerms {
