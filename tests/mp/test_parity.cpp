@@ -74,6 +74,18 @@ void check_parity(const Run<Scalar>& split, const Run<Scalar>& reference) {
   CHECK(max_relative_difference(split.parameter_grads, reference.parameter_grads) < parity_tolerance<Scalar>);
 }
 
+// HeteroConv `conv` on `g` against the per-row reference with the in-edge mask and the concatenated message
+// inputs (reference_layers.hpp), on the same parameters.
+template <class Scalar, class Schema, class Conv>
+void check_hetero_conv_against_reference(ad::ParameterStore<Scalar>& store, const HeteroGraph<Schema, Scalar>& g,
+                                         const Conv& conv) {
+  const auto split = run(store, g, [&](ad::Tape<Scalar>& t, const auto& x) { return conv.forward(t, g, x); });
+  const auto reference = run(store, g, [&](ad::Tape<Scalar>& t, const auto& x) {
+    return mp_reference::hetero_conv(t, store, "conv", conv.options(), g, x);
+  });
+  check_parity(split, reference);
+}
+
 // 3 agent and 4 lane features, hidden 6, messages 5, outputs 4.
 mp::HeteroConvOptions scene_conv_options(Aggregation agg, Index edge_attr_dim) {
   mp::HeteroConvOptions o;
@@ -95,11 +107,7 @@ void hetero_conv_parity(Aggregation agg, mp::RelativeFrame frame, Index edge_att
   o.relative_frame = frame;
   o.position_scale = position_scale;
   const mp::HeteroConv<Scene, Scalar> conv(store, "conv", o, rng);
-  const auto split = run(store, g, [&](ad::Tape<Scalar>& t, const auto& x) { return conv.forward(t, g, x); });
-  const auto reference = run(store, g, [&](ad::Tape<Scalar>& t, const auto& x) {
-    return mp_reference::hetero_conv(t, store, "conv", conv.options(), g, x);
-  });
-  check_parity(split, reference);
+  check_hetero_conv_against_reference(store, g, conv);
 }
 
 // A Decoder graph (lanes only send) whose lane->agent edges read 3 of 9 lanes and reach 3 of 7 agents, and
@@ -139,11 +147,7 @@ void sparse_decoder_parity(Aggregation agg, mp::MessageKind message, Index edge_
   o.relations[1].message = message;
   o.relations[1].edge_attr_dim = lane_attr_dim;
   const mp::HeteroConv<Decoder, Scalar> conv(store, "conv", o, rng);
-  const auto split = run(store, g, [&](ad::Tape<Scalar>& t, const auto& x) { return conv.forward(t, g, x); });
-  const auto reference = run(store, g, [&](ad::Tape<Scalar>& t, const auto& x) {
-    return mp_reference::hetero_conv(t, store, "conv", conv.options(), g, x);
-  });
-  check_parity(split, reference);
+  check_hetero_conv_against_reference(store, g, conv);
 }
 
 // HeteroConv with read rows against the full forward's same rows: the read forward returns rows.size() x out_dim

@@ -365,24 +365,19 @@ std::vector<ad::Var<Scalar>> hetero_conv_forward(ad::Tape<Scalar>& tape, const s
                     sender_rows.empty() ? edges.src() : sender_rows};
     }
     // f_r runs on the destinations with an in-edge only; its rows are placed into zeros for the others, which
-    // is what mask_r gives them.
-    const std::span<const Index> offsets = edges.offsets();
-    std::vector<Index> touched, touched_offsets{0};
+    // is what mask_r gives them. Ascending destinations keep the edges' order, so in_edges_of_rows renumbers
+    // only their destinations: the aggregation's segments.
+    std::vector<Index> touched;
     for (Index d = 0; d < edges.num_dst(); ++d)
-      if (offsets[static_cast<std::size_t>(d) + 1] > offsets[static_cast<std::size_t>(d)]) {
-        touched.push_back(d);
-        touched_offsets.push_back(offsets[static_cast<std::size_t>(d) + 1]);
-      }
+      if (edges.in_degree(d) > 0) touched.push_back(d);
     const ad::Var<Scalar> x_src = x[rt.src_type];
     if (static_cast<Index>(touched.size()) == edges.num_dst()) {
       dst.terms.push_back(hetero_conv_relation_term(tape, edges, edges, ro, modules[ri], x_src, node_terms, geometry));
       continue;
     }
-    const auto touched_edges = RelationStore<Scalar>::from_csc(
-        edges.num_src(), static_cast<Index>(touched.size()), std::move(touched_offsets),
-        std::vector<Index>(edges.src().begin(), edges.src().end()));
+    const ReadEdges<Scalar> touched_edges = in_edges_of_rows(edges, touched);
     const ad::Var<Scalar> term =
-        hetero_conv_relation_term(tape, edges, touched_edges, ro, modules[ri], x_src, node_terms, geometry);
+        hetero_conv_relation_term(tape, edges, touched_edges.edges, ro, modules[ri], x_src, node_terms, geometry);
     dst.terms.push_back(ad::scatter_add_rows(term, touched, edges.num_dst()));
   }
   std::vector<ad::Var<Scalar>> out(types.size());
